@@ -1,0 +1,50 @@
+r"""Measurement noise of Section 2.8.1: uniform in the ball sigma B^n.
+
+The controller sees ``q_m = (q + sigma_q b4) / |q + sigma_q b4|`` (renormalised, as
+the thesis states) and ``omega_m = omega + sigma_w b3``, with b uniform in the unit
+ball.  Samples are drawn once per fixed integration step (zero-order hold over
+the step, as a Simulink noise block at the solver's sample time), from a seeded
+:class:`numpy.random.Generator`, so a run repeats exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import nonnegative
+from ..errors import ToolboxInputError
+
+__all__ = ["MeasurementNoise", "uniform_ball"]
+
+
+def uniform_ball(rng: np.random.Generator, n: int, dim: int, radius: float) -> np.ndarray:
+    """n samples uniform in the ball of the given radius in R^dim, shape (n, dim)."""
+    g = rng.standard_normal((n, dim))
+    g /= np.linalg.norm(g, axis=1, keepdims=True)
+    r = radius * rng.random(n) ** (1.0 / dim)
+    return g * r[:, None]
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Section 2.8.1 noise: sigma_q = 0.05 on q, sigma_w = 0.01 rad/s on omega."""
+
+    sigma_q: float = 0.05
+    sigma_w: float = 0.01
+    seed: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "sigma_q", nonnegative(self.sigma_q, "noise.sigma_q"))
+        object.__setattr__(self, "sigma_w", nonnegative(self.sigma_w, "noise.sigma_w"))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ToolboxInputError("noise.seed", f"must be a non-negative integer, got {self.seed!r}")
+
+    def samples(self, n: int) -> np.ndarray:
+        """(n, 7): columns 0-3 the quaternion noise, 4-6 the rate noise."""
+        rng = np.random.default_rng(self.seed)
+        out = np.empty((n, 7))
+        out[:, 0:4] = uniform_ball(rng, n, 4, self.sigma_q)
+        out[:, 4:7] = uniform_ball(rng, n, 3, self.sigma_w)
+        return out

@@ -1,0 +1,244 @@
+r"""Single-run simulation of a rigid spacecraft under a Chapter 3 law.
+
+``simulate(loop, q0, w0, t_final)`` integrates plant (2.82)-(2.83), law,
+reference (3.1) and the performance functionals (2.124) together:
+
+* ``solver="RK45"`` (default without noise): SciPy ``solve_ivp`` adaptive
+  Dormand-Prince at ``rtol = atol = 1e-9``, like the thesis's ODE45.
+* ``solver="DOP853"``: SciPy's 8th-order adaptive method (accuracy checks).
+* ``solver="RK4"`` (default with noise): compiled classical Runge-Kutta at
+  ``dt = 0.01`` s, like the thesis's ODE4.  Noise is held over each step.
+
+Noise requires a fixed-step solver (a sample-and-hold signal is not smooth), so
+asking for an adaptive solver with noise raises.  Integration failure raises
+:class:`toolbox.errors.SimulationError`; a wrong answer is never returned quietly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Optional
+
+import numpy as np
+
+from .._validate import finite_float, positive, unit_quaternion, vector
+from ..attitude.dynamics import RigidBody
+from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix
+from ..control._kernels import _lyapunov
+from ..control.equilibrium import select_sign
+from ..control.law import Controller
+from ..errors import SimulationError, ToolboxInputError
+from ._engine import NX, _rhs, _rhs_tau, _rk4_run
+from .disturbance import Disturbance
+from .noise import MeasurementNoise
+from .reference import Reference
+from .trajectory import Trajectory
+
+__all__ = ["ClosedLoop", "Solver", "simulate"]
+
+
+class Solver(str, Enum):
+    AUTO = "auto"
+    RK45 = "RK45"
+    DOP853 = "DOP853"
+    RK4 = "RK4"
+
+    @classmethod
+    def parse(cls, name) -> "Solver":
+        if isinstance(name, cls):
+            return name
+        for m in cls:
+            if isinstance(name, str) and name.lower() == m.value.lower():
+                return m
+        raise ToolboxInputError("solver", f"unknown solver {name!r}; expected one of {[m.value for m in cls]}")
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Plant, law, reference, disturbance and measurement noise."""
+
+    body: RigidBody = field(default_factory=RigidBody)
+    controller: Controller = field(default_factory=Controller)
+    reference: Reference = field(default_factory=Reference)
+    disturbance: Optional[Disturbance] = None
+    noise: Optional[MeasurementNoise] = None
+
+    def __post_init__(self):
+        for name, cls in (("body", RigidBody), ("controller", Controller), ("reference", Reference)):
+            if not isinstance(getattr(self, name), cls):
+                raise ToolboxInputError(name, f"must be a {cls.__name__}")
+        if self.disturbance is not None and not isinstance(self.disturbance, Disturbance):
+            raise ToolboxInputError("disturbance", "must be a Disturbance or None")
+        if self.noise is not None and not isinstance(self.noise, MeasurementNoise):
+            raise ToolboxInputError("noise", "must be a MeasurementNoise or None")
+
+    # -- packing for the kernels ---------------------------------------------
+    def kernel_args(self, sign: int):
+        """The positional arguments the compiled RHS takes after (t, x)."""
+        law, p, c = self.controller.packed()
+        dist = self.disturbance.packed() if self.disturbance is not None else np.zeros(12)
+        known = 1.0 if self.controller.disturbance_known else 0.0
+        return (self.body.J_B, self.body.J_inv, law, p, c, float(sign), self.reference.packed(), dist, known)
+
+    def initial_state(self, q0, w0) -> np.ndarray:
+        x0 = np.zeros(NX)
+        x0[0:4] = unit_quaternion(q0, "q0")
+        x0[4:7] = vector(w0, "w0", 3)
+        x0[7:11] = self.reference.q_d0
+        return x0
+
+    def choose_sign(self, q0, w0, noise_sample=None) -> int:
+        """Equilibrium sign from the (measured, if noisy) initial error state."""
+        q0 = np.asarray(q0, float)
+        w0 = np.asarray(w0, float)
+        if noise_sample is not None:
+            q0 = q0 + noise_sample[0:4]
+            q0 = q0 / np.linalg.norm(q0)
+            w0 = w0 + noise_sample[4:7]
+        q_err = _qmul(_qconj(self.reference.q_d0), q0)
+        w_d, _ = self.reference.rate(0.0)
+        e_w = w0 - _rotation_matrix(q_err).T @ w_d
+        context = {"body": self.body, "controller": self.controller, "loop": self}
+        return select_sign(self.controller.equilibrium, q_err, e_w, context)
+
+    def lyapunov(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """The proof's V and its closed-loop dV/dt ((B.10)/(B.12) or (B.31)/(B.35)) along a trajectory."""
+        law, p, c = self.controller.packed()
+        ref = self.reference.packed()
+        V = np.empty(len(traj.t))
+        Vd = np.empty(len(traj.t))
+        from ..control._kernels import _reference_rate
+
+        for i, (t, x) in enumerate(zip(traj.t, traj.x)):
+            wd, wdd = _reference_rate(t, ref)
+            V[i], Vd[i] = _lyapunov(law, p, c, float(traj.sign), self.body.J_B, x[0:4], x[4:7], x[7:11], wd, wdd)
+        return V, Vd
+
+    # -- python-control ------------------------------------------------------
+    def to_nlsys(self, sign: int = 1, name: str = "attitude_loop"):
+        """This closed loop as a python-control ``NonlinearIOSystem``.
+
+        States: q_IB (4), omega_IB_B (3), q_ID (4).  Input: an external
+        disturbance torque (3), added to any configured one.  Outputs: q_IB,
+        omega_IB_B and the applied torque tau (10).
+        """
+        import control
+
+        if self.noise is not None:
+            raise ToolboxInputError("noise", "a python-control export is deterministic; remove the noise")
+        args = self.kernel_args(sign)
+        z4, z3 = np.zeros(4), np.zeros(3)
+
+        def _full(t, x, u):
+            xf = np.zeros(NX)
+            xf[:11] = x
+            return _rhs_tau(float(t), xf, *args[:8], np.asarray(u, float).reshape(3), args[8], z4, z3)
+
+        def updfcn(t, x, u, params):
+            return _full(t, x, u)[0][:11]
+
+        def outfcn(t, x, u, params):
+            dx, tau = _full(t, x, u)
+            return np.concatenate((x[0:7], tau))
+
+        states = [f"q{i}" for i in range(4)] + [f"w{i}" for i in range(3)] + [f"qd{i}" for i in range(4)]
+        outputs = [f"q{i}" for i in range(4)] + [f"w{i}" for i in range(3)] + [f"tau{i}" for i in range(3)]
+        return control.nlsys(
+            updfcn, outfcn, states=states, inputs=["tau_d0", "tau_d1", "tau_d2"], outputs=outputs, name=name
+        )
+
+
+def simulate(
+    loop: ClosedLoop,
+    q0,
+    w0,
+    t_final: float,
+    *,
+    solver="auto",
+    rtol: float = 1e-9,
+    atol: float = 1e-9,
+    dt: float = 0.01,
+    t_eval=None,
+    record_every: int = 1,
+    max_step: float = math.inf,
+    sign: Optional[int] = None,
+) -> Trajectory:
+    """Simulate ``loop`` from (q0, w0) over [0, t_final].
+
+    Parameters
+    ----------
+    q0 : unit quaternion q_IB(0), scalar first (|q0| = 1 to 1e-6; never rescaled).
+    w0 : omega_IB_B(0) [rad/s].
+    solver : ``"auto"`` (RK45 without noise, RK4 with), ``"RK45"``, ``"DOP853"``, ``"RK4"``.
+    rtol, atol : adaptive tolerances (default 1e-9, as the thesis's ODE45).
+    dt : fixed step of RK4 [s] (default 0.01, as the thesis's ODE4).
+    t_eval : optional output times (adaptive solvers); default: the solver's own steps.
+    record_every : RK4 records every n-th step (memory for long runs).
+    sign : force the equilibrium sign, bypassing the controller's selector.
+    """
+    if not isinstance(loop, ClosedLoop):
+        raise ToolboxInputError("loop", "must be a ClosedLoop")
+    t_final = positive(t_final, "t_final")
+    solver = Solver.parse(solver)
+    if solver is Solver.AUTO:
+        solver = Solver.RK4 if loop.noise is not None else Solver.RK45
+    if loop.noise is not None and solver is not Solver.RK4:
+        raise ToolboxInputError("solver", f"measurement noise needs the fixed-step RK4 solver, got {solver.value}")
+    x0 = loop.initial_state(q0, w0)
+    if record_every < 1 or int(record_every) != record_every:
+        raise ToolboxInputError("record_every", f"must be a positive integer, got {record_every!r}")
+
+    if solver is Solver.RK4:
+        dt = positive(dt, "dt")
+        n = int(round(t_final / dt))
+        if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
+            raise ToolboxInputError("dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
+        noise = loop.noise.samples(n) if loop.noise is not None else np.zeros((0, 7))
+        s = sign if sign is not None else loop.choose_sign(q0, w0, noise[0] if len(noise) else None)
+        args = loop.kernel_args(s)
+        T, X, TAU = _rk4_run(x0, 0.0, dt, n, int(record_every), *args, noise)
+        if not np.all(np.isfinite(X[-1])):
+            raise SimulationError("RK4 produced a non-finite state; reduce dt")
+        info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if loop.noise is None else loop.noise.seed}
+        return Trajectory(t=T, x=X, tau=TAU, sign=s, solver=info, reference=loop.reference)
+
+    from scipy.integrate import solve_ivp
+
+    rtol = positive(rtol, "rtol")
+    atol = positive(atol, "atol")
+    s = sign if sign is not None else loop.choose_sign(q0, w0)
+    args = loop.kernel_args(s)
+    J, J_inv, law, p, c, sf, ref, dist, known = args
+    z4, z3 = np.zeros(4), np.zeros(3)
+    extra = loop.disturbance.torque if loop.disturbance is not None else None
+    if extra is None:
+
+        def fun(t, x):
+            return _rhs(t, x, J, J_inv, law, p, c, sf, ref, dist, z3, known, z4, z3)
+
+    else:
+
+        def fun(t, x):
+            tau_ext = np.asarray(extra(t, x[0:4], x[4:7]), dtype=float)
+            return _rhs(t, x, J, J_inv, law, p, c, sf, ref, dist, tau_ext, known, z4, z3)
+
+    if t_eval is not None:
+        t_eval = np.asarray(t_eval, dtype=float)
+        if t_eval.ndim != 1 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_final:
+            raise ToolboxInputError("t_eval", "must be increasing times inside [0, t_final]")
+        if t_eval[-1] != t_final:  # the functionals are read at t_final, so it is always an output time
+            t_eval = np.append(t_eval, t_final)
+    sol = solve_ivp(
+        fun, (0.0, t_final), x0, method=solver.value, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step
+    )
+    if not sol.success:
+        raise SimulationError(f"solve_ivp ({solver.value}) failed: {sol.message}")
+    X = sol.y.T
+    TAU = np.empty((len(sol.t), 3))
+    for i, (t, x) in enumerate(zip(sol.t, X)):
+        tau_ext = np.asarray(extra(t, x[0:4], x[4:7]), float) if extra is not None else z3
+        TAU[i] = _rhs_tau(t, x, J, J_inv, law, p, c, sf, ref, dist, tau_ext, known, z4, z3)[1]
+    info = {"solver": solver.value, "rtol": rtol, "atol": atol, "nfev": int(sol.nfev)}
+    return Trajectory(t=sol.t, x=X, tau=TAU, sign=s, solver=info, reference=loop.reference)
