@@ -1,0 +1,61 @@
+"""Table 5.2: P+- = int tau^T tau for the three Section 5.4.2 manoeuvres under PD+.
+
+Protocol (NOTES.md): PD+ (3.15) with kp = 1, kd = 2, regulation to the identity,
+30 s, no noise, no disturbance, ODE45-like RK45 at rtol = atol = 1e-9, simulated
+once toward each equilibrium.
+
+* Sim 1: roll 180 deg, w0 = [0.01, 0, 0].
+* Sim 2: pitch 90 deg, w0 = [0.01, 0, 0].
+* Sim 3: roll, pitch, yaw = (30, -130, 150) deg, w0 = [-0.01, 0.04, 0.02] (the
+  table lost the minus sign; the caption of Figure 5.10 keeps it).
+"""
+
+from __future__ import annotations
+
+from toolbox.attitude.quaternion import from_euler
+from toolbox.control.gains import PDPlusGains
+from toolbox.control.law import Controller
+from toolbox.sim.simulate import ClosedLoop, simulate
+
+from ._common import provenance, row
+
+CASES = {
+    "sim 1": {"euler": (180.0, 0.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.3358, 0.2923)},
+    "sim 2": {"euler": (0.0, 90.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.1402, 0.2221)},
+    "sim 3": {"euler": (30.0, -130.0, 150.0), "w0": (-0.01, 0.04, 0.02), "thesis": (0.3015, 0.3109)},
+}
+
+NOTES = {
+    ("sim 2", -1): "thesis prints 0.2221; an exact rollout gives 0.2205 (also found independently, NOTES.md); "
+    "the 0.7% gap is not explained by tolerance or the w0 sign and is reported, not tuned away",
+}
+
+
+def rollouts(kp: float = 1.0, kd: float = 2.0, t_final: float = 30.0) -> dict:
+    """{case: {+1: P+, -1: P-}} from exact rollouts toward both equilibria."""
+    loop = ClosedLoop(controller=Controller("pd+", PDPlusGains(kp, kd)))
+    out = {}
+    for name, case in CASES.items():
+        q0 = from_euler(*case["euler"], degrees=True)
+        out[name] = {s: simulate(loop, q0, case["w0"], t_final, sign=s).J_p for s in (1, -1)}
+    return out
+
+
+def run(quick: bool = False) -> dict:
+    P = rollouts()
+    rows = []
+    for name, case in CASES.items():
+        for s, thesis in zip((1, -1), case["thesis"]):
+            label = f"{name} P{'+' if s > 0 else '-'}"
+            rows.append(row(label, thesis, P[name][s], NOTES.get((name, s), "")))
+        cheaper = 1 if P[name][1] < P[name][-1] else -1
+        thesis_cheaper = 1 if case["thesis"][0] < case["thesis"][1] else -1
+        rows.append(
+            row(f"{name} cheaper equilibrium", thesis_cheaper, cheaper, "sign of the cheaper rollout (+1 / -1)")
+        )
+    return {
+        "id": "table-5.2",
+        "title": "Table 5.2: P+- of PD+ (kp = 1, kd = 2, 30 s) toward both equilibria",
+        "rows": rows,
+        "provenance": provenance(solver="RK45", rtol=1e-9, atol=1e-9, kp=1.0, kd=2.0, t_final=30.0),
+    }

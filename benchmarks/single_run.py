@@ -1,0 +1,75 @@
+"""Benchmark: one adaptive 30 s PD+ run (Table 5.2 sim 1), against a plain-NumPy baseline.
+
+Target (issue 2): at most 10 ms wall time per run with RK45 at rtol = atol = 1e-9.
+For scale, Basilisk's C++ core takes about 50 ms for the comparable run
+(NOTES.md).  The baseline, measured in the same process, is the same closed loop
+written as an ordinary NumPy right-hand side fed to the same solve_ivp call.
+
+Run: ``python -m benchmarks.single_run`` (or ``make bench`` for all benchmarks).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+TARGET_S = 0.010
+
+
+def _numpy_baseline(q0, w0, t_final=30.0, kp=1.0, kd=2.0):
+    from scipy.integrate import solve_ivp
+
+    J = np.diag([4.35, 4.33, 3.664])
+    J_inv = np.linalg.inv(J)
+
+    def S(v):
+        return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+    def f(t, x):
+        q, w = x[0:4], x[4:7]
+        eps = q[1:4]
+        tau = -kp * 0.5 * eps - kd * w
+        T = 0.5 * np.vstack((-eps, q[0] * np.eye(3) + S(eps)))
+        dx = np.empty(8)
+        dx[0:4] = T @ w
+        dx[4:7] = J_inv @ (tau - S(w) @ (J @ w))
+        dx[7] = tau @ tau
+        return dx
+
+    x0 = np.concatenate((q0, w0, [0.0]))
+    sol = solve_ivp(f, (0.0, t_final), x0, method="RK45", rtol=1e-9, atol=1e-9)
+    return sol.y[7, -1]
+
+
+def _best(fn, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def run(repeats: int = 20) -> list[dict]:
+    from toolbox.control.gains import PDPlusGains
+    from toolbox.control.law import Controller
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    q0 = np.array([0.0, 1.0, 0.0, 0.0])
+    w0 = np.array([0.01, 0.0, 0.0])
+    loop = ClosedLoop(controller=Controller("pd+", PDPlusGains(1.0, 2.0), equilibrium="+"))
+    jp = simulate(loop, q0, w0, 30.0).J_p  # warm-up (JIT cache load)
+    jp_base = _numpy_baseline(q0, w0)
+    assert abs(jp - jp_base) < 1e-6 * jp, (jp, jp_base)  # same closed loop, same answer
+    ours = _best(lambda: simulate(loop, q0, w0, 30.0), repeats)
+    base = _best(lambda: _numpy_baseline(q0, w0), max(3, repeats // 4))
+    return [
+        {"name": "adaptive 30 s PD+ run (RK45, 1e-9)", "value": ours * 1e3, "unit": "ms", "target": "<= 10 ms",
+         "baseline": f"plain NumPy RHS: {base * 1e3:.1f} ms ({base / ours:.1f}x slower)"},
+    ]
+
+
+if __name__ == "__main__":
+    for r in run():
+        print(f"{r['name']}: {r['value']:.2f} {r['unit']} (target {r['target']}; baseline {r['baseline']})")

@@ -1,0 +1,146 @@
+"""The ``toolbox`` command line.
+
+Every command imports its heavy dependencies (NumPy, SciPy, Numba, CasADi,
+cvxpy, Dask) inside its body, so ``toolbox --help`` starts in well under a
+second.  A user mistake prints one line on stderr and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import click
+
+EXIT_USAGE = 2
+
+
+class _OneLineGroup(click.Group):
+    """Click group whose usage errors and ToolboxInputErrors print one line and exit 2."""
+
+    def main(self, args=None, prog_name=None, **extra):
+        try:
+            rv = super().main(args=args, prog_name=prog_name, standalone_mode=False, **extra)
+        except click.exceptions.Exit as exc:
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("error: aborted", err=True)
+            sys.exit(1)
+        except click.UsageError as exc:
+            click.echo(f"error: {exc.format_message()}", err=True)
+            sys.exit(EXIT_USAGE)
+        except click.ClickException as exc:
+            click.echo(f"error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except ValueError as exc:
+            from .errors import ToolboxInputError
+
+            if isinstance(exc, ToolboxInputError):
+                click.echo(f"error: {exc}", err=True)
+                sys.exit(EXIT_USAGE)
+            raise
+        if isinstance(rv, int) and rv:
+            sys.exit(rv)
+
+
+def _jsonable(obj):
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        x = float(obj)
+        return x if math.isfinite(x) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def _echo_json(obj) -> None:
+    click.echo(json.dumps(_jsonable(obj), indent=2))
+
+
+@click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="spacecraft-formation-toolbox")
+def main():
+    """Attitude control and leader-follower spacecraft formations (Schlanbusch's thesis).
+
+    Pick a law and gains in a scenario file, simulate it, check it against the
+    proofs, and reproduce the thesis's tables.
+    """
+
+
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+def simulate(file, as_json):
+    """Simulate the scenario in FILE and print its functionals (2.124)."""
+    from .scenario import load_scenario
+
+    scenario = load_scenario(file)
+    traj = scenario.simulate()
+    summary = traj.summary()
+    summary["law"] = scenario.loop.controller.law.value
+    summary["equation"] = scenario.loop.controller.equation
+    if as_json:
+        _echo_json(summary)
+        return
+    from .report import format_table
+
+    rows = [
+        ("law", f"{summary['law']} {summary['equation']}"),
+        ("equilibrium", f"{summary['equilibrium']:+d}"),
+        ("t_final [s]", f"{summary['t_final']:g}"),
+        ("J_q = int eps~'eps~ dt", f"{summary['J_q']:.6g}"),
+        ("J_w = int e_w'e_w dt", f"{summary['J_w']:.6g}"),
+        ("J_p = int tau'tau dt", f"{summary['J_p']:.6g}"),
+        ("final q", "[" + ", ".join(f"{v:+.6f}" for v in summary["final_q"]) + "]"),
+        ("final w [rad/s]", "[" + ", ".join(f"{v:+.3e}" for v in summary["final_w"]) + "]"),
+        ("solver", ", ".join(f"{k}={v}" for k, v in summary["solver"].items())),
+    ]
+    click.echo(f"scenario: {scenario.name}")
+    click.echo(format_table(["quantity", "value"], rows))
+
+
+@main.command()
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", default="out/report", show_default=True, type=click.Path(file_okay=False),
+              help="Directory for report.html, report.md and the figures.")
+def report(file, out_dir):
+    """Write the design report (HTML + Markdown with figures) for FILE or the embedded default."""
+    from .report import write_report
+
+    paths = write_report(file, out_dir)
+    for p in paths:
+        click.echo(f"wrote {p}")
+
+
+@main.command()
+@click.argument("study_id", required=False)
+@click.option("--list", "list_ids", is_flag=True, help="List the study IDs.")
+@click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
+@click.option("--quick", is_flag=True, help="Smaller sample sizes (seeds, runs) for a fast look.")
+def reproduce(study_id, list_ids, as_json, quick):
+    """Reproduce a thesis table or figure: thesis value beside ours, with the relative difference."""
+    from .reproduce import STUDIES, format_rows, run_study
+
+    if list_ids or study_id is None:
+        if study_id is None and not list_ids:
+            raise click.UsageError("give a study ID or --list")
+        for sid, (module, title) in STUDIES.items():
+            click.echo(f"{sid:<16} {title}")
+        return
+    result = run_study(study_id, quick=quick)
+    if as_json:
+        _echo_json(result)
+    else:
+        click.echo(format_rows(result))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

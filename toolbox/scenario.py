@@ -1,0 +1,304 @@
+r"""Scenario files: TOML, read with :mod:`tomllib` and validated.
+
+An attitude scenario (the default ``kind = "attitude"``)::
+
+    [spacecraft]
+    inertia = [4.35, 4.33, 3.664]   # principal moments, or a 3x3 list [kg m^2]
+    mass = 100.0                    # kg (optional)
+    [controller]
+    law = "pd+"                     # also "sliding", "pd+exp", "pd+nonlinear"
+    kp = 1.0
+    kd = 2.0                        # sliding: kq, kw, gamma; exponential: k1, k2
+    equilibrium = "+"               # "+", "-", "shortest"
+    disturbance_known = false       # true: the law cancels tau_d ((3.14) vs (3.15))
+    torque_limit = 1.0              # optional per-axis saturation [N m]
+    [initial]
+    q = [0.0, 1.0, 0.0, 0.0]        # scalar first; must be unit to 1e-6
+    normalize = false               # true: divide q by |q| first (for 4-decimal thesis values)
+    w = [0.01, 0.0, 0.0]            # rad/s
+    [simulation]
+    t_final = 30.0
+    solver = "auto"                 # "RK45", "DOP853", "RK4"
+    dt = 0.01                       # RK4 step
+    rtol = 1e-9
+    atol = 1e-9
+    [reference]
+    type = "regulation"             # or "sinusoid" (3.34)
+    q_d = [1.0, 0.0, 0.0, 0.0]
+    [noise]                         # Section 2.8.1 noise; omit the section for none
+    sigma_q = 0.05
+    sigma_w = 0.01
+    seed = 0
+    [disturbance]                   # tau_d = constant + amplitude sin(frequency t + phase)
+    constant = [0.0, 0.0, 0.0]
+
+``pd+nonlinear`` takes ``alpha``, ``beta`` and ``nu`` as tables
+``{kind = "cosh", k = 1.0}`` (Table 3.1 names, see :mod:`toolbox.control.gains`).
+``[initial] euler = [roll, pitch, yaw]`` (degrees, z-y-x) may replace ``q``.
+
+Sections used by other commands (``[campaign]``, ``[bounds]``, ``[orbit]``,
+``[follower]``, ``[perturbations]``, ``[avoidance]``, ``[[followers]]``) are
+kept in :attr:`Scenario.raw` and validated by their owners.  Any other key is
+an error that names it: nothing is ignored quietly.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._validate import positive, unit_quaternion, vector
+from .errors import ToolboxInputError
+
+__all__ = ["Scenario", "load_scenario", "scenario_from_dict", "parse_toml", "DEFAULT_SCENARIO"]
+
+# Top-level sections and the keys each accepts.  None: validated elsewhere.
+_SECTIONS: dict[str, set[str] | None] = {
+    "spacecraft": {"inertia", "mass"},
+    "controller": None,  # law-dependent, checked in _controller
+    "initial": {"q", "w", "euler", "normalize"},
+    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model"},
+    "reference": {"type", "q_d", "scale"},
+    "noise": {"sigma_q", "sigma_w", "seed"},
+    "disturbance": {"constant", "amplitude", "frequency", "phase"},
+    # owned by other modules:
+    "campaign": None,
+    "bounds": None,
+    "orbit": None,
+    "follower": None,
+    "followers": None,
+    "perturbations": None,
+    "avoidance": None,
+}
+_TOP_KEYS = {"kind", "name", "description"}
+KINDS = {"attitude"}
+
+_LAW_KEYS = {
+    "pd+": {"kp", "kd"},
+    "sliding": {"kq", "kw", "gamma"},
+    "pd+exp": {"kp", "kd", "k1", "k2"},
+    "pd+nonlinear": {"kp", "kd", "alpha", "beta", "nu"},
+}
+_COMMON_CONTROLLER_KEYS = {"law", "equilibrium", "disturbance_known", "torque_limit", "theorem"}
+
+#: The Section 2.8.1 spacecraft with the Table 3.2 initial state under PD+ (3.15).
+DEFAULT_SCENARIO: dict[str, Any] = {
+    "name": "Section 2.8.1 spacecraft, Table 3.2 manoeuvre",
+    "spacecraft": {"inertia": [4.35, 4.33, 3.664], "mass": 100.0},
+    "controller": {"law": "pd+", "kp": 2.0, "kd": 2.0, "equilibrium": "shortest"},
+    # Table 3.2 initial state; printed to 4 decimals, so |q| = 1 + 6.7e-6: normalised on request.
+    "initial": {"q": [-0.3772, -0.4329, 0.6645, 0.4783], "w": [0.1, -0.3, 0.2], "normalize": True},
+    "simulation": {"t_final": 30.0},
+}
+
+
+def _check_keys(section: str, table: dict, allowed: set[str]) -> None:
+    if not isinstance(table, dict):
+        raise ToolboxInputError(section, "must be a table")
+    for key in table:
+        if key not in allowed:
+            raise ToolboxInputError(f"{section}.{key}", f"unknown key; expected one of {sorted(allowed)}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated attitude scenario: the objects ``simulate`` needs, plus the raw dict."""
+
+    raw: dict
+    loop: Any  # toolbox.sim.simulate.ClosedLoop
+    q0: np.ndarray
+    w0: np.ndarray
+    t_final: float
+    solver: str
+    dt: float
+    rtol: float
+    atol: float
+    source: str = "<dict>"
+
+    def simulate(self, **overrides):
+        from .sim.simulate import simulate
+
+        opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol)
+        opts.update(overrides)
+        return simulate(self.loop, self.q0, self.w0, self.t_final, **opts)
+
+    @property
+    def name(self) -> str:
+        return str(self.raw.get("name", self.source))
+
+
+def _gain_function(spec, field: str, cls):
+    if not isinstance(spec, dict):
+        raise ToolboxInputError(field, 'must be a table like {kind = "cosh", k = 1.0}')
+    _check_keys(field, spec, {"kind", "k", "a"})
+    if "kind" not in spec:
+        raise ToolboxInputError(f"{field}.kind", "is required")
+    kwargs = {k: spec[k] for k in ("kind", "k", "a") if k in spec}
+    try:
+        return cls(**kwargs)
+    except ToolboxInputError as exc:
+        raise ToolboxInputError(f"{field}.{exc.field.split('.')[-1]}", exc.problem) from None
+
+
+def controller_from_dict(c: dict):
+    """The :class:`~toolbox.control.law.Controller` of a ``[controller]`` table."""
+    from .control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
+    from .control.law import Controller
+
+    if not isinstance(c, dict):
+        raise ToolboxInputError("controller", "must be a table")
+    law = c.get("law", "pd+")
+    if law not in _LAW_KEYS:
+        raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected one of {sorted(_LAW_KEYS)}")
+    _check_keys("controller", c, _LAW_KEYS[law] | _COMMON_CONTROLLER_KEYS)
+
+    def num(key, default):
+        try:
+            return positive(c.get(key, default), key)
+        except ToolboxInputError as exc:
+            raise ToolboxInputError(f"controller.{key}", exc.problem) from None
+
+    if law == "pd+":
+        gains = PDPlusGains(num("kp", 1.0), num("kd", 2.0))
+    elif law == "sliding":
+        gains = SlidingGains(num("kq", 1.0), num("kw", 2.0), num("gamma", 1.0))
+    elif law == "pd+exp":
+        gains = ExpGains(num("kp", 1.0), num("kd", 1.6), num("k1", 1.0), num("k2", 1.0))
+    else:
+        defaults = NonlinearGains()
+        gains = NonlinearGains(
+            num("kp", defaults.kp),
+            num("kd", defaults.kd),
+            _gain_function(c["alpha"], "controller.alpha", GainFunction) if "alpha" in c else defaults.alpha,
+            _gain_function(c["beta"], "controller.beta", GainFunction) if "beta" in c else defaults.beta,
+            _gain_function(c["nu"], "controller.nu", DecayFunction) if "nu" in c else defaults.nu,
+        )
+    known = c.get("disturbance_known", False)
+    if not isinstance(known, bool):
+        raise ToolboxInputError("controller.disturbance_known", f"must be true or false, got {known!r}")
+    limit = c.get("torque_limit", math.inf)
+    if limit != math.inf:
+        try:
+            limit = positive(limit, "torque_limit")
+        except ToolboxInputError as exc:
+            raise ToolboxInputError("controller.torque_limit", exc.problem) from None
+    try:
+        return Controller(law, gains, c.get("equilibrium", "shortest"), known, limit)
+    except ToolboxInputError as exc:
+        raise ToolboxInputError(f"controller.{exc.field}", exc.problem) from None
+
+
+def _prefixed(section: str, fn, *args):
+    """Call a validator, re-labelling its field with the scenario section."""
+    try:
+        return fn(*args)
+    except ToolboxInputError as exc:
+        field = exc.field if exc.field.startswith(section + ".") else f"{section}.{exc.field.split('.')[-1]}"
+        raise ToolboxInputError(field, exc.problem) from None
+
+
+def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
+    """Validate a parsed scenario and build its closed loop."""
+    from .attitude.dynamics import RigidBody
+    from .attitude.quaternion import from_euler
+    from .sim.disturbance import Disturbance
+    from .sim.noise import MeasurementNoise
+    from .sim.reference import Reference
+    from .sim.simulate import ClosedLoop, Solver
+
+    if not isinstance(d, dict):
+        raise ToolboxInputError("scenario", "must be a TOML table")
+    for key in d:
+        if key not in _SECTIONS and key not in _TOP_KEYS:
+            raise ToolboxInputError(key, f"unknown section or key; expected one of {sorted(set(_SECTIONS) | _TOP_KEYS)}")
+    kind = d.get("kind", "attitude")
+    if kind not in KINDS:
+        raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
+    for section, allowed in _SECTIONS.items():
+        if allowed is not None and section in d:
+            _check_keys(section, d[section], allowed)
+
+    sc = d.get("spacecraft", {})
+    body = _prefixed("spacecraft", lambda: RigidBody(sc.get("inertia", (4.35, 4.33, 3.664)), sc.get("mass", 100.0)))
+    controller = controller_from_dict(d.get("controller", {}))
+
+    init = d.get("initial", {})
+    if "q" in init and "euler" in init:
+        raise ToolboxInputError("initial", "give either q or euler, not both")
+    if "euler" in init:
+        rpy = _prefixed("initial", vector, init["euler"], "initial.euler", 3)
+        q0 = from_euler(*rpy, degrees=True)
+    else:
+        q_raw = _prefixed("initial", vector, init.get("q", [1.0, 0.0, 0.0, 0.0]), "initial.q", 4)
+        normalize = init.get("normalize", False)
+        if not isinstance(normalize, bool):
+            raise ToolboxInputError("initial.normalize", f"must be true or false, got {normalize!r}")
+        if normalize:  # asked for explicitly: q printed to 4 decimals is not unit to 1e-6
+            if not np.linalg.norm(q_raw) > 0.5:
+                raise ToolboxInputError("initial.q", "is too far from unit length to normalise")
+            q_raw = q_raw / np.linalg.norm(q_raw)
+        q0 = _prefixed("initial", unit_quaternion, q_raw, "initial.q")
+    w0 = _prefixed("initial", vector, init.get("w", [0.0, 0.0, 0.0]), "initial.w", 3)
+
+    ref_d = d.get("reference", {})
+    ref_type = ref_d.get("type", "regulation")
+    q_d = _prefixed("reference", unit_quaternion, ref_d.get("q_d", [1.0, 0.0, 0.0, 0.0]), "reference.q_d")
+    if ref_type == "regulation":
+        if "scale" in ref_d:
+            raise ToolboxInputError("reference.scale", "only applies to type = 'sinusoid'")
+        reference = Reference.regulation(q_d)
+    elif ref_type == "sinusoid":
+        reference = Reference.sinusoid(ref_d.get("scale", 1e-3), q_d)
+    else:
+        raise ToolboxInputError("reference.type", f"unknown reference {ref_type!r}; expected 'regulation' or 'sinusoid'")
+
+    noise = None
+    if "noise" in d:
+        n = d["noise"]
+        noise = _prefixed("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0)))
+    disturbance = None
+    if "disturbance" in d:
+        disturbance = _prefixed("disturbance", lambda: Disturbance(**d["disturbance"]))
+
+    sim = d.get("simulation", {})
+    t_final = _prefixed("simulation", positive, sim.get("t_final", 30.0), "simulation.t_final")
+    solver = _prefixed("simulation", Solver.parse, sim.get("solver", "auto")).value
+    dt = _prefixed("simulation", positive, sim.get("dt", 0.01), "simulation.dt")
+    rtol = _prefixed("simulation", positive, sim.get("rtol", 1e-9), "simulation.rtol")
+    atol = _prefixed("simulation", positive, sim.get("atol", 1e-9), "simulation.atol")
+    if "model" in sim:
+        raise ToolboxInputError("simulation.model", "only applies to kind = 'relative-orbit'")
+    if noise is not None and solver not in ("auto", "RK4"):
+        raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
+    if solver == "RK4" or (solver == "auto" and noise is not None):
+        n_steps = round(t_final / dt)
+        if abs(n_steps * dt - t_final) > 1e-9 * max(1.0, t_final):
+            raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
+
+    loop = ClosedLoop(body, controller, reference, disturbance, noise)
+    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source)
+
+
+def parse_toml(path) -> dict:
+    """Read a TOML file; a missing file or a syntax error raises ToolboxInputError."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ToolboxInputError(str(path), "no such scenario file") from None
+    except IsADirectoryError:
+        raise ToolboxInputError(str(path), "is a directory, not a scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ToolboxInputError(str(path), f"invalid TOML: {exc}") from None
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    return scenario_from_dict(parse_toml(path), source=str(path))
+
