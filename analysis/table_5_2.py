@@ -20,10 +20,17 @@ from toolbox.sim.simulate import ClosedLoop, simulate
 from ._common import provenance, row
 
 CASES = {
-    "sim 1": {"euler": (180.0, 0.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.3358, 0.2923)},
-    "sim 2": {"euler": (0.0, 90.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.1402, 0.2221)},
-    "sim 3": {"euler": (30.0, -130.0, 150.0), "w0": (-0.01, 0.04, 0.02), "thesis": (0.3015, 0.3109)},
+    "sim 1": {"euler": (180.0, 0.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.3358, 0.2923),
+              "e_f": (8.12e-3, 6.09e-3)},
+    "sim 2": {"euler": (0.0, 90.0, 0.0), "w0": (0.01, 0.0, 0.0), "thesis": (0.1402, 0.2221),
+              "e_f": (5.10e-3, 5.18e-3)},
+    "sim 3": {"euler": (30.0, -130.0, 150.0), "w0": (-0.01, 0.04, 0.02), "thesis": (0.3015, 0.3109),
+              "e_f": (7.82e-3, 9.39e-3)},
 }
+RULES = ("shortest", "statistical", "optimal", "energy", "rollout")
+E_F_NOTE = ("optimal rule (5.33)-(5.34) with Q = R = I (the thesis does not state Q and R; nothing tuned); "
+            "(5.33)-(5.34) re-derived: H = I + tf^3/12 J^-1 R^-1 J^-1 Q, e_f = H^-1 [e0 + tf/2 w0], the OCR's "
+            "1/6 and tf w0 drop the kinematics' 1/2 (toolbox/selection/optimal.py)")
 
 NOTES = {
     ("sim 2", -1): "thesis prints 0.2221; an exact rollout gives 0.2205 (also found independently, NOTES.md); "
@@ -42,9 +49,12 @@ def rollouts(kp: float = 1.0, kd: float = 2.0, t_final: float = 30.0) -> dict:
 
 
 def run(quick: bool = False) -> dict:
+    from toolbox.selection import optimal_rule, select_equilibrium
+
     P = rollouts()
     rows = []
     for name, case in CASES.items():
+        q0 = from_euler(*case["euler"], degrees=True)
         for s, thesis in zip((1, -1), case["thesis"]):
             label = f"{name} P{'+' if s > 0 else '-'}"
             rows.append(row(label, thesis, P[name][s], NOTES.get((name, s), "")))
@@ -53,6 +63,15 @@ def run(quick: bool = False) -> dict:
         rows.append(
             row(f"{name} cheaper equilibrium", thesis_cheaper, cheaper, "sign of the cheaper rollout (+1 / -1)")
         )
+        for reading in ("eps", "angle"):
+            ev = optimal_rule(q0, case["w0"], kp=1.0, kd=2.0, t_final=30.0, error_reading=reading).evidence
+            for s, key, thesis in ((1, "e_f_plus_norm", case["e_f"][0]), (-1, "e_f_minus_norm", case["e_f"][1])):
+                rows.append(row(f"{name} |e_f{'+' if s > 0 else '-'}| ({reading} reading)", thesis, ev[key],
+                                E_F_NOTE))
+        for rule in RULES:
+            pick = select_equilibrium(q0, case["w0"], method=rule).choice
+            rows.append(row(f"{name} choice by {rule}", None, pick,
+                            "picks the cheaper equilibrium" if pick == cheaper else "MISSES the cheaper equilibrium"))
     return {
         "id": "table-5.2",
         "title": "Table 5.2: P+- of PD+ (kp = 1, kd = 2, 30 s) toward both equilibria",

@@ -142,5 +142,52 @@ def reproduce(study_id, list_ids, as_json, quick):
         click.echo(format_rows(result))
 
 
+def _floats(text: str, name: str, n: int | None = None) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"must be comma-separated numbers, got {text!r}", param_hint=name) from None
+    if n is not None and len(vals) != n:
+        raise click.BadParameter(f"needs {n} comma-separated numbers, got {len(vals)}", param_hint=name)
+    return vals
+
+
+@main.command()
+@click.option("--q0", required=True, help="Initial attitude ETA,E1,E2,E3 (unit, scalar first).")
+@click.option("--w0", required=True, help="Initial angular velocity W1,W2,W3 [rad/s].")
+@click.option("--method", default="shortest", show_default=True,
+              type=click.Choice(["shortest", "statistical", "optimal", "energy", "rollout"]))
+@click.option("--inertia", default="4.35,4.33,3.664", show_default=True,
+              help="Principal moments J1,J2,J3 or 9 row-major entries [kg m^2].")
+@click.option("--kp", default=1.0, show_default=True, type=float, help="PD+ proportional gain.")
+@click.option("--kd", default=2.0, show_default=True, type=float, help="PD+ derivative gain.")
+@click.option("--t-final", "t_final", default=30.0, show_default=True, type=float, help="Horizon [s].")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def select(q0, w0, method, inertia, kp, kd, t_final, as_json):
+    """Choose the equilibrium (+1 or -1) for a PD+ manoeuvre (Chapter 5 rules)."""
+    import numpy as np
+
+    from .attitude.dynamics import RigidBody
+    from .control.gains import PDPlusGains
+    from .selection import select_equilibrium
+
+    J = _floats(inertia, "--inertia")
+    if len(J) == 9:
+        J = np.array(J).reshape(3, 3)
+    elif len(J) != 3:
+        raise click.BadParameter("needs 3 principal moments or 9 matrix entries", param_hint="--inertia")
+    res = select_equilibrium(_floats(q0, "--q0", 4), _floats(w0, "--w0", 3), RigidBody(J), PDPlusGains(kp, kd),
+                             method, t_final=t_final)
+    out = {"method": method, "choice": res.choice, "rule": res.method, **dict(res.evidence)}
+    if method == "rollout":
+        out["P_plus"], out["P_minus"] = res.evidence["P_plus"], res.evidence["P_minus"]
+    if as_json:
+        _echo_json(out)
+    else:
+        click.echo(f"{method}: choose the {'positive' if res.choice > 0 else 'negative'} equilibrium ({res.choice:+d})")
+        for k, v in res.evidence.items():
+            click.echo(f"  {k} = {v}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -199,20 +199,15 @@ def write_report(file, out_dir) -> list[Path]:
     if not file:
         from analysis import table_5_2
 
+        from .reproduce import ROW_HEADERS, table_rows
+
         res = table_5_2.run()
         doc.heading("Equilibrium choice: Table 5.2")
         doc.para(
             "PD+ (3.15), kp = 1, kd = 2, 30 s, simulated toward both equilibria. The cheaper equilibrium is not "
             "always the nearer one: sim 1 starts at eta~ = 0 with a rate that favours -1."
         )
-        doc.table(
-            ["quantity", "thesis", "measured", "rel. diff", "note"],
-            [
-                (r["label"], f"{r['thesis']:.4g}", f"{r['measured']:.4g}",
-                 "-" if r["rel_diff"] is None else f"{100 * r['rel_diff']:+.2f}%", r["note"])
-                for r in res["rows"]
-            ],
-        )
+        doc.table(ROW_HEADERS, table_rows(res))
 
     md = out / "report.md"
     md.write_text(doc.markdown())

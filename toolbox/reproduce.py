@@ -62,12 +62,20 @@ def _fmt(x) -> str:
     return f"{x:.4g}"
 
 
-def format_rows(result: dict) -> str:
-    from .report import format_table
+ROW_HEADERS = ["quantity", "thesis", "measured", "rel. diff", "note"]
 
+
+def table_rows(result: dict) -> list[tuple]:
+    """The study's rows as printable tuples (columns :data:`ROW_HEADERS`)."""
     rows = []
     for r in result["rows"]:
         rel = "-" if r["rel_diff"] is None else f"{100 * r['rel_diff']:+.2f}%"
         rows.append((r["label"], _fmt(r["thesis"]), _fmt(r["measured"]), rel, r.get("note", "")))
+    return rows
+
+
+def format_rows(result: dict) -> str:
+    from .report import format_table
+
     head = f"{result['id']}: {result.get('title', '')}"
-    return head + "\n" + format_table(["quantity", "thesis", "measured", "rel. diff", "note"], rows)
+    return head + "\n" + format_table(ROW_HEADERS, table_rows(result))

@@ -89,7 +89,7 @@ class ClosedLoop:
         x0[7:11] = self.reference.q_d0
         return x0
 
-    def choose_sign(self, q0, w0, noise_sample=None) -> int:
+    def choose_sign(self, q0, w0, noise_sample=None, t_final: float = 30.0) -> int:
         """Equilibrium sign from the (measured, if noisy) initial error state."""
         q0 = np.asarray(q0, float)
         w0 = np.asarray(w0, float)
@@ -100,7 +100,7 @@ class ClosedLoop:
         q_err = _qmul(_qconj(self.reference.q_d0), q0)
         w_d, _ = self.reference.rate(0.0)
         e_w = w0 - _rotation_matrix(q_err).T @ w_d
-        context = {"body": self.body, "controller": self.controller, "loop": self}
+        context = {"loop": self, "q0": q0, "w0": w0, "t_final": t_final}
         return select_sign(self.controller.equilibrium, q_err, e_w, context)
 
     def lyapunov(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +196,7 @@ def simulate(
         if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
         noise = loop.noise.samples(n) if loop.noise is not None else np.zeros((0, 7))
-        s = sign if sign is not None else loop.choose_sign(q0, w0, noise[0] if len(noise) else None)
+        s = sign if sign is not None else loop.choose_sign(q0, w0, noise[0] if len(noise) else None, t_final)
         args = loop.kernel_args(s)
         T, X, TAU = _rk4_run(x0, 0.0, dt, n, int(record_every), *args, noise)
         if not np.all(np.isfinite(X[-1])):
@@ -208,7 +208,7 @@ def simulate(
 
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
-    s = sign if sign is not None else loop.choose_sign(q0, w0)
+    s = sign if sign is not None else loop.choose_sign(q0, w0, None, t_final)
     args = loop.kernel_args(s)
     J, J_inv, law, p, c, sf, ref, dist, known = args
     z4, z3 = np.zeros(4), np.zeros(3)
