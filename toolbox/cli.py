@@ -79,32 +79,28 @@ def main():
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 def simulate(file, as_json):
-    """Simulate the scenario in FILE and print its functionals (2.124)."""
-    from .scenario import load_scenario
+    """Simulate the scenario in FILE and print its summary (functionals (2.124) and final state)."""
+    from .scenario import parse_toml, simulate_any
 
-    scenario = load_scenario(file)
-    traj = scenario.simulate()
-    summary = traj.summary()
-    summary["law"] = scenario.loop.controller.law.value
-    summary["equation"] = scenario.loop.controller.equation
+    raw = parse_toml(file)
+    summary = simulate_any(raw, source=file)
     if as_json:
         _echo_json(summary)
         return
     from .report import format_table
 
-    rows = [
-        ("law", f"{summary['law']} {summary['equation']}"),
-        ("equilibrium", f"{summary['equilibrium']:+d}"),
-        ("t_final [s]", f"{summary['t_final']:g}"),
-        ("J_q = int eps~'eps~ dt", f"{summary['J_q']:.6g}"),
-        ("J_w = int e_w'e_w dt", f"{summary['J_w']:.6g}"),
-        ("J_p = int tau'tau dt", f"{summary['J_p']:.6g}"),
-        ("final q", "[" + ", ".join(f"{v:+.6f}" for v in summary["final_q"]) + "]"),
-        ("final w [rad/s]", "[" + ", ".join(f"{v:+.3e}" for v in summary["final_w"]) + "]"),
-        ("solver", ", ".join(f"{k}={v}" for k, v in summary["solver"].items())),
-    ]
-    click.echo(f"scenario: {scenario.name}")
-    click.echo(format_table(["quantity", "value"], rows))
+    click.echo(f"scenario: {raw.get('name', file)} (kind {raw.get('kind', 'attitude')})")
+    click.echo(format_table(["quantity", "value"], [(k, _pretty(v)) for k, v in summary.items()]))
+
+
+def _pretty(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)) and all(isinstance(x, (int, float)) for x in v):
+        return "[" + ", ".join(f"{x:+.6g}" for x in v) + "]"
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={_pretty(x)}" for k, x in v.items())
+    return str(v)
 
 
 @main.command()

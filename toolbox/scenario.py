@@ -55,7 +55,7 @@ import numpy as np
 from ._validate import positive, unit_quaternion, vector
 from .errors import ToolboxInputError
 
-__all__ = ["Scenario", "load_scenario", "scenario_from_dict", "parse_toml", "DEFAULT_SCENARIO"]
+__all__ = ["Scenario", "load_scenario", "scenario_from_dict", "simulate_any", "parse_toml", "DEFAULT_SCENARIO", "KIND_HANDLERS"]
 
 # Top-level sections and the keys each accepts.  None: validated elsewhere.
 _SECTIONS: dict[str, set[str] | None] = {
@@ -76,7 +76,32 @@ _SECTIONS: dict[str, set[str] | None] = {
     "avoidance": None,
 }
 _TOP_KEYS = {"kind", "name", "description"}
-KINDS = {"attitude"}
+
+#: Scenario kinds beyond ``attitude``: kind -> "module:function".  The function
+#: takes the parsed TOML dict and returns the JSON-able summary that
+#: ``toolbox simulate --json`` prints; it validates its own sections and raises
+#: ToolboxInputError naming the field.
+KIND_HANDLERS = {
+    "relative-orbit": "toolbox.orbit.scenario:simulate_scenario",
+    "synchronization": "toolbox.formation.scenario:simulate_synchronization",
+    "formation": "toolbox.formation.scenario:simulate_formation",
+    "reconfiguration": "toolbox.guidance.reconfiguration:simulate_scenario",
+}
+KINDS = {"attitude", *KIND_HANDLERS}
+
+
+def kind_handler(kind: str):
+    """The summary function of a non-attitude scenario kind."""
+    import importlib
+
+    if kind not in KIND_HANDLERS:
+        raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
+    module, func = KIND_HANDLERS[kind].split(":")
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError:
+        raise ToolboxInputError("kind", f"scenario kind {kind!r} is not available in this version") from None
+    return getattr(mod, func)
 
 _LAW_KEYS = {
     "pd+": {"kp", "kd"},
@@ -217,7 +242,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         if key not in _SECTIONS and key not in _TOP_KEYS:
             raise ToolboxInputError(key, f"unknown section or key; expected one of {sorted(set(_SECTIONS) | _TOP_KEYS)}")
     kind = d.get("kind", "attitude")
-    if kind not in KINDS:
+    if kind != "attitude":
+        if kind in KIND_HANDLERS:
+            raise ToolboxInputError("kind", f"a {kind!r} scenario is simulated by simulate_any(), not as an attitude loop")
         raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
     for section, allowed in _SECTIONS.items():
         if allowed is not None and section in d:
@@ -296,6 +323,18 @@ def parse_toml(path) -> dict:
         raise ToolboxInputError(str(path), "is a directory, not a scenario file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ToolboxInputError(str(path), f"invalid TOML: {exc}") from None
+
+
+def simulate_any(d: dict, source: str = "<dict>") -> dict:
+    """Simulate a scenario of any kind and return its ``toolbox simulate --json`` summary."""
+    kind = d.get("kind", "attitude") if isinstance(d, dict) else "attitude"
+    if kind == "attitude":
+        sc = scenario_from_dict(d, source)
+        summary = sc.simulate().summary()
+        summary["law"] = sc.loop.controller.law.value
+        summary["equation"] = sc.loop.controller.equation
+        return summary
+    return kind_handler(kind)(d)
 
 
 def load_scenario(path) -> Scenario:
