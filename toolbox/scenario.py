@@ -86,6 +86,7 @@ KIND_HANDLERS = {
     "synchronization": "toolbox.formation.scenario:simulate_synchronization",
     "formation": "toolbox.formation.scenario:simulate_formation",
     "reconfiguration": "toolbox.guidance.reconfiguration:simulate_scenario",
+    "pointing": "toolbox.guidance.pointing:simulate_scenario",
 }
 KINDS = {"attitude", *KIND_HANDLERS}
 
