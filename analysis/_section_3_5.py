@@ -1,6 +1,6 @@
 """Shared protocol of the Section 3.5.1-3.5.2 functional tables (3.2, 3.3, 3.5, 3.6).
 
-Each law is run (a) noise-free with RK45 at rtol = atol = 1e-9 and (b) with the
+Each law is run (a) noise-free with the default DOP853 at rtol = atol = 1e-9 and (b) with the
 Section 2.8.1 measurement noise (sigma_q = 0.05, sigma_w = 0.01) under RK4 at
 dt = 0.01 s, over several seeds (mean and sample standard deviation).  The
 thesis's runs used one noise realisation of its own, which cannot be recreated:
@@ -58,7 +58,7 @@ def study(study_id: str, title: str, controllers: dict, thesis: dict, t_final: f
         "rows": rows,
         "raw": raw,
         "provenance": provenance(
-            noise_free_solver="RK45 rtol=atol=1e-9",
+            noise_free_solver="DOP853 rtol=atol=1e-9 (simulate default)",
             noisy_solver="RK4 dt=0.01",
             noise="Section 2.8.1: sigma_q=0.05, sigma_w=0.01",
             seeds=list(range(seeds)),

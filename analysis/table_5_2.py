@@ -1,7 +1,7 @@
 """Table 5.2: P+- = int tau^T tau for the three Section 5.4.2 manoeuvres under PD+.
 
 Protocol (NOTES.md): PD+ (3.15) with kp = 1, kd = 2, regulation to the identity,
-30 s, no noise, no disturbance, ODE45-like RK45 at rtol = atol = 1e-9, simulated
+30 s, no noise, no disturbance, solve_ivp DOP853 at rtol = atol = 1e-9 (the default), simulated
 once toward each equilibrium.
 
 * Sim 1: roll 180 deg, w0 = [0.01, 0, 0].
@@ -76,5 +76,5 @@ def run(quick: bool = False) -> dict:
         "id": "table-5.2",
         "title": "Table 5.2: P+- of PD+ (kp = 1, kd = 2, 30 s) toward both equilibria",
         "rows": rows,
-        "provenance": provenance(solver="RK45", rtol=1e-9, atol=1e-9, kp=1.0, kd=2.0, t_final=30.0),
+        "provenance": provenance(solver="DOP853", rtol=1e-9, atol=1e-9, kp=1.0, kd=2.0, t_final=30.0),
     }

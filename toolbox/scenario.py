@@ -18,7 +18,7 @@ An attitude scenario (the default ``kind = "attitude"``)::
     w = [0.01, 0.0, 0.0]            # rad/s
     [simulation]
     t_final = 30.0
-    solver = "auto"                 # "RK45", "DOP853", "RK4"
+    solver = "auto"                 # DOP853 without noise, RK4 with; or "RK45"
     dt = 0.01                       # RK4 step
     rtol = 1e-9
     atol = 1e-9
