@@ -4,13 +4,20 @@ Each law is run (a) noise-free with the default DOP853 at rtol = atol = 1e-9 and
 Section 2.8.1 measurement noise (sigma_q = 0.05, sigma_w = 0.01) under RK4 at
 dt = 0.01 s, over several seeds (mean and sample standard deviation).  The
 thesis's runs used one noise realisation of its own, which cannot be recreated:
-with noise, agreement can only be statistical.  The orbital disturbance torques
-(drag, J2, gravity gradient) belong to the Chapter 2 models and are not applied
-here; every row says so.
+with noise, agreement can only be statistical.  The noisy runs also carry the
+Section 2.8.1 orbital disturbance torques, as the thesis's did: gravity gradient
+(2.121) and the drag force at the centre-of-mass offset r_c = [0.1, 0, 0] m
+(2.122), on the 600 x 750 km, i = 71 deg orbit perturbed by J2 and drag
+(:func:`toolbox.orbit.scenario.attitude_disturbance`).  At about 1e-6 N m they
+change the 30 s functionals by less than 1e-3.
 """
 
 from __future__ import annotations
 
+from toolbox.attitude.dynamics import RigidBody
+from toolbox.orbit.perturbations import PerturbationModel, Spacecraft
+from toolbox.orbit.scenario import attitude_disturbance, orbit_from_dict
+from toolbox.sim.disturbance import Disturbance
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.simulate import ClosedLoop, simulate
 
@@ -20,7 +27,17 @@ from ._common import mean_sd, provenance, row, thesis_q
 Q0 = thesis_q([-0.3772, -0.4329, 0.6645, 0.4783])
 W0 = (0.1, -0.3, 0.2)
 ORBIT_PERIOD = 5896.0  # s, Tables 3.3 / 3.6
-NO_DIST = "no orbital disturbance torques (Chapter 2 models not wired into this study)"
+CLEAN = "no noise, no disturbance"
+NOISY = ("Section 2.8.1 noise and orbital disturbance torques (gravity gradient, drag at r_c; J2 and drag on the "
+         "orbit); the thesis's own noise realisation cannot be recreated, so agreement is statistical")
+
+
+def orbital_disturbance(t_final: float) -> Disturbance:
+    """The Section 2.8.1 disturbance torques on the Section 2.8.1 spacecraft and orbit."""
+    body = RigidBody()
+    torque = attitude_disturbance(orbit_from_dict(None), PerturbationModel(include=["drag", "j2"]), body.J_B,
+                                  Spacecraft(body.mass), (0.1, 0.0, 0.0), t_final)
+    return Disturbance(torque=torque)
 
 
 def functional_rows(controllers: dict, thesis: dict, t_final: float, seeds: int) -> tuple[list, dict]:
@@ -28,25 +45,19 @@ def functional_rows(controllers: dict, thesis: dict, t_final: float, seeds: int)
     rows = []
     raw = {}
     record = max(1, int(t_final / 0.01) // 2000)
+    dist = orbital_disturbance(t_final)
     for label, ctrl in controllers.items():
         clean = simulate(ClosedLoop(controller=ctrl), Q0, W0, t_final)
         noisy = []
         for seed in range(seeds):
-            loop = ClosedLoop(controller=ctrl, noise=MeasurementNoise(seed=seed))
+            loop = ClosedLoop(controller=ctrl, disturbance=dist, noise=MeasurementNoise(seed=seed))
             noisy.append(simulate(loop, Q0, W0, t_final, record_every=record).functionals)
         raw[label] = {"noise_free": clean.functionals, "noisy": noisy, "equilibrium": clean.sign}
         for key, thesis_value in zip(("J_p", "J_q", "J_w"), thesis[label]):
-            rows.append(row(f"{label} {key} (noise-free)", thesis_value, clean.functionals[key], NO_DIST))
+            rows.append(row(f"{label} {key} (noise-free)", thesis_value, clean.functionals[key], CLEAN))
             m, sd = mean_sd([n[key] for n in noisy])
-            rows.append(
-                row(
-                    f"{label} {key} (noise, {seeds} seeds)",
-                    thesis_value,
-                    m,
-                    f"mean, sd {sd:.3g}; the thesis's own noise realisation cannot be recreated, so "
-                    f"agreement is statistical; {NO_DIST}",
-                )
-            )
+            rows.append(row(f"{label} {key} (noise + disturbances, {seeds} seeds)", thesis_value, m,
+                            f"mean, sd {sd:.3g}; {NOISY}"))
     return rows, raw
 
 
@@ -61,6 +72,7 @@ def study(study_id: str, title: str, controllers: dict, thesis: dict, t_final: f
             noise_free_solver="DOP853 rtol=atol=1e-9 (simulate default)",
             noisy_solver="RK4 dt=0.01",
             noise="Section 2.8.1: sigma_q=0.05, sigma_w=0.01",
+            disturbance="gravity gradient + drag at r_c=[0.1,0,0] m; orbit 600x750 km, i=71 deg, J2 + drag",
             seeds=list(range(seeds)),
             t_final=t_final,
         ),

@@ -36,14 +36,27 @@ An attitude scenario (the default ``kind = "attitude"``)::
 ``{kind = "cosh", k = 1.0}`` (Table 3.1 names, see :mod:`toolbox.control.gains`).
 ``[initial] euler = [roll, pitch, yaw]`` (degrees, z-y-x) may replace ``q``.
 
-Sections used by other commands (``[campaign]``, ``[bounds]``, ``[orbit]``,
-``[follower]``, ``[perturbations]``, ``[avoidance]``, ``[[followers]]``) are
-kept in :attr:`Scenario.raw` and validated by their owners.  Any other key is
-an error that names it: nothing is ignored quietly.
+``[orbit]`` with ``[perturbations]`` adds the Section 2.8.1 disturbance torques
+(gravity gradient and the drag/J2 forces at the centre-of-mass offset), see
+:mod:`toolbox.orbit.scenario`::
+
+    [orbit]                         # Section 2.8.1 defaults: 600 x 750 km, i = 71 deg
+    perigee_altitude = 600e3
+    [perturbations]
+    drag = true
+    j2 = true                       # perturbs the orbit; gravity gradient is always on
+    cm_offset = [0.1, 0.0, 0.0]     # m, Section 2.8.1
+
+Other kinds (``relative-orbit``, ``synchronization``, ``formation``,
+``reconfiguration``, ``pointing``) are simulated by their own modules
+(:data:`KIND_HANDLERS`); sections used by other commands (``[campaign]``,
+``[bounds]``) are kept in :attr:`Scenario.raw` and validated by their owners.
+Any other key is an error that names it: nothing is ignored quietly.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -292,6 +305,8 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     disturbance = None
     if "disturbance" in d:
         disturbance = _prefixed("disturbance", lambda: Disturbance(**d["disturbance"]))
+    if "orbit" in d and "perturbations" not in d:
+        raise ToolboxInputError("orbit", "an attitude scenario uses [orbit] only for its [perturbations]; add them")
 
     sim = d.get("simulation", {})
     t_final = _prefixed("simulation", positive, sim.get("t_final", 30.0), "simulation.t_final")
@@ -308,6 +323,12 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         if abs(n_steps * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
 
+    if "perturbations" in d:  # Section 2.8.1 disturbance torques along the orbit (2.121)-(2.123)
+        from .orbit.scenario import attitude_disturbance_from_dict
+
+        torque = attitude_disturbance_from_dict(d, body.J_B, body.mass, t_final)
+        base = disturbance if disturbance is not None else Disturbance()
+        disturbance = dataclasses.replace(base, torque=torque)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
     return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source)
 

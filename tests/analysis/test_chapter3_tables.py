@@ -20,7 +20,7 @@ def test_table_3_2_static_pd_plus_matches_notes():
     # and that is within 2.5% of the printed table (which includes noise and disturbances)
     for key in ("J_p", "J_q", "J_w"):
         assert abs(rows[f"Static PD+ {key} (noise-free)"]["rel_diff"]) < 0.025
-    # every row carries the thesis value and a note saying what is missing
+    # every row carries the thesis value and a note saying what it includes
     for r in rows.values():
         assert r["thesis"] is not None and "disturbance" in r["note"]
 
@@ -33,7 +33,7 @@ def test_noise_moves_the_short_manoeuvre_little_and_is_seeded():
     for law in ("Static PD+", "Exponential PD+"):
         for key in ("J_p", "J_q", "J_w"):
             clean = rows[f"{law} {key} (noise-free)"]["measured"]
-            noisy = rows[f"{law} {key} (noise, 2 seeds)"]["measured"]
+            noisy = rows[f"{law} {key} (noise + disturbances, 2 seeds)"]["measured"]
             assert noisy == pytest.approx(clean, rel=0.05)
 
 

@@ -1,0 +1,66 @@
+"""Section 2.8.2 study (analysis/section_2_8_2.py) and its notebook."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from toolbox.orbit import R_EARTH
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def result():
+    from analysis import section_2_8_2
+
+    return section_2_8_2.run(n_samples=201)
+
+
+@pytest.mark.slow
+def test_rows_and_numbers(result):
+    rows = result["rows"]
+    assert all(set(r) == {"label", "thesis", "measured", "rel_diff", "note"} for r in rows)
+    # unperturbed: closed-form along-track drift 4 * 3 pi * 2 (100/r)^2 r (see test_relative)
+    r = R_EARTH + 250e3
+    drift = result["cases"]["unperturbed"]["max_drift_m"]
+    assert drift == pytest.approx(12 * math.pi * 2 * 100.0**2 / r, rel=0.02)
+    # drag: follower sinks and moves ahead (the thesis's sign, opposite to Kristiansen et al. 2007)
+    x, y, _ = result["cases"]["drag"]["final_rho_L"]
+    assert x < -100.0 and y > 1000.0
+    signs = [r for r in rows if r["label"].startswith("drag: sign")]
+    assert len(signs) == 2 and all(r["measured"] == r["thesis"] for r in signs)
+    assert result["checks"]["truth_rel_error"] < 1e-6
+    assert result["checks"]["body_rel_difference"] < 1e-6
+
+
+@pytest.mark.slow
+def test_figures(result):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from analysis import section_2_8_2
+
+    figs = section_2_8_2.figures(result)
+    assert set(figs) == {"figure_2.8", "figure_2.9", "figure_2.10", "figure_2.11", "figure_2.12"}
+    for fig in figs.values():
+        for ax in fig.axes:
+            assert "[" in ax.get_ylabel() and ax.get_legend() is not None
+        assert "[" in fig.axes[-1].get_xlabel()
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+@pytest.mark.slow
+def test_notebook_executes():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    nb = nbformat.read(ROOT / "notebooks" / "02_orbital_models.ipynb", as_version=4)
+    nbclient.NotebookClient(nb, timeout=120, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT / "notebooks")}}).execute()
+    outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+    assert "max |psi - e sin psi - M|" in outputs
+    imgs = sum(1 for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+               if "image/png" in o.get("data", {}))
+    assert imgs >= 6
