@@ -138,6 +138,22 @@ def reproduce(study_id, list_ids, as_json, quick):
         click.echo(format_rows(result))
 
 
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--tight", is_flag=True, help="Also certify numerically (CasADi/IPOPT, cvxpy) over the operating region.")
+@click.option("--json", "as_json", is_flag=True, help="Print the verdict as one JSON object.")
+def check(file, tight, as_json):
+    """Check the scenario's gains against the conditions of its law's theorem (Appendix B)."""
+    from .conditions import check_from_scenario
+    from .scenario import parse_toml
+
+    verdict = check_from_scenario(parse_toml(file), tight=tight)
+    if as_json:
+        _echo_json(verdict.to_dict())
+    else:
+        click.echo(str(verdict))
+
+
 def _floats(text: str, name: str, n: int | None = None) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",")]

@@ -151,3 +151,45 @@ def test_report_from_file(tmp_path):
     assert res.returncode == 0, res.stderr
     md = (tmp_path / "r2" / "report.md").read_text()
     assert "other equilibrium" in md
+
+
+CHECK = """
+[spacecraft]
+inertia = [4.35, 4.33, 3.664]
+[controller]
+law = "hybrid-output-feedback"
+kp = 1.0
+kd = 3.0
+lp = 40.0
+ld = 25.0
+[bounds]
+w_d = 0.01
+w_d_dot = 0.001
+disturbance = 0.001
+delta_w = 1.0
+"""
+
+
+def test_check_json_contract(tmp_path):
+    res = run_cli("check", str(write(tmp_path, CHECK)), "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["theorem"] == "4.3" and out["feasible"] is False
+    names = {c["name"]: c for c in out["conditions"]}
+    for c in out["conditions"]:
+        assert set(c) >= {"name", "equation", "value", "bound", "holds"}
+    # (B.207) bounds lambda: it carries lambda_max; kp = 1 is far below kp* for these bounds
+    assert any("lambda_max" in c and c["equation"] == "B.207" for c in out["conditions"])
+    assert names["kp above kp*"]["holds"] is False
+    assert "delta" in out
+
+
+@pytest.mark.parametrize("patch, needle", [
+    (("disturbance = 0.001", "disturbance = -0.001"), "bounds.disturbance"),
+    (("delta_w = 1.0", "delta_w = 0.0"), "bounds.delta_w"),
+    (("w_d = 0.01", "w_d = -1.0"), "bounds.w_d"),
+])
+def test_check_rejects_malformed_bounds(tmp_path, patch, needle):
+    res = run_cli("check", str(write(tmp_path, CHECK.replace(*patch))))
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and needle in res.stderr

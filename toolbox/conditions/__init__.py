@@ -1,0 +1,25 @@
+r"""Gain-feasibility conditions of the thesis theorems (Appendix B), two levels each.
+
+* :func:`check` - the closed form, as in the proofs (re-derived where the OCR is unclear;
+  readings in each module's docstring).
+* :func:`certify` - the tight level: worst case over the compact operating region
+  (CasADi/IPOPT multistart + seeded sampling + NumPy recheck; cvxpy LMI where it fits).
+* :func:`design` - smallest gains meeting the closed-form conditions.
+* :func:`verify` - seeded Monte Carlo simulation of the prediction (Chapter 3 laws).
+* :func:`check_from_scenario` - the CLI entry (``toolbox check FILE [--tight] [--json]``).
+
+Modules: :mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter6`, :mod:`.chapter8` (one function
+per theorem), :mod:`.certificate` (numerical machinery), :mod:`.verdict` (results),
+:mod:`.params` (Bounds and gains), :mod:`.verify` (simulation check).
+"""
+
+from .api import LAW_THEOREM, THEOREMS, check, check_from_scenario, certify, design, verify
+from .params import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, NSBGains,
+                     OutputFeedbackGains)
+from .verdict import Certificate, Condition, Verdict
+
+__all__ = [
+    "check", "certify", "design", "verify", "check_from_scenario", "Verdict", "Condition", "Certificate", "Bounds",
+    "OutputFeedbackGains", "HybridPDGains", "HybridSlidingGains", "HybridOutputFeedbackGains", "CascadeGains",
+    "NSBGains", "THEOREMS", "LAW_THEOREM",
+]

@@ -1,0 +1,295 @@
+r"""Public entry points: :func:`check`, :func:`certify`, :func:`design`, :func:`verify`,
+:func:`check_from_scenario`.  Theorems are named by strings: "3.5", "C3.1", "3.9", "3.10",
+"3.11", "C3.2", "3.12", "4.1", "4.2", "4.3", "6.1", "6.2", "6.4", "6.5", "8".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
+from ..errors import ToolboxInputError
+from . import chapter3 as c3
+from . import chapter4 as c4
+from . import chapter6 as c6
+from . import chapter8 as c8
+from .params import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains,
+                     NSBGains, OutputFeedbackGains)
+from .verdict import Verdict
+
+__all__ = ["THEOREMS", "LAW_THEOREM", "check", "certify", "design", "verify", "check_from_scenario"]
+
+THEOREMS = {
+    "3.5": (c3.theorem_3_5, SlidingGains),
+    "C3.1": (c3.corollary_3_1, PDPlusGains),
+    "3.9": (c3.theorem_3_9, ExpGains),
+    "3.10": (c3.theorem_3_10, NonlinearGains),
+    "3.11": (c3.theorem_3_11, OutputFeedbackGains),
+    "C3.2": (c3.corollary_3_2, OutputFeedbackGains),
+    "3.12": (c3.theorem_3_12, OutputFeedbackGains),
+    "4.1": (c4.theorem_4_1, HybridPDGains),
+    "4.2": (c4.theorem_4_2, HybridSlidingGains),
+    "4.3": (c4.theorem_4_3, HybridOutputFeedbackGains),
+    "6.1": (c6.theorem_6_1, CascadeGains),
+    "6.2": (c6.theorem_6_2, CascadeGains),
+    "6.4": (c6.theorem_6_4, CascadeGains),
+    "6.5": (c6.theorem_6_5, CascadeGains),
+    "8": (c8.theorem_8, NSBGains),
+}
+
+#: Scenario law -> theorem.  "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2;
+#: Theorem 3.12 (restricted domain) is selectable with ``theorem = "3.12"``.
+LAW_THEOREM = {
+    "sliding": "3.5",
+    "pd+": "C3.1",
+    "pd+exp": "3.9",
+    "pd+nonlinear": "3.10",
+    "output-feedback-exp": "3.11",
+    "output-feedback": "C3.2",
+    "hybrid-pd+": "4.1",
+    "hybrid-sliding": "4.2",
+    "hybrid-output-feedback": "4.3",
+}
+
+
+def _theorem(theorem) -> str:
+    t = str(theorem).strip()
+    if t.lower().startswith("corollary"):
+        t = "C" + t.split()[-1]
+    if t not in THEOREMS:
+        raise ToolboxInputError("theorem", f"unknown theorem {theorem!r}; expected one of {list(THEOREMS)}")
+    return t
+
+
+def check(theorem, gains, bounds: Bounds) -> Verdict:
+    """Closed-form (thesis-level) check of every condition of ``theorem``."""
+    t = _theorem(theorem)
+    if not isinstance(bounds, Bounds):
+        raise ToolboxInputError("bounds", "must be a toolbox.conditions.Bounds")
+    return THEOREMS[t][0](gains, bounds)
+
+
+def _with_tight(v: Verdict, lam_tight, certs, delta_tight=None, conservatism=None, extra_notes=()):
+    conds = []
+    for c in v.conditions:
+        if c.lambda_max is not None and lam_tight is not None:
+            c = replace(c, lambda_max_tight=max(lam_tight, c.lambda_max) if c.required or True else lam_tight)
+        conds.append(c)
+    return replace(v, conditions=tuple(conds), certificates=tuple(certs), delta_tight=delta_tight,
+                   conservatism=conservatism, notes=tuple(v.notes) + tuple(extra_notes))
+
+
+def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3000, n_starts: int = 6) -> Verdict:
+    """Tight level: worst case over the compact operating region (CasADi/IPOPT multistart +
+    seeded sampling, cvxpy LMI for the constant P of (B.132)/(B.207)).  Available for
+    3.5, 3.9 (and C3.1), 3.11 (and C3.2, 3.12), 4.3.
+
+    The verdict carries the certificates, ``lambda_max_tight`` on the lambda-bounding
+    conditions (the closed-form lambda_max is a valid lower bound of it; if a solver reports a
+    smaller value the certificate's recheck fails and the closed form is kept), ``delta_tight``
+    and ``conservatism`` (ratios tight/closed of the admissible lambda range and closed/tight of
+    the residual).
+    """
+    t = _theorem(theorem)
+    v = check(t, gains, bounds)
+    kw = dict(seed=seed, n_samples=n_samples, n_starts=n_starts)
+    if t == "3.5":
+        cert_, dt = c3.certify_3_5(gains, bounds, seed=seed, n_starts=n_starts)
+        cons = {"residual_ratio": (v.delta / dt) if dt else 1.0}
+        return _with_tight(v, None, [cert_], dt, cons)
+    if t in ("3.9", "C3.1"):
+        cl, cp, lam_t, pm_t = c3.certify_3_9(gains, bounds, lam=v.lam, **kw)
+        lam_c = next(c.lambda_max for c in v.conditions if c.name == "lambda interval (Schur)")
+    elif t in ("3.11", "C3.2", "3.12"):
+        g = gains if t == "3.11" else OutputFeedbackGains(gains.kp, gains.kd, gains.lp, gains.ld, 0, 0, 0) if t == "C3.2" else gains
+        cl, cp, lam_t, pm_t = c3.certify_3_11(g, bounds, lam=v.lam, **kw)
+        lam_c = min(next(c.lambda_max for c in v.conditions if c.name == "lambda interval nonempty"), 1.0)
+    elif t == "4.3":
+        cl, cp, lam_t, pm_t = c4.certify_4_3(gains, bounds, lam=v.lam, **kw)
+        lam_c = min(next(c.lambda_max for c in v.conditions if c.lambda_max is not None and "Q" in c.name
+                         or c.name == "lambda interval nonempty"), 1.0)
+    else:
+        raise ToolboxInputError("theorem", f"certify is implemented for 3.5, 3.9, C3.1, 3.11, C3.2, 3.12, 4.3; got {t}")
+    certs = [cl, cp]
+    notes = []
+    if t in ("3.11", "C3.2", "3.12", "4.3"):
+        lmi = c4.lmi_P_4_3(gains.kp, gains.lp, bounds)
+        certs.append(lmi)
+    if not cl.certified:
+        notes.append(f"lambda certificate not certified ({cl.status}); lambda_max_tight is the sampled estimate")
+    if lam_t < lam_c * (1 - 1e-6):
+        notes.append(f"tight lambda {lam_t:.6g} below closed form {lam_c:.6g}: inconsistent, closed form kept")
+    delta_t = 2 * bounds.disturbance / pm_t if pm_t > 0 else math.inf
+    cons = {
+        "lambda_ratio": (max(lam_t, lam_c) / lam_c) if lam_c > 0 else math.inf,
+        "residual_ratio": (v.delta / delta_t) if (delta_t and math.isfinite(delta_t) and delta_t > 0) else math.nan,
+        "lambda_max_closed": lam_c,
+        "lambda_max_tight": max(lam_t, lam_c),
+    }
+    return _with_tight(v, max(lam_t, lam_c), certs, delta_t, cons, notes)
+
+
+# ---------------------------------------------------------------------------
+def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: float = 0.05, **fixed):
+    """Smallest gains satisfying the closed-form conditions (each threshold times ``1 + margin``).
+
+    ``objective="min-gains"``: thresholds in dependency order.  ``"lmi"`` (Theorem 3.5 only):
+    cvxpy minimises ``kq + kw`` subject to ``Q = diag{gamma kq/8, kw} >= (beta_d/delta*) I``.
+    ``fixed`` pins some gains (e.g. ``kd=3.0``).  Returns (gains, Verdict).
+    """
+    t = _theorem(theorem)
+    m = 1.0 + margin
+    b = bounds
+    target = b.residual
+    if t == "3.5":
+        gamma = fixed.get("gamma", 1.0)
+        qm = (b.disturbance / target) if target else 0.0
+        if objective == "lmi":
+            import cvxpy as cp
+
+            kq, kw = cp.Variable(), cp.Variable()
+            Q = cp.bmat([[gamma * kq / 8, 0], [0, kw]])
+            prob = cp.Problem(cp.Minimize(kq + kw), [Q >> max(qm, 1e-6) * np.eye(2)])
+            prob.solve(solver=cp.CLARABEL)
+            g = SlidingGains(float(kq.value) * m, float(kw.value) * m, gamma)
+        else:
+            g = SlidingGains(fixed.get("kq", max(8 * qm / gamma, 1e-3) * m), fixed.get("kw", max(qm, 1e-3) * m), gamma)
+        return g, check(t, g, b)
+    if t in ("4.3", "3.11", "C3.2", "3.12"):
+        jM, A, bw = b.j_M, b.A_bar, b.w_d
+        dq = fixed.get("delta_q", b.eta_e_min if t != "4.3" else 0.5)
+        kd = fixed.get("kd", 0.5 * jM * ((4 if t == "4.3" else 6) * bw + b.delta_w) * m)
+        half = 0.5 if t == "4.3" else 1.0
+        ld = fixed.get("ld", (kd + 0.5 * jM * (4 * bw + b.delta_w)) / (dq * half) * m)
+        kp = fixed.get("kp", 4 * (2 * kd + jM * A + 2 * jM * bw) * m)
+        lp = fixed.get("lp", 4 * (2 * kd + 2 * jM * bw + half * ld) * m)
+        if t == "4.3":
+            lp = max(lp, c4.lp_triple_star(kp, ld, 1.0, dq, b) * m)
+            g = HybridOutputFeedbackGains(kp, kd, lp, ld, fixed.get("sigma", 0.1), dq)
+        else:
+            g = OutputFeedbackGains(kp, kd, lp, ld)
+        v = check(t, g, b)
+        s = 1.0
+        while not v.feasible and s < 1e4:  # residual too large: scale all gains up
+            s *= 1.25
+            g = replace(g, kp=g.kp * 1.25, kd=g.kd * 1.25, lp=g.lp * 1.25, ld=g.ld * 1.25)
+            v = check(t, g, b)
+        return g, v
+    # PD family: scale (kp, kd) along a ray until feasible
+    base = {"3.9": ExpGains(1.0, 1.0, fixed.get("k1", 0.1), fixed.get("k2", 0.1)), "C3.1": PDPlusGains(1.0, 1.0),
+            "4.1": HybridPDGains(1.0, 1.0, fixed.get("sigma", 0.1)), "3.10": NonlinearGains(1.0, 1.0)}.get(t)
+    if base is None:
+        raise ToolboxInputError("theorem", f"design is not implemented for {t}")
+    lo, hi = 1e-3, 1e3
+    ok = lambda s: check(t, replace(base, kp=base.kp * s, kd=base.kd * s), b).feasible
+    if not ok(hi):
+        raise ToolboxInputError("bounds", f"no feasible gains for Theorem {t} up to scale {hi}")
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    g = replace(base, kp=base.kp * hi * m, kd=base.kd * hi * m)
+    return g, check(t, g, b)
+
+
+# ---------------------------------------------------------------------------
+_GAIN_KEYS = {
+    SlidingGains: ("kq", "kw", "gamma"),
+    PDPlusGains: ("kp", "kd"),
+    ExpGains: ("kp", "kd", "k1", "k2"),
+    NonlinearGains: ("kp", "kd", "alpha", "beta", "nu"),
+    OutputFeedbackGains: ("kp", "kd", "lp", "ld", "k1", "k2", "k3"),
+    HybridPDGains: ("kp", "kd", "sigma"),
+    HybridSlidingGains: ("kq", "kw", "gamma", "sigma"),
+    HybridOutputFeedbackGains: ("kp", "kd", "lp", "ld", "sigma", "delta_q", "lam"),
+    CascadeGains: ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f"),
+    NSBGains: ("kp", "kd", "gamma", "lam1", "lam2", "lam_o"),
+}
+_BOUND_KEYS = ("w_d", "w_d_dot", "disturbance", "delta_w", "j_bounds", "eta_e_min", "z_max", "residual", "force",
+               "pos_err", "vel_err", "task_err")
+
+
+def _fn(value, cls, field):
+    if isinstance(value, dict):
+        try:
+            return cls(**value)
+        except TypeError as e:
+            raise ToolboxInputError(f"controller.{field}", str(e)) from None
+    if isinstance(value, str):
+        return cls(value)
+    raise ToolboxInputError(f"controller.{field}", "must be a function name or a table {kind, k, a}")
+
+
+def gains_from_dict(theorem, ctrl: dict):
+    """Build the theorem's gains dataclass from a [controller] table (unknown keys raise)."""
+    cls = THEOREMS[_theorem(theorem)][1]
+    keys = _GAIN_KEYS[cls]
+    args = {}
+    for k, v in ctrl.items():
+        if k in ("law", "theorem", "equilibrium", "disturbance_known", "torque_limit"):
+            continue
+        if k not in keys:
+            raise ToolboxInputError(f"controller.{k}", f"not a gain of Theorem {theorem}; expected {list(keys)}")
+        if k in ("alpha", "beta"):
+            v = _fn(v, GainFunction, k)
+        elif k == "nu":
+            v = _fn(v, DecayFunction, k)
+        args[k] = v
+    try:
+        return cls(**args)
+    except ToolboxInputError as e:
+        raise ToolboxInputError(f"controller.{e.field}", e.problem) from None
+
+
+def bounds_from_dict(bd: dict, inertia) -> Bounds:
+    for k in bd:
+        if k not in _BOUND_KEYS:
+            raise ToolboxInputError(f"bounds.{k}", f"unknown bound; expected one of {list(_BOUND_KEYS)}")
+    args = dict(bd)
+    if inertia is not None:
+        args["inertia"] = inertia
+    if "j_bounds" in args:
+        args["j_bounds"] = tuple(args["j_bounds"])
+    return Bounds(**args)
+
+
+def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
+    """What ``toolbox check FILE [--tight]`` calls: the parsed TOML with [spacecraft],
+    [controller] (``law``, optional ``theorem`` override, gains) and [bounds].
+
+    Bounds are validated (negative beta, Delta <= 0, ... raise ToolboxInputError naming the field).
+    ``tight=True`` runs :func:`certify` where it exists (else the closed-form verdict with a note).
+    """
+    if not isinstance(scenario_dict, dict):
+        raise ToolboxInputError("scenario", "must be a table")
+    ctrl = scenario_dict.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ToolboxInputError("controller", "missing [controller] table")
+    theorem = ctrl.get("theorem")
+    if theorem is None:
+        law = ctrl.get("law")
+        if law not in LAW_THEOREM:
+            raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected one of {list(LAW_THEOREM)}")
+        theorem = LAW_THEOREM[law]
+    theorem = _theorem(theorem)
+    sc = scenario_dict.get("spacecraft", {}) or {}
+    inertia = sc.get("inertia")
+    bd = scenario_dict.get("bounds", {}) or {}
+    if not isinstance(bd, dict):
+        raise ToolboxInputError("bounds", "must be a table")
+    bounds = bounds_from_dict(bd, inertia)
+    gains = gains_from_dict(theorem, ctrl)
+    if tight:
+        try:
+            return certify(theorem, gains, bounds)
+        except ToolboxInputError as e:
+            if e.field != "theorem":
+                raise
+            v = check(theorem, gains, bounds)
+            return replace(v, notes=tuple(v.notes) + (f"no tight certificate for Theorem {theorem}",))
+    return check(theorem, gains, bounds)
+
+
+from .verify import verify  # noqa: E402  (simulation-based check, imports the simulator lazily)

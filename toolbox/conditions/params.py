@@ -1,0 +1,233 @@
+r"""Frozen, validated inputs of the gain-condition checks: :class:`Bounds` and the gains
+of the Chapter 3.4, 4, 6 and 8 laws that :mod:`toolbox.control.gains` does not define.
+
+Symbols (thesis Assumptions 3.2-3.5): ``beta_w = sup |w_d|`` (``w_d``),
+``beta_w_dot = sup |w_d_dot|`` (``w_d_dot``), ``beta_d = sup |tau_d|`` (``disturbance``),
+``Delta`` (``delta_w``, the operating region ``|e_w| <= Delta``), ``beta_J`` / ``j_m, j_M``
+(the extreme eigenvalues of the inertia, (3.9)), ``delta_q`` (Assumption 3.5,
+``eta_e >= delta_q``; ``eta_e_min``), ``A_z`` (``z_max``, the observer-state bound of (B.235)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .._validate import finite_float, inertia as _inertia, nonnegative, positive
+from ..errors import ToolboxInputError
+
+__all__ = [
+    "Bounds",
+    "OutputFeedbackGains",
+    "HybridPDGains",
+    "HybridSlidingGains",
+    "HybridOutputFeedbackGains",
+    "CascadeGains",
+    "NSBGains",
+]
+
+_DEFAULT_J = (4.35, 4.33, 3.664)
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Assumed bounds of a theorem (Assumptions 3.2-3.5) and its operating region.
+
+    ``inertia``: the spacecraft inertia (3 principal moments or 3x3, SPD).  ``j_bounds``
+    optionally widens it to an uncertainty interval ``j_m I <= J <= j_M I`` (Assumption 3.3);
+    by default ``(j_m, j_M)`` are the extreme eigenvalues of ``inertia``.
+    ``residual``: optional required residual radius delta* (the theorems' "for any delta").
+    """
+
+    w_d: float = 0.0
+    w_d_dot: float = 0.0
+    disturbance: float = 0.0
+    delta_w: float = 1.0
+    inertia: np.ndarray = field(default_factory=lambda: np.diag(_DEFAULT_J))
+    j_bounds: Optional[tuple] = None
+    eta_e_min: float = 0.5
+    z_max: Optional[float] = None
+    residual: Optional[float] = None
+    force: float = 0.0
+    pos_err: float = 1.0
+    vel_err: float = 0.1
+    task_err: float = 1.0
+
+    def __post_init__(self):
+        for n in ("force", "pos_err", "vel_err", "task_err"):
+            object.__setattr__(self, n, nonnegative(getattr(self, n), f"bounds.{n}"))
+        object.__setattr__(self, "w_d", nonnegative(self.w_d, "bounds.w_d"))
+        object.__setattr__(self, "w_d_dot", nonnegative(self.w_d_dot, "bounds.w_d_dot"))
+        object.__setattr__(self, "disturbance", nonnegative(self.disturbance, "bounds.disturbance"))
+        d = finite_float(self.delta_w, "bounds.delta_w")
+        if not d > 0.0:
+            raise ToolboxInputError("bounds.delta_w", f"the operating region |e_w| <= Delta needs Delta > 0, got {d}")
+        object.__setattr__(self, "delta_w", d)
+        J = _inertia(self.inertia, "spacecraft.inertia")
+        J.setflags(write=False)
+        object.__setattr__(self, "inertia", J)
+        lam = np.linalg.eigvalsh(J)
+        if self.j_bounds is not None:
+            try:
+                jm, jM = (float(x) for x in self.j_bounds)
+            except (TypeError, ValueError):
+                raise ToolboxInputError("bounds.j_bounds", "must be a pair (j_m, j_M)") from None
+            jm = positive(jm, "bounds.j_bounds[0]")
+            if not (jm <= lam[0] and jM >= lam[-1]):
+                raise ToolboxInputError(
+                    "bounds.j_bounds", f"must bracket the inertia eigenvalues [{lam[0]:.6g}, {lam[-1]:.6g}], got ({jm}, {jM})"
+                )
+            object.__setattr__(self, "j_bounds", (jm, jM))
+        e = finite_float(self.eta_e_min, "bounds.eta_e_min")
+        if not 0.0 < e < 1.0:
+            raise ToolboxInputError("bounds.eta_e_min", f"Assumption 3.5 needs 0 < delta_q < 1, got {e}")
+        object.__setattr__(self, "eta_e_min", e)
+        if self.z_max is not None:
+            object.__setattr__(self, "z_max", nonnegative(self.z_max, "bounds.z_max"))
+        if self.residual is not None:
+            object.__setattr__(self, "residual", positive(self.residual, "bounds.residual"))
+
+    @property
+    def j_m(self) -> float:
+        return self.j_bounds[0] if self.j_bounds else float(np.linalg.eigvalsh(self.inertia)[0])
+
+    @property
+    def j_M(self) -> float:
+        """beta_J of (3.9) and (B.134): ||S(J a) b|| <= j_M |a||b|."""
+        return self.j_bounds[1] if self.j_bounds else float(np.linalg.eigvalsh(self.inertia)[-1])
+
+    @property
+    def A_bar(self) -> float:
+        """Bound on |w| = |e_w + w_d|: Delta + beta_w (text after (B.87))."""
+        return self.delta_w + self.w_d
+
+    @property
+    def A_z(self) -> float:
+        """Observer-state bound A_z of (B.235); default Delta + beta_w (z tracks w)."""
+        return self.A_bar if self.z_max is None else self.z_max
+
+    def to_dict(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if k != "inertia"}
+        d["inertia"] = np.asarray(self.inertia).tolist()
+        d["j_m"], d["j_M"] = self.j_m, self.j_M
+        return d
+
+
+def _pos(obj, names):
+    for n in names:
+        object.__setattr__(obj, n, positive(getattr(obj, n), n))
+
+
+def _nonneg(obj, names):
+    for n in names:
+        object.__setattr__(obj, n, nonnegative(getattr(obj, n), n))
+
+
+@dataclass(frozen=True)
+class OutputFeedbackGains:
+    """Controller-observer (3.27)-(3.29) gains; k1 = k2 = k3 = 0 gives Corollary 3.2, (3.30)-(3.32)."""
+
+    kp: float = 1.0
+    kd: float = 3.0
+    lp: float = 40.0
+    ld: float = 25.0
+    k1: float = 0.0
+    k2: float = 0.0
+    k3: float = 0.0
+
+    def __post_init__(self):
+        _pos(self, ("kp", "kd", "lp", "ld"))
+        _nonneg(self, ("k1", "k2", "k3"))
+
+
+@dataclass(frozen=True)
+class HybridPDGains:
+    """Hybrid PD+ (4.9)-(4.11): kp, kd > 0, hysteresis sigma (thesis: sigma in (0, 1))."""
+
+    kp: float = 1.0
+    kd: float = 2.0
+    sigma: float = 0.1
+
+    def __post_init__(self):
+        _pos(self, ("kp", "kd"))
+        _nonneg(self, ("sigma",))
+
+
+@dataclass(frozen=True)
+class HybridSlidingGains:
+    """Hybrid sliding surface (4.15)-(4.17): kq, kw, gamma > 0, hysteresis sigma (torque units)."""
+
+    kq: float = 1.0
+    kw: float = 2.0
+    gamma: float = 1.0
+    sigma: float = 0.1
+
+    def __post_init__(self):
+        _pos(self, ("kq", "kw", "gamma"))
+        _nonneg(self, ("sigma",))
+
+
+@dataclass(frozen=True)
+class HybridOutputFeedbackGains:
+    """Hybrid output feedback (4.29)-(4.38).
+
+    ``sigma`` hysteresis of (4.32)/(4.34), ``delta_q`` observer reset level of (4.33)/(4.35),
+    ``lam`` the lambda of the flow set (4.32) (it is also the proof's lambda); ``None``
+    lets :func:`check` choose the best admissible value and report it.
+    """
+
+    kp: float = 1.0
+    kd: float = 3.0
+    lp: float = 40.0
+    ld: float = 25.0
+    sigma: float = 0.1
+    delta_q: float = 0.5
+    lam: Optional[float] = None
+
+    def __post_init__(self):
+        _pos(self, ("kp", "kd", "lp", "ld"))
+        _nonneg(self, ("sigma",))
+        d = finite_float(self.delta_q, "delta_q")
+        if not 0.0 < d < 1.0:
+            raise ToolboxInputError("delta_q", f"must be in (0, 1) ((4.33)), got {d}")
+        object.__setattr__(self, "delta_q", d)
+        if self.lam is not None:
+            object.__setattr__(self, "lam", positive(self.lam, "lam"))
+
+
+@dataclass(frozen=True)
+class CascadeGains:
+    """Leader-follower cascade gains (Chapter 6): attitude (kp, kd) / (kq, kw, gamma) and
+    translational (kpt, kdt, gamma_t) of the follower; ``m_f`` follower mass [kg]."""
+
+    kp: float = 1.0
+    kd: float = 2.0
+    kpt: float = 1.0
+    kdt: float = 10.0
+    gamma_t: float = 1.0
+    m_f: float = 100.0
+
+    def __post_init__(self):
+        _pos(self, ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f"))
+
+
+@dataclass(frozen=True)
+class NSBGains:
+    """Null-space-based formation control (Chapter 8, (8.50)-(8.60)).
+
+    ``kp, kd``: position / velocity gains (bounds of K_p, K_d), ``gamma``: sliding
+    gain, ``lam1, lam2``: task gains of (8.51), ``lam_o``: collision-avoidance task gain.
+    """
+
+    kp: float = 1.0
+    kd: float = 10.0
+    gamma: float = 0.1
+    lam1: float = 1.0
+    lam2: float = 0.2
+    lam_o: float = 0.5
+
+    def __post_init__(self):
+        _pos(self, ("kp", "kd", "gamma", "lam1", "lam2", "lam_o"))
