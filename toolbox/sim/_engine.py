@@ -17,35 +17,72 @@ solution itself; they use the true errors and the applied torque.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
-from ..control._kernels import _disturbance, _law_torque, _reference_rate
+from ..attitude.quaternion import _rotation_matrix
+from ..control._kernels import _law_torque_s, _tracking_errors_s
 
 NX = 14
 
 
 @njit(cache=True)
 def _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
-    q = x[0:4]
-    w = x[4:7]
-    q_d = x[7:11]
-    w_d_D, wdot_d_D = _reference_rate(t, ref)
-    tau_d = _disturbance(t, dist) + tau_ext
-    qm = q + n_q
-    qm = qm / np.sqrt(qm @ qm)
-    wm = w + n_w
-    tau = _law_torque(law, p, c, s, J, qm, wm, q_d, w_d_D, wdot_d_D, tau_d * known)
+    """Closed-loop derivative and applied torque; scalar code around the law kernel."""
+    q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
+    w0, w1, w2 = x[4], x[5], x[6]
+    d0, d1, d2, d3 = x[7], x[8], x[9], x[10]
+    # reference rate omega_d^D(t) and its derivative
+    r0 = ref[0] * math.sin(ref[3] * t + ref[6])
+    r1 = ref[1] * math.sin(ref[4] * t + ref[7])
+    r2 = ref[2] * math.sin(ref[5] * t + ref[8])
+    a0 = ref[0] * ref[3] * math.cos(ref[3] * t + ref[6])
+    a1 = ref[1] * ref[4] * math.cos(ref[4] * t + ref[7])
+    a2 = ref[2] * ref[5] * math.cos(ref[5] * t + ref[8])
+    # disturbance (parametric + external)
+    td0 = dist[0] + dist[3] * math.sin(dist[6] * t + dist[9]) + tau_ext[0]
+    td1 = dist[1] + dist[4] * math.sin(dist[7] * t + dist[10]) + tau_ext[1]
+    td2 = dist[2] + dist[5] * math.sin(dist[8] * t + dist[11]) + tau_ext[2]
+    # measurement: q_m = (q + n_q)/|q + n_q|, w_m = w + n_w (Section 2.8.1)
+    m0, m1, m2, m3 = q0 + n_q[0], q1 + n_q[1], q2 + n_q[2], q3 + n_q[3]
+    inv = 1.0 / math.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
+    tau0, tau1, tau2 = _law_torque_s(
+        law, p, c, s, J, m0 * inv, m1 * inv, m2 * inv, m3 * inv, w0 + n_w[0], w1 + n_w[1], w2 + n_w[2],
+        d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, td0 * known, td1 * known, td2 * known,
+    )
     dx = np.empty(NX)
-    dx[0:4] = _kinematics(q, w)
-    dx[4:7] = J_inv @ (tau + tau_d - np.cross(w, J @ w))
-    dx[7:11] = _kinematics(q_d, w_d_D)
-    q_err = _qmul(_qconj(q_d), q)
-    e_w = w - _rotation_matrix(q_err).T @ w_d_D
-    dx[11] = q_err[1] * q_err[1] + q_err[2] * q_err[2] + q_err[3] * q_err[3]
-    dx[12] = e_w @ e_w
-    dx[13] = tau @ tau
+    # kinematics (2.82) of the body and of the desired frame (3.1)
+    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
+    dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
+    dx[2] = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
+    dx[3] = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
+    dx[7] = -0.5 * (d1 * r0 + d2 * r1 + d3 * r2)
+    dx[8] = 0.5 * (d0 * r0 + (d2 * r2 - d3 * r1))
+    dx[9] = 0.5 * (d0 * r1 + (d3 * r0 - d1 * r2))
+    dx[10] = 0.5 * (d0 * r2 + (d1 * r1 - d2 * r0))
+    # dynamics (2.83): J w_dot = tau + tau_d - w x J w
+    jw0 = J[0, 0] * w0 + J[0, 1] * w1 + J[0, 2] * w2
+    jw1 = J[1, 0] * w0 + J[1, 1] * w1 + J[1, 2] * w2
+    jw2 = J[2, 0] * w0 + J[2, 1] * w1 + J[2, 2] * w2
+    u0 = tau0 + td0 - (w1 * jw2 - w2 * jw1)
+    u1 = tau1 + td1 - (w2 * jw0 - w0 * jw2)
+    u2 = tau2 + td2 - (w0 * jw1 - w1 * jw0)
+    dx[4] = J_inv[0, 0] * u0 + J_inv[0, 1] * u1 + J_inv[0, 2] * u2
+    dx[5] = J_inv[1, 0] * u0 + J_inv[1, 1] * u1 + J_inv[1, 2] * u2
+    dx[6] = J_inv[2, 0] * u0 + J_inv[2, 1] * u1 + J_inv[2, 2] * u2
+    # functionals (2.124) on the true errors
+    e, ex, ey, ez, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
+        q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2
+    )
+    dx[11] = ex * ex + ey * ey + ez * ez
+    dx[12] = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
+    dx[13] = tau0 * tau0 + tau1 * tau1 + tau2 * tau2
+    tau = np.empty(3)
+    tau[0] = tau0
+    tau[1] = tau1
+    tau[2] = tau2
     return dx, tau
 
 
