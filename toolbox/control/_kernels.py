@@ -261,26 +261,21 @@ DIST_SIZE = 12
 
 @njit(cache=True)
 def _reference_rate(t, ref):
-    w = np.empty(3)
-    wdot = np.empty(3)
-    for i in range(3):
-        arg = ref[3 + i] * t + ref[6 + i]
-        w[i] = ref[i] * math.sin(arg)
-        wdot[i] = ref[i] * ref[3 + i] * math.cos(arg)
-    return w, wdot
+    """Array form of :func:`_reference_rate_s`: (omega_d^D, d/dt omega_d^D)."""
+    r = _reference_rate_s(t, ref)
+    return np.array([r[0], r[1], r[2]]), np.array([r[3], r[4], r[5]])
 
 
 @njit(cache=True)
 def _disturbance(t, dist):
-    tau = np.empty(3)
-    for i in range(3):
-        tau[i] = dist[i] + dist[3 + i] * math.sin(dist[6 + i] * t + dist[9 + i])
-    return tau
+    """Array form of :func:`_disturbance_s`."""
+    d = _disturbance_s(t, dist)
+    return np.array([d[0], d[1], d[2]])
 
 
 # ---------------------------------------------------------------------------
-# scalar forms of the reference and disturbance (for the batched kernels,
-# toolbox.batch._kernels); same arithmetic as the array forms above.
+# scalar forms of the reference and disturbance: the single source of their
+# equations (single-run engine, batched kernels, and the array forms above).
 # ---------------------------------------------------------------------------
 @njit(cache=True, inline="always")
 def _reference_rate_s(t, ref):

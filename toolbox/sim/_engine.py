@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..attitude.quaternion import _rotation_matrix
-from ..control._kernels import _law_torque_s, _tracking_errors_s
+from ..control._kernels import _disturbance_s, _law_torque_s, _reference_rate_s, _tracking_errors_s
 
 NX = 14
 
@@ -34,17 +34,11 @@ def _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
     q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
     w0, w1, w2 = x[4], x[5], x[6]
     d0, d1, d2, d3 = x[7], x[8], x[9], x[10]
-    # reference rate omega_d^D(t) and its derivative
-    r0 = ref[0] * math.sin(ref[3] * t + ref[6])
-    r1 = ref[1] * math.sin(ref[4] * t + ref[7])
-    r2 = ref[2] * math.sin(ref[5] * t + ref[8])
-    a0 = ref[0] * ref[3] * math.cos(ref[3] * t + ref[6])
-    a1 = ref[1] * ref[4] * math.cos(ref[4] * t + ref[7])
-    a2 = ref[2] * ref[5] * math.cos(ref[5] * t + ref[8])
-    # disturbance (parametric + external)
-    td0 = dist[0] + dist[3] * math.sin(dist[6] * t + dist[9]) + tau_ext[0]
-    td1 = dist[1] + dist[4] * math.sin(dist[7] * t + dist[10]) + tau_ext[1]
-    td2 = dist[2] + dist[5] * math.sin(dist[8] * t + dist[11]) + tau_ext[2]
+    r0, r1, r2, a0, a1, a2 = _reference_rate_s(t, ref)  # omega_d^D(t) and its derivative
+    td0, td1, td2 = _disturbance_s(t, dist)  # parametric disturbance, plus the external one
+    td0 += tau_ext[0]
+    td1 += tau_ext[1]
+    td2 += tau_ext[2]
     # measurement: q_m = (q + n_q)/|q + n_q|, w_m = w + n_w (Section 2.8.1)
     m0, m1, m2, m3 = q0 + n_q[0], q1 + n_q[1], q2 + n_q[2], q3 + n_q[3]
     inv = 1.0 / math.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
