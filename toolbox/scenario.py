@@ -6,8 +6,8 @@ An attitude scenario (the default ``kind = "attitude"``)::
     inertia = [4.35, 4.33, 3.664]   # principal moments, or a 3x3 list [kg m^2]
     mass = 100.0                    # kg (optional)
     [controller]
-    law = "pd+"                     # also "sliding", "pd+exp", "pd+nonlinear"
-    kp = 1.0
+    law = "pd+"                     # also "sliding", "pd+exp", "pd+nonlinear", and the hybrid
+    kp = 1.0                        # laws below
     kd = 2.0                        # sliding: kq, kw, gamma; exponential: k1, k2
     equilibrium = "+"               # "+", "-", "shortest"
     disturbance_known = false       # true: the law cancels tau_d ((3.14) vs (3.15))
@@ -35,6 +35,25 @@ An attitude scenario (the default ``kind = "attitude"``)::
 ``pd+nonlinear`` takes ``alpha``, ``beta`` and ``nu`` as tables
 ``{kind = "cosh", k = 1.0}`` (Table 3.1 names, see :mod:`toolbox.control.gains`).
 ``[initial] euler = [roll, pitch, yaw]`` (degrees, z-y-x) may replace ``q``.
+
+Hybrid and output-feedback laws (Chapter 4, Sections 3.4 and 4.3), simulated on
+the HyEQ-semantics engine :mod:`toolbox.sim.hybrid`:
+
+==========================  =============================================
+``law``                     gain keys
+==========================  =============================================
+``hybrid-pd+``              kp, kd, sigma (hysteresis, in (0, 1))
+``hybrid-sliding``          kq, kw, gamma, sigma
+``supervisor``              pd = {kp, kd}, sliding = {kq, kw, gamma},
+                            partition, hysteresis, laws, signs
+``output-feedback``         kp, kd, lp, ld (Corollary 3.2)
+``output-feedback-exp``     kp, kd, lp, ld, k1, k2, k3 ((3.27)-(3.29))
+``hybrid-output-feedback``  kp, kd, lp, ld, sigma, delta, lam
+==========================  =============================================
+
+plus ``h0`` (initial h, default sgn eta~(t0), +1 at 0), ``q_e0`` (initial attitude
+estimate, unit) and ``z0`` (observer state).  ``toolbox simulate --json`` then
+also reports ``jumps``, ``jump_times`` and the final ``h``.
 
 ``[orbit]`` with ``[perturbations]`` adds the Section 2.8.1 disturbance torques
 (gravity gradient and the drag/J2 forces at the centre-of-mass offset), see
@@ -125,6 +144,19 @@ _LAW_KEYS = {
 }
 _COMMON_CONTROLLER_KEYS = {"law", "equilibrium", "disturbance_known", "torque_limit", "theorem"}
 
+#: Chapter 4 hybrid laws and the Section 3.4 / 4.3 output-feedback laws: gain keys
+#: (passed to :func:`toolbox.control.hybrid.law_spec`) and initial-state keys.
+_HYBRID_LAW_KEYS = {
+    "hybrid-pd+": {"kp", "kd", "sigma", "sign_feedback"},
+    "hybrid-sliding": {"kq", "kw", "gamma", "sigma", "sign_feedback"},
+    "supervisor": {"pd", "sliding", "partition", "hysteresis", "laws", "signs"},
+    "output-feedback": {"kp", "kd", "lp", "ld"},
+    "output-feedback-exp": {"kp", "kd", "lp", "ld", "k1", "k2", "k3"},
+    "hybrid-output-feedback": {"kp", "kd", "lp", "ld", "sigma", "delta", "lam"},
+}
+_HYBRID_STATE_KEYS = {"h0", "q_e0", "z0"}
+_HYBRID_COMMON_KEYS = {"law", "disturbance_known", "torque_limit", "theorem"}
+
 #: The Section 2.8.1 spacecraft with the Table 3.2 initial state under PD+ (3.15).
 DEFAULT_SCENARIO: dict[str, Any] = {
     "name": "Section 2.8.1 spacecraft, Table 3.2 manoeuvre",
@@ -149,7 +181,7 @@ class Scenario:
     """A validated attitude scenario: the objects ``simulate`` needs, plus the raw dict."""
 
     raw: dict
-    loop: Any  # toolbox.sim.simulate.ClosedLoop
+    loop: Any  # toolbox.sim.simulate.ClosedLoop (for a hybrid law: plant, reference, noise, disturbance)
     q0: np.ndarray
     w0: np.ndarray
     t_final: float
@@ -158,13 +190,27 @@ class Scenario:
     rtol: float
     atol: float
     source: str = "<dict>"
+    hybrid: Any = None  # (HybridLawSpec, {"h0", "q_e0", "z0"}) for the Chapter 4 / output-feedback laws
 
     def simulate(self, **overrides):
-        from .sim.simulate import simulate
-
+        """Trajectory of the scenario (a HybridTrajectory for the hybrid and output-feedback laws)."""
         opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol)
         opts.update(overrides)
+        if self.hybrid is not None:
+            from .sim.hybrid import simulate_hybrid_attitude
+
+            spec, state = self.hybrid
+            opts.pop("sign", None)
+            return simulate_hybrid_attitude(self.loop.body, spec, self.q0, self.w0, self.t_final,
+                                            reference=self.loop.reference, noise=self.loop.noise,
+                                            disturbance=self.loop.disturbance, **state, **opts)
+        from .sim.simulate import simulate
+
         return simulate(self.loop, self.q0, self.w0, self.t_final, **opts)
+
+    @property
+    def law(self) -> str:
+        return self.hybrid[0].law.value if self.hybrid is not None else self.loop.controller.law.value
 
     @property
     def name(self) -> str:
@@ -266,7 +312,13 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
 
     sc = d.get("spacecraft", {})
     body = _prefixed("spacecraft", lambda: RigidBody(sc.get("inertia", (4.35, 4.33, 3.664)), sc.get("mass", 100.0)))
-    controller = controller_from_dict(d.get("controller", {}))
+    ctrl_d = d.get("controller", {})
+    hybrid = None
+    if isinstance(ctrl_d, dict) and ctrl_d.get("law") in _HYBRID_LAW_KEYS:
+        hybrid = _hybrid_from_dict(ctrl_d)
+        controller = controller_from_dict({})  # placeholder: the hybrid law replaces it
+    else:
+        controller = controller_from_dict(ctrl_d)
 
     init = d.get("initial", {})
     if "q" in init and "euler" in init:
@@ -330,7 +382,39 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         base = disturbance if disturbance is not None else Disturbance()
         disturbance = dataclasses.replace(base, torque=torque)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
-    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source)
+    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid)
+
+
+def _hybrid_from_dict(c: dict):
+    """(HybridLawSpec, initial-state options) of a hybrid or output-feedback ``[controller]``."""
+    from .control.hybrid import law_spec
+
+    law = c["law"]
+    gain_keys = _HYBRID_LAW_KEYS[law]
+    _check_keys("controller", c, gain_keys | _HYBRID_STATE_KEYS | _HYBRID_COMMON_KEYS)
+    gains = {k: c[k] for k in gain_keys if k in c}
+    options = {}
+    if "disturbance_known" in c:
+        if not isinstance(c["disturbance_known"], bool):
+            raise ToolboxInputError("controller.disturbance_known", "must be true or false")
+        options["disturbance_known"] = c["disturbance_known"]
+    if "torque_limit" in c:
+        options["torque_limit"] = _prefixed("controller", positive, c["torque_limit"], "controller.torque_limit")
+    try:
+        spec = law_spec(law, gains, **options)
+    except ToolboxInputError as exc:
+        field = exc.field.replace("gains.", "").replace("gains", "")
+        raise ToolboxInputError(f"controller.{field}" if field else "controller", exc.problem) from None
+    state = {}
+    if "h0" in c:
+        if c["h0"] not in (1, -1) or isinstance(c["h0"], bool):
+            raise ToolboxInputError("controller.h0", f"must be +1 or -1, got {c['h0']!r}")
+        state["h0"] = int(c["h0"])
+    if "q_e0" in c:
+        state["q_e0"] = _prefixed("controller", unit_quaternion, c["q_e0"], "controller.q_e0")
+    if "z0" in c:
+        state["z0"] = _prefixed("controller", vector, c["z0"], "controller.z0", 3)
+    return spec, state
 
 
 def parse_toml(path) -> dict:
@@ -353,8 +437,12 @@ def simulate_any(d: dict, source: str = "<dict>") -> dict:
     if kind == "attitude":
         sc = scenario_from_dict(d, source)
         summary = sc.simulate().summary()
-        summary["law"] = sc.loop.controller.law.value
-        summary["equation"] = sc.loop.controller.equation
+        if sc.hybrid is None:
+            summary["law"] = sc.loop.controller.law.value
+            summary["equation"] = sc.loop.controller.equation
+        else:
+            summary["law"] = sc.law
+            summary["equilibrium"] = int(summary["h"])  # the final h is the equilibrium the run settled at
         return summary
     return kind_handler(kind)(d)
 

@@ -1,0 +1,117 @@
+"""Tables 4.2 and 4.3: hybrid sliding surface, hybrid PD+ and the supervisor (Section 4.4.2).
+
+q0 = [-0.3772, -0.4329, 0.6645, 0.4783] (normalised), w0 = [0.1, -0.3, 0.2]; PD+ kp = 4, kd = 5;
+sliding kq = 1, kw = 2, gamma = 1; supervisor PD+ (4, 5) and sliding (0.5, 1, 1) with the
+partition (4.22) and hysteresis (4.23); sigma = 0.1 for the hybrid laws (not stated in 4.4.2).
+
+Table 4.2: noise-free (RK45 at 1e-9, located jumps).  Table 4.3: Section 2.8.1 noise
+(sigma_q = 0.05, sigma_w = 0.01) over one orbit (5896 s) with the compiled RK4 at 0.01 s, over
+several noise seeds (mean and spread).  The thesis used one realisation of its own noise generator,
+so exact agreement is impossible; only the noise-driven part of J_p depends on it.  The orbital
+perturbation torques of Section 2.8.1 (drag, J2, gravity gradient, ~1e-5 N m) are not included:
+their contribution to J_p (~1e-10 N^2 m^2 s) is far below the noise contribution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolbox.attitude.dynamics import RigidBody
+from toolbox.control.hybrid import law_spec
+from toolbox.sim.hybrid import check_solution, simulate_hybrid_attitude
+from toolbox.sim.noise import MeasurementNoise
+
+from ._common import mean_sd, provenance, row, thesis_q
+
+Q0 = thesis_q([-0.3772, -0.4329, 0.6645, 0.4783])
+W0 = np.array([0.1, -0.3, 0.2])
+LAWS = {
+    "Sliding surface": ("hybrid-sliding", dict(kq=1, kw=2, gamma=1, sigma=0.1)),
+    "PD+": ("hybrid-pd+", dict(kp=4, kd=5, sigma=0.1)),
+    "Supervisor": ("supervisor", {}),
+}
+THESIS_42 = {"Sliding surface": (4.040, 0.774, 5.021), "PD+": (3.861, 0.556, 4.439), "Supervisor": (4.002, 0.556, 4.438)}
+THESIS_43 = {"Sliding surface": (4.058, 0.7776, 10.840), "PD+": (3.874, 0.561, 22.780),
+             "Supervisor": (4.024, 0.533, 7.921)}
+KEYS = ("J_q", "J_w", "J_p")
+
+
+def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
+        record_every: int = 100, quick: bool = False) -> dict:
+    """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed."""
+    if quick:
+        seeds = tuple(seeds)[:1]
+    body = RigidBody()
+    rows, runs = [], {}
+    for name, (law, gains) in LAWS.items():
+        spec = law_spec(law, gains)
+        tr = simulate_hybrid_attitude(body, spec, Q0, W0, t_final, max_step=0.25)
+        assert check_solution(tr.system, tr.solution).ok
+        runs[(name, "noise-free")] = tr
+        for k, key in enumerate(KEYS):
+            rows.append(row(f"Table 4.2 {name} {key}", THESIS_42[name][k], getattr(tr, key),
+                            f"{tr.jumps} jumps {list(tr.jump_kinds)}"))
+        if not noise:
+            continue
+        vals = {key: [] for key in KEYS}
+        jumps = []
+        for seed in seeds:
+            trn = simulate_hybrid_attitude(body, spec, Q0, W0, noisy_t_final, noise=MeasurementNoise(seed=seed),
+                                           record_every=record_every)
+            assert check_solution(trn.system, trn.solution).ok
+            runs[(name, seed)] = trn
+            for key in KEYS:
+                vals[key].append(getattr(trn, key))
+            jumps.append(trn.jumps)
+        for k, key in enumerate(KEYS):
+            m, sd = mean_sd(vals[key])
+            th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
+            rows.append(row(f"Table 4.3 {name} {key}", th, m,
+                            f"mean of {len(seeds)} seeds, sd {sd:.3g}; jumps per run {jumps}; t_f = {noisy_t_final} s"))
+    note = ("Noise-free PD+ reproduces Table 4.2 to 0.2 % and, with noise, Table 4.3's J_q/J_w to 1 %. The hybrid "
+            "sliding run differs (J_q 3.51 vs 4.04); no simple reading of the gains recovers 4.040/0.774/5.021. The "
+            "supervisor follows (4.22)-(4.23) and ends in the sliding region near eta = -1. With noise (5896 s, "
+            "3 seeds, spread < 0.1 %) J_p ranks Supervisor < Sliding < PD+ as in Table 4.3 (10.1 / 24.3 / 42.6 vs "
+            "7.9 / 10.8 / 22.8): the noise-driven part is 1.6-3.4x the thesis's; its own noise realisation and "
+            "generator make exact agreement impossible.")
+    return {"name": "table-4.2-4.3", "rows": rows, "runs": runs, "note": note,
+            "provenance": provenance(t_final=t_final, noisy_t_final=noisy_t_final, seeds=list(seeds))}
+
+
+def fig_4_6(result, axes=None):
+    """Attitude error, angular-velocity error and power for the three laws (noise-free)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(6, 7), sharex=True)
+    for name in LAWS:
+        tr = result["runs"][(name, "noise-free")]
+        m = tr.t <= 30.0
+        axes[0].plot(tr.t[m], np.linalg.norm(tr.q_err[m, 1:4], axis=1), label=name)
+        axes[1].plot(tr.t[m], np.linalg.norm(tr.e_w[m], axis=1), label=name)
+        axes[2].plot(tr.t[m], np.sum(tr.tau[m] ** 2, axis=1), label=name)
+    axes[0].set_ylabel(r"$|\tilde\epsilon|$")
+    axes[1].set_ylabel(r"$|e_\omega|$ (rad/s)")
+    axes[2].set_ylabel(r"$\tau^T\tau$ (N$^2$m$^2$)")
+    axes[2].set_xlabel("Time (s)")
+    for ax in axes:
+        ax.legend()
+    return axes
+
+
+def fig_4_8(result, seed=None, t_max=30.0, axes=None):
+    """Control torque of the three laws with noise (first t_max seconds)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(6, 7), sharex=True)
+    for ax, name in zip(axes, LAWS):
+        keys = [k for k in result["runs"] if k[0] == name and k[1] != "noise-free"]
+        tr = result["runs"][keys[0] if seed is None else (name, seed)]
+        m = tr.t <= t_max
+        for i, lab in enumerate((r"$\tau_x$", r"$\tau_y$", r"$\tau_z$")):
+            ax.plot(tr.t[m], tr.tau[m, i], label=lab)
+        ax.set_ylabel(f"{name}\ntorque (N m)")
+        ax.legend(loc="upper right")
+    axes[-1].set_xlabel("Time (s)")
+    return axes

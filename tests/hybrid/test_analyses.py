@@ -1,0 +1,90 @@
+"""The Chapter 4 / Section 3.5.3 reproduction modules, at short horizons (full sizes are their defaults)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis import section_4_4_1, section_4_4_3, table_3_8, table_4_2
+
+from hyb_helpers import assert_lyapunov, checked_traj
+from toolbox.control.hybrid import HybridPDGains, HybridSlidingGains
+
+
+def _rows_ok(result):
+    assert result["rows"]
+    for r in result["rows"]:
+        assert set(r) >= {"label", "thesis", "measured", "rel_diff", "note"}
+        if r["thesis"] is not None and r["thesis"] != 0 and math.isfinite(r["measured"]):
+            assert r["rel_diff"] == pytest.approx((r["measured"] - r["thesis"]) / abs(r["thesis"]))
+    return {r["label"]: r for r in result["rows"]}
+
+
+def test_section_4_4_1_claims():
+    res = section_4_4_1.run(t_final=30.0)
+    rows = _rows_ok(res)
+    for fig, case in res["runs"].items():
+        checked_traj(case["hybrid"])
+        kw = section_4_4_1.CASES[fig][1]
+        assert_lyapunov(case["hybrid"], "sliding", HybridSlidingGains(kq=1, kw=kw, gamma=1, sigma=0.1))
+        for tr in case["continuous"].values():
+            checked_traj(tr)
+    assert rows["Fig. 4.2 hybrid jumps (thesis: none)"]["measured"] == 0
+    assert rows["Fig. 4.4 final h (thesis: negative equilibrium)"]["measured"] == -1
+    assert rows["Fig. 4.3 min criterion (4.40), w0 = 1.5 v"]["measured"] > -0.1
+    assert section_4_4_1.rule_4_39(1.0, 0.0) == 1 and section_4_4_1.rule_4_39(-0.2, 0.1) == -1
+
+
+def test_table_4_2_short():
+    res = table_4_2.run(t_final=30.0, noisy_t_final=20.0, seeds=(0, 1), record_every=10)
+    rows = _rows_ok(res)
+    for tr in res["runs"].values():
+        checked_traj(tr)
+    assert_lyapunov(res["runs"][("PD+", "noise-free")], "pd", HybridPDGains(kp=4, kd=5, sigma=0.1))
+    assert_lyapunov(res["runs"][("Sliding surface", "noise-free")], "sliding", HybridSlidingGains())
+    # Table 4.2 PD+ reproduces to 0.5 % (thesis 3.861 | 0.556 | 4.439)
+    for key, th in zip(("J_q", "J_w", "J_p"), (3.861, 0.556, 4.439)):
+        assert rows[f"Table 4.2 PD+ {key}"]["measured"] == pytest.approx(th, rel=0.005)
+    # noise raises J_p, barely touches J_q
+    assert rows["Table 4.3 PD+ J_p"]["measured"] > rows["Table 4.2 PD+ J_p"]["measured"]
+    assert rows["Table 4.3 PD+ J_q"]["measured"] == pytest.approx(rows["Table 4.2 PD+ J_q"]["measured"], rel=0.01)
+
+
+def test_section_4_4_3_jump_times():
+    res = section_4_4_3.run(t_final=3.0, seeds=(0, 1, 2))
+    rows = _rows_ok(res)
+    for tr in res["runs"].values():
+        checked_traj(tr)
+    # thesis: h after about 1 s, observer reset after about 0.4 s (Figure 4.9)
+    assert rows["Fig. 4.9 h switch time, noise-free (s)"]["measured"] == pytest.approx(1.0, abs=0.1)
+    assert rows["Fig. 4.9 first observer reset with noise (s)"]["measured"] == pytest.approx(0.4, abs=0.15)
+
+
+def test_table_3_8_short():
+    res = table_3_8.run(t_short=15.0, t_orbit=30.0, seeds=(0,))
+    rows = _rows_ok(res)
+    for tr in res["runs"].values():
+        checked_traj(tr)
+    assert rows["Table 3.8 Static gains J_p (noise-free)"]["measured"] == pytest.approx(96.3, rel=0.02)
+    assert rows["Table 3.8 Variable gains J_q (noise-free)"]["measured"] == pytest.approx(0.800, rel=0.02)
+    # variable gains are less noise-sensitive (Section 3.5.3's conclusion)
+    s = rows["Table 3.9 Static gains J_p (noise 0.01)"]["measured"]
+    v = rows["Table 3.9 Variable gains J_p (noise 0.01)"]["measured"]
+    assert v < s
+
+
+@pytest.mark.slow
+def test_notebook_03_executes(tmp_path):
+    import time
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = Path(__file__).resolve().parents[2] / "notebooks" / "03_hybrid_control.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    t0 = time.perf_counter()
+    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    assert time.perf_counter() - t0 < 90.0
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors
