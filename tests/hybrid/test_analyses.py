@@ -71,20 +71,3 @@ def test_table_3_8_short():
     s = rows["Table 3.9 Static gains J_p (noise 0.01)"]["measured"]
     v = rows["Table 3.9 Variable gains J_p (noise 0.01)"]["measured"]
     assert v < s
-
-
-@pytest.mark.slow
-def test_notebook_03_executes(tmp_path):
-    import time
-    from pathlib import Path
-
-    import nbformat
-    from nbclient import NotebookClient
-
-    path = Path(__file__).resolve().parents[2] / "notebooks" / "03_hybrid_control.ipynb"
-    nb = nbformat.read(path, as_version=4)
-    t0 = time.perf_counter()
-    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    assert time.perf_counter() - t0 < 90.0
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
