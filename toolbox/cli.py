@@ -154,6 +154,58 @@ def check(file, tight, as_json):
         click.echo(str(verdict))
 
 
+@main.command()
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option("--runs", type=int, help="Number of runs (overrides [campaign] runs).")
+@click.option("--seed", type=int, help="Seed (overrides [campaign] seed).")
+@click.option("--workers", type=int, help="Threads in-process, or Dask workers with --dask.")
+@click.option("--dask", "use_dask", is_flag=True, help="Run on an embedded Dask LocalCluster.")
+@click.option("--scheduler", help="Run on an existing Dask cluster, e.g. tcp://host:8786.")
+@click.option("--out", "out_path", default="out/campaign.npz", show_default=True, type=click.Path(dir_okay=False),
+              help="Per-run results (NPZ) with their provenance.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
+    """Run a Monte Carlo campaign: FILE's [campaign] section, or the embedded default."""
+    import copy
+    from pathlib import Path
+
+    from .batch import DEFAULT_CAMPAIGN, CampaignSpec, run_campaign
+    from .errors import ToolboxInputError
+    from .scenario import parse_toml
+
+    raw = parse_toml(file) if file else copy.deepcopy(DEFAULT_CAMPAIGN)
+    for name, value in (("runs", runs), ("seed", seed), ("workers", workers)):
+        if value is not None and value < (0 if name == "seed" else 1):
+            raise ToolboxInputError(f"--{name}", f"must be {'>= 0' if name == 'seed' else '>= 1'}, got {value}")
+    spec = CampaignSpec.from_dict(raw, ignore_sections=("name", "description", "initial"))
+    res = run_campaign(spec, runs=runs, seed=seed, workers=workers, dask=use_dask, scheduler=scheduler,
+                       progress=None if not as_json else False)
+    Path(out_path).parent.mkdir(parents=True, exist_ok=True)
+    res.save(out_path)
+    out = res.to_json_dict()
+    out["saved"] = str(out_path)
+    if as_json:
+        _echo_json(out)
+        return
+    from .report import format_table
+
+    click.echo(f"{out['runs']} runs in {out['wall_s']:.2f} s ({out['runs_per_s']:.0f} runs/s; start-up "
+               f"{out['startup_s']:.2f} s), seed {out['seed']}")
+    rows = []
+    for name, v in out["variants"].items():
+        for f in ("J_p", "J_q", "J_w"):
+            st = v[f]
+            rows.append((name, f, f"{st['mean']:.4g}", f"{st['p5']:.4g}", f"{st['p50']:.4g}", f"{st['p95']:.4g}",
+                         f"{st['max']:.4g}"))
+    click.echo(format_table(["variant", "functional", "mean", "p5", "median", "p95", "max"], rows))
+    for pair, w in out.get("win_rates", {}).items():
+        click.echo(f"{pair}: " + ", ".join(f"{f} {100 * x['a_wins']:.1f}% / {100 * x['b_wins']:.1f}%"
+                                           for f, x in w.items()))
+    if "selector" in out:
+        click.echo(f"equilibrium rule vs exact rollouts: {_pretty(out['selector'])}")
+    click.echo(f"per-run results: {out_path}")
+
+
 def _floats(text: str, name: str, n: int | None = None) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",")]

@@ -1,0 +1,68 @@
+"""Campaign throughput: 100,000 PD+ runs of 30 s at RK4 dt = 0.01 s (J_p, J_q, J_w included).
+
+In one process: the batched compiled kernels on all cores (``run_campaign``),
+against a per-run ``solve_ivp`` loop (``toolbox.sim.simulate``, RK45 at
+rtol = atol = 1e-9, the thesis's ODE45) timed on a few hundred runs of the
+same campaign and extrapolated.  Targets (issue 3): <= 2 s (>= 50,000 runs/s),
+>= 500x the baseline's rate, peak memory < 500 MB.  Start-up/JIT time is
+reported separately and excluded from the rate.
+
+``python -m benchmarks.campaign [runs] [baseline_runs]``
+"""
+
+from __future__ import annotations
+
+import resource
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+
+
+def run(runs: int = 100000, baseline_runs: int = 200) -> list:
+    from toolbox.batch import DEFAULT_CAMPAIGN, run_campaign
+    from toolbox.batch.distributions import initial_states
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    spec = {k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()}
+    spec["campaign"]["runs"] = runs
+    run_campaign(spec, runs=512, progress=False)  # JIT / cache load outside the measurement
+    tracemalloc.start()
+    res = run_campaign(spec, progress=False)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    compute = res.wall_s - res.startup_s
+
+    # baseline: the same runs, one solve_ivp call each
+    st = initial_states(1, 0, baseline_runs, runs, "uniform", (0.1, 0.1))
+    loop = ClosedLoop()
+    simulate(loop, st["q0"][0], st["w0"][0], 1.0)  # warm the single-run kernels
+    t = time.perf_counter()
+    jp = [simulate(loop, q, w, 30.0, solver="RK45").J_p for q, w in zip(st["q0"], st["w0"])]
+    base_rate = baseline_runs / (time.perf_counter() - t)
+    # same runs, same answers (RK4 at 0.01 vs RK45 at 1e-9)
+    agree = float(np.max(np.abs(res["base"]["J_p"][:baseline_runs] / np.array(jp) - 1.0)))
+    return [
+        {"name": "campaign 100k PD+ 30 s wall (excl. start-up)", "value": compute, "unit": "s", "target": 2.0,
+         "baseline": runs / base_rate},
+        {"name": "campaign runs/s", "value": res.runs_per_s, "unit": "runs/s", "target": 50000.0,
+         "baseline": base_rate},
+        {"name": "campaign speed-up vs solve_ivp loop", "value": res.runs_per_s / base_rate, "unit": "x",
+         "target": 500.0, "baseline": 1.0},
+        {"name": "campaign start-up (JIT cache load)", "value": res.startup_s, "unit": "s", "target": None,
+         "baseline": None},
+        {"name": "campaign peak traced memory", "value": peak / 2**20, "unit": "MB", "target": 500.0,
+         "baseline": None},
+        {"name": "campaign process max RSS", "value": rss, "unit": "MB", "target": 500.0, "baseline": None},
+        {"name": "campaign J_p max rel diff vs RK45 1e-9", "value": agree, "unit": "", "target": 1e-6,
+         "baseline": None},
+    ]
+
+
+if __name__ == "__main__":
+    from benchmarks import format_table
+
+    args = [int(a) for a in sys.argv[1:]]
+    print(format_table(run(*args)))

@@ -1,0 +1,387 @@
+r"""The Monte Carlo campaign runner: in-process on all cores, or on a Dask cluster.
+
+:func:`run_campaign` cuts the runs into *execution chunks* (contiguous run
+ranges), integrates each chunk with the compiled kernels for every compared
+variant, and assembles per-run arrays in run order.  Results are bit-identical
+for any worker count, chunk size, retry, and local versus cluster execution:
+
+* a run's initial state depends only on (seed, run index) -- the random
+  stream is defined on fixed seed blocks (:mod:`toolbox.batch.distributions`),
+  independent of the execution chunking;
+* a run's arithmetic does not depend on its neighbours or on which kernel block
+  or thread it lands in (padded fixed-size blocks, no cross-run reductions,
+  no reassociating fast-math);
+* chunk results are placed by chunk index, so a chunk that a cluster re-runs
+  after a lost worker replaces nothing and duplicates nothing.  Dask tasks
+  carry unique keys (``pure=False`` semantics) so identical arguments are
+  never merged.
+
+Timing: ``startup_s`` is the cluster start plus the JIT compile/cache load
+(a one-step warm-up of every kernel, on every Dask worker); ``runs_per_s`` is
+``runs / (wall_s - startup_s)``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from ..errors import ToolboxInputError
+from ._kernels import BLOCK
+from .distributions import initial_states
+from .engine import equilibrium_signs, simulate_batch
+from .spec import CampaignSpec
+
+__all__ = ["run_campaign", "CampaignResult", "accuracy_check", "FUNCTIONALS"]
+
+FUNCTIONALS = ("J_p", "J_q", "J_w")
+_PCT = (5, 25, 50, 75, 95, 99)
+
+
+def _as_spec(spec) -> CampaignSpec:
+    if isinstance(spec, CampaignSpec):
+        return spec
+    if isinstance(spec, dict):
+        return CampaignSpec.from_dict(spec)
+    raise ToolboxInputError("spec", "must be a CampaignSpec or a scenario dict")
+
+
+# ---------------------------------------------------------------------------
+# one chunk (runs in-process or on a Dask worker)
+# ---------------------------------------------------------------------------
+def _chunk_states(spec: CampaignSpec, start: int, stop: int) -> dict:
+    return initial_states(spec.seed, start, stop, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd)
+
+def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int] = None) -> dict:
+    """Integrate runs start..stop-1 for every variant; plain arrays out."""
+    st = _chunk_states(spec, start, stop)
+    out = {"start": start, "stop": stop}
+    for v in spec.variants:
+        loop = spec.loop(v)
+        sign = v.sign if v.sign is not None else None
+        r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads)
+        out[v.name] = {"J_p": r.J_p, "J_q": r.J_q, "J_w": r.J_w, "sign": r.sign.astype(np.int8),
+                       "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1)}
+    if spec.compare == "equilibria":
+        # the [controller] rule's choice, to score it against the exact rollouts
+        out["rule_sign"] = equilibrium_signs(spec.loop(spec.variants[0]).__class__(
+            body=spec.body, controller=spec.base, reference=spec.reference), st["q0"], st["w0"]).astype(np.int8)
+    return out
+
+
+def _warmup(spec: CampaignSpec) -> float:
+    """Compile (or load from cache) every kernel the campaign needs; returns seconds."""
+    t = time.perf_counter()
+    q = np.array([[1.0, 0.0, 0.0, 0.0]])
+    w = np.zeros((1, 3))
+    for v in spec.variants:
+        simulate_batch(spec.loop(v), q, w, spec.dt, dt=spec.dt, sign=1)
+    if spec.record:
+        simulate_batch(spec.loop(spec.variants[0]), q, w, spec.dt, dt=spec.dt, sign=1, record=[0])
+    return time.perf_counter() - t
+
+
+def _chunks(runs: int, chunk_size: int):
+    return [(a, min(a + chunk_size, runs)) for a in range(0, runs, chunk_size)]
+
+
+# ---------------------------------------------------------------------------
+# result
+# ---------------------------------------------------------------------------
+def _stats(x: np.ndarray) -> dict:
+    x = np.asarray(x, dtype=float)
+    d = {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
+         "min": float(x.min()), "max": float(x.max())}
+    for p, v in zip(_PCT, np.percentile(x, _PCT)):
+        d[f"p{p}"] = float(v)
+    return d
+
+
+@dataclass
+class CampaignResult:
+    """Per-run arrays, summary statistics and provenance of one campaign.
+
+    ``q0`` (runs, 4), ``w0`` (runs, 3): the initial states.  ``variants[name]``:
+    dict of per-run arrays ``J_p``, ``J_q``, ``J_w``, ``sign`` (equilibrium
+    used), ``eps_f`` (|eps(t_f)|) and ``w_f`` (|omega(t_f)|).  ``rule_sign``:
+    for ``compare = "equilibria"``, the [controller] rule's choice per run.
+    """
+
+    spec: CampaignSpec
+    q0: np.ndarray
+    w0: np.ndarray
+    variants: dict
+    wall_s: float
+    startup_s: float
+    rule_sign: Optional[np.ndarray] = None
+    trajectories: dict = field(default_factory=dict)
+    accuracy: Optional[dict] = None
+    execution: dict = field(default_factory=dict)
+
+    @property
+    def runs(self) -> int:
+        return int(len(self.q0))
+
+    @property
+    def runs_per_s(self) -> float:
+        compute = self.wall_s - self.startup_s
+        return self.runs / compute if compute > 0 else math.inf
+
+    def __getitem__(self, name) -> dict:
+        return self.variants[name]
+
+    def summary(self) -> dict:
+        """Means, percentiles, win rates and (equilibria) hit rates."""
+        out = {"variants": {n: {f: _stats(a[f]) for f in FUNCTIONALS} for n, a in self.variants.items()}}
+        for n, a in self.variants.items():
+            out["variants"][n]["plus_fraction"] = float(np.mean(a["sign"] > 0))
+            out["variants"][n]["eps_f_max"] = float(np.max(a["eps_f"]))
+        names = list(self.variants)
+        wins = {}
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                wins[f"{a} vs {b}"] = {
+                    f: {"a_wins": float(np.mean(self.variants[a][f] < self.variants[b][f])),
+                        "b_wins": float(np.mean(self.variants[b][f] < self.variants[a][f]))}
+                    for f in FUNCTIONALS
+                }
+        if wins:
+            out["win_rates"] = wins
+        if self.spec.compare == "equilibria":
+            jp, jm = self.variants["+"]["J_p"], self.variants["-"]["J_p"]
+            best = np.where(jp <= jm, 1, -1)
+            hits = int(np.sum(self.rule_sign == best))
+            cheaper = np.minimum(jp, jm)
+            chosen = np.where(self.rule_sign > 0, jp, jm)
+            out["selector"] = {
+                "rule": self.spec.base.equilibrium,
+                "hits": hits, "hit_rate": hits / self.runs,
+                "plus_cheaper_fraction": float(np.mean(best > 0)),
+                "J_p_chosen_mean": float(chosen.mean()), "J_p_best_mean": float(cheaper.mean()),
+                "J_p_regret_mean": float((chosen - cheaper).mean()),
+            }
+        return out
+
+    def provenance(self) -> dict:
+        import numba
+        import scipy
+
+        from .. import __version__
+
+        return {
+            "toolbox": __version__, "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "python": sys.version.split()[0], "platform": platform.platform(),
+            "spec": self.spec.describe(), "execution": dict(self.execution),
+        }
+
+    def to_json_dict(self) -> dict:
+        """``runs``, ``wall_s``, ``runs_per_s``, ``startup_s``, J_p/J_q/J_w of the first variant,
+        ``variants`` (one such object each), win rates, selector hit rate, accuracy, provenance."""
+        s = self.summary()
+        first = next(iter(self.variants))
+        d = {
+            "runs": self.runs, "seed": self.spec.seed, "wall_s": self.wall_s, "startup_s": self.startup_s,
+            "runs_per_s": self.runs_per_s, "loops_per_s": self.runs_per_s * len(self.variants),
+            **{f: s["variants"][first][f] for f in FUNCTIONALS},
+            "variants": s["variants"],
+        }
+        for k in ("win_rates", "selector"):
+            if k in s:
+                d[k] = s[k]
+        if self.accuracy is not None:
+            d["accuracy"] = self.accuracy
+        d["provenance"] = self.provenance()
+        return d
+
+    def save(self, path) -> None:
+        """NPZ with the per-run arrays and a JSON provenance string (seed, versions, dt, law, gains, solver)."""
+        arrays = {"q0": self.q0, "w0": self.w0}
+        for n, a in self.variants.items():
+            for k, v in a.items():
+                arrays[f"{n}/{k}"] = v
+        if self.rule_sign is not None:
+            arrays["rule_sign"] = self.rule_sign
+        meta = {"provenance": self.provenance(), "summary": self.summary(), "wall_s": self.wall_s,
+                "startup_s": self.startup_s, "runs_per_s": self.runs_per_s, "accuracy": self.accuracy}
+        arrays["provenance_json"] = np.array(json.dumps(meta, default=float))
+        np.savez_compressed(path, **arrays)
+
+
+# ---------------------------------------------------------------------------
+# runner
+# ---------------------------------------------------------------------------
+def _progress_bar(progress, total):
+    use = progress if progress is not None else sys.stderr.isatty()
+    if not use:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc="campaign", file=sys.stderr)
+
+
+def run_campaign(
+    spec,
+    *,
+    runs: Optional[int] = None,
+    seed: Optional[int] = None,
+    workers: Optional[int] = None,
+    chunk_size: Optional[int] = None,
+    dask: bool = False,
+    scheduler: Optional[str] = None,
+    progress: Optional[bool] = None,
+) -> CampaignResult:
+    """Run a campaign (:class:`CampaignSpec` or its dict form).
+
+    ``runs``/``seed`` override the spec.  In-process (default): the compiled
+    kernels on ``workers`` threads (default all cores).  ``dask=True``: an
+    embedded ``LocalCluster`` with ``workers`` single-threaded worker processes
+    (default 2); ``scheduler="tcp://host:port"``: an existing cluster.
+    ``chunk_size``: runs per execution chunk (default 16384 in-process, about
+    four chunks per Dask worker); it never changes the results.  ``progress``:
+    tqdm bar (default only when stderr is a TTY).
+    """
+    t0 = time.perf_counter()
+    spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
+    if workers is not None:
+        workers = int(workers)
+        if workers < 1:
+            raise ToolboxInputError("workers", f"must be >= 1, got {workers}")
+    if chunk_size is not None:
+        chunk_size = int(chunk_size)
+        if chunk_size < 1:
+            raise ToolboxInputError("chunk_size", f"must be >= 1, got {chunk_size}")
+    distributed = bool(dask) or scheduler is not None
+    client = cluster = None
+    if distributed:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover
+            raise ToolboxInputError("dask", "needs the 'dask' extra: pip install 'dask[distributed]'") from None
+        if scheduler is not None:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        n_workers = max(1, len(client.scheduler_info()["workers"]))
+        chunk_size = chunk_size or max(BLOCK, -(-spec.runs // (4 * n_workers)))
+    else:
+        chunk_size = chunk_size or 16384
+    chunks = _chunks(spec.runs, chunk_size)
+    bar = None
+    try:
+        if distributed:
+            # every worker compiles / loads its kernels now; a worker lost here is
+            # simply replaced (its tasks are rescheduled), so errors are not fatal
+            client.run(_warmup, spec, on_error="return")
+            startup = time.perf_counter() - t0
+            bar = _progress_bar(progress, spec.runs)
+            results = _run_dask(client, spec, chunks, bar)
+            execution = {"mode": "dask", "scheduler": client.scheduler.address, "workers": n_workers}
+        else:
+            startup = time.perf_counter() - t0 + _warmup(spec)
+            bar = _progress_bar(progress, spec.runs)
+            results = []
+            for a, b in chunks:
+                results.append(_run_chunk(spec, a, b, workers))
+                if bar is not None:
+                    bar.update(b - a)
+            import numba
+
+            execution = {"mode": "in-process", "threads": workers or numba.get_num_threads()}
+    finally:
+        if bar is not None:
+            bar.close()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    execution.update(chunk_size=chunk_size, chunks=len(chunks))
+    res = _assemble(spec, results)
+    wall = time.perf_counter() - t0
+    res.wall_s, res.startup_s, res.execution = wall, startup, execution
+    if spec.record:
+        st = _chunk_states(spec, 0, spec.runs) if spec.runs <= 1 << 20 else None
+        v = spec.variants[0]
+        idx = list(spec.record)
+        q0, w0 = (st["q0"], st["w0"]) if st is not None else (res.q0, res.w0)
+        r = simulate_batch(spec.loop(v), q0[idx], w0[idx], spec.t_final, dt=spec.dt,
+                           sign=v.sign, record=range(len(idx)))
+        res.trajectories = {idx[k]: tr for k, tr in r.trajectories.items()}
+    if spec.accuracy_sample:
+        res.accuracy = accuracy_check(res, sample=spec.accuracy_sample)
+    return res
+
+
+def _run_dask(client, spec, chunks, bar):
+    from dask.distributed import as_completed
+
+    tag = uuid.uuid4().hex[:12]
+    futures = {}
+    for i, (a, b) in enumerate(chunks):
+        f = client.submit(_run_chunk, spec, a, b, 1, key=f"toolbox-campaign-{tag}-{i}", pure=False, retries=3)
+        futures[f.key] = (i, f)
+    results = [None] * len(chunks)
+    for fut in as_completed([f for _, f in futures.values()]):
+        i, _ = futures[fut.key]
+        r = fut.result()
+        if results[i] is None:  # a re-run chunk never lands twice
+            results[i] = r
+            if bar is not None:
+                bar.update(r["stop"] - r["start"])
+    return results
+
+
+def _assemble(spec: CampaignSpec, results: list) -> CampaignResult:
+    results = sorted(results, key=lambda r: r["start"])
+    edges = [(r["start"], r["stop"]) for r in results]
+    if edges[0][0] != 0 or edges[-1][1] != spec.runs or any(a[1] != b[0] for a, b in zip(edges, edges[1:])):
+        raise RuntimeError(f"campaign chunks do not tile [0, {spec.runs}): {edges}")
+    st = _chunk_states(spec, 0, spec.runs)
+    variants = {v.name: {k: np.concatenate([r[v.name][k] for r in results]) for k in results[0][v.name]}
+                for v in spec.variants}
+    rule = np.concatenate([r["rule_sign"] for r in results]) if spec.compare == "equilibria" else None
+    return CampaignResult(spec=spec, q0=st["q0"], w0=st["w0"], variants=variants, wall_s=0.0, startup_s=0.0,
+                          rule_sign=rule)
+
+
+# ---------------------------------------------------------------------------
+# accuracy check
+# ---------------------------------------------------------------------------
+def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-12, indices=None,
+                   solver: str = "DOP853") -> dict:
+    """Re-run a sample of runs with SciPy ``solver`` at rtol = atol = ``rtol`` and compare functionals.
+
+    Runs are spaced evenly over the campaign (so a stepped sd is covered), for
+    every variant, with the sign the campaign used.  Returns the max relative
+    difference per functional, the indices, and the RK4 step ``dt``; the RK4
+    global error is O(dt^4), so at dt = 0.01 expect ~1e-8 and fail above
+    ``tolerance`` (1e-6 by default reading of the thesis's ODE4 at 0.01 s).
+    """
+    from ..sim.simulate import simulate
+
+    spec = result.spec
+    n = result.runs
+    if indices is None:
+        sample = max(1, min(int(sample), n))
+        indices = np.unique(np.linspace(0, n - 1, sample).round().astype(int))
+    rel = {f: 0.0 for f in FUNCTIONALS}
+    for v in spec.variants:
+        loop = spec.loop(v)
+        for i in indices:
+            tr = simulate(loop, result.q0[i], result.w0[i], spec.t_final, solver=solver, rtol=rtol, atol=rtol,
+                          sign=int(result.variants[v.name]["sign"][i]))
+            for f in FUNCTIONALS:
+                ref = getattr(tr, f)
+                rel[f] = max(rel[f], abs(result.variants[v.name][f][i] - ref) / max(abs(ref), 1e-300))
+    tol = 1e-6
+    return {"solver": solver, "rtol": rtol, "atol": rtol, "dt": spec.dt, "indices": [int(i) for i in indices],
+            "max_rel_diff": rel, "tolerance": tol, "passed": bool(max(rel.values()) <= tol)}
