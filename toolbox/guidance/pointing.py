@@ -1,0 +1,738 @@
+r"""Closed-loop tracking of the Chapter 7 pointing references, and the ``kind = "pointing"`` scenario.
+
+Plant (no perturbations, as in Section 7.3): a Keplerian, perfectly controlled
+leader (Section 2.8.1); the follower's relative translation by the leader-orbit
+model (2.62); both attitudes by (2.82)-(2.83).  The references are generated on
+line from the (measured) states: Section 7.1 (``nadir``, :mod:`.nadir`) or Section 7.2
+(``target``, :mod:`.target`); the desired attitudes are propagated with their
+minimum-norm rates (see the module docstring of :mod:`.target` for why).
+
+Controllers
+-----------
+* Attitude: the toolbox Chapter 3 laws (:class:`toolbox.control.law.Controller`,
+  evaluated by the compiled kernel ``_law_torque``) tracking the inertial desired
+  frame with its rate and acceleration as feed-forward, and per-axis saturation
+  ``torque_limit``.  ``law = "pd+"`` gives the rotational half of the 3+3DOF PD+ of
+  Section 7.3.1; ``law = "sliding"`` (kq, kw, gamma) has the form of (6.13) (the
+  Section 6.3.1 law; with exact feed-forward of the leader's motion its error
+  dynamics equal those of (3.16); the hysteresis of (6.14)-(6.15) is not modelled,
+  the equilibrium is fixed at t0 by ``equilibrium``).  ``toolbox.formation`` was not
+  available when this was written; its Section 6.3 laws can be plugged in later.
+* Translation, (6.19)-(6.21) with constant p_d:
+
+  .. math:: F = m\ddot p_r + C_t\dot p_r + D_t p + n_t - K_p\tilde p - K_d s,\quad
+            \dot p_r = -\gamma\tilde p,\ s = \dot{\tilde p} + \gamma\tilde p,
+
+  ``gamma = 0`` is the translational half of the 3+3DOF PD+ of Section 7.3.1
+  (``F = D_t p + n_t - K_p p~ - K_d p~_dot``).  Per-axis saturation
+  ``|F_i| <= force_limit`` in F^l.
+
+TOML (``kind = "pointing"``)
+----------------------------
+::
+
+    [reference]
+    type = "target"           # or "nadir" (Section 7.1)
+    lon = 0.0                 # deg, [-180, 360); target only
+    lat = 0.0                 # deg, [-90, 90]; target only
+    earth = "sphere"          # or "wgs84" (r_e(lambda, phi)); nadir needs "sphere"
+    alpha = 0.0               # ECEF->ECI angle of (2.21) at t = 0 [deg]
+    [orbit]                   # required: leader orbit
+    perigee_altitude = 600e3  # m
+    apogee_altitude = 600e3   # m
+    inclination = 79.0        # deg; raan, arg_perigee, true_anomaly (deg) default 0
+    [spacecraft]              # optional, Section 2.8.1 defaults
+    inertia = [4.35, 4.33, 3.664]
+    mass = 100.0
+    [leader]                  # optional: omitted q starts the leader on its reference
+    q = [...]                 # q_IB (scalar first, unit to 1e-6)
+    w = [...]                 # omega_IB_B [rad/s], default 0 with q, reference rate without
+    [follower]
+    p = [200.0, 100.0, -300.0]      # m, F^l
+    p_dot = [0.0, 0.0, 0.0]         # m/s, F^l derivative
+    p_d = [-200.0, 1000.0, -300.0]  # desired relative position (constant)
+    q = [1.0, 0.0, 0.0, 0.0]        # optional; default: on its reference
+    q_frame = "orbit"               # "inertial" (q_IB) or "orbit" (relative to F^l)
+    w = [0.0, 0.0, 0.0]             # rad/s
+    w_frame = "orbit"               # "inertial" (omega_IB_B) or "orbit" (omega_LB_B)
+    [controller]
+    law = "pd+"               # attitude law: "pd+" (kp, kd) or "sliding" (kq, kw, gamma)
+    kp = 1.0
+    kd = 2.0
+    equilibrium = "shortest"  # "+", "-", "shortest"
+    torque_limit = 0.05       # N m per axis
+    kp_translation = 0.003    # N/m
+    kd_translation = 2.0      # N s/m
+    gamma_translation = 0.0   # 1/s, (6.20)
+    force_limit = 0.2         # N per axis
+    [noise]                   # optional; uniform in balls sigma B^3 (Section 7.3.2)
+    sigma_r = 0.01            # leader position [m]
+    sigma_v = 5e-5            # leader velocity [m/s]
+    sigma_p = 0.01            # relative position [m]
+    sigma_p_dot = 5e-2        # relative velocity [m/s]
+    sigma_q = 0.001           # added to eps, then normalised
+    sigma_w = 2e-3            # rad/s
+    seed = 0
+    [simulation]
+    t_final = 5896.0
+    solver = "auto"           # DOP853 (adaptive) without noise, RK4 with noise
+    dt = 0.01                 # RK4 step (noise held over each step)
+    rtol = 1e-11
+    sample = 10.0             # output interval [s]
+
+Summary (``toolbox simulate --json``): ``footprint_error_km`` (distance between the
+leader's and follower's footprints at t_final, None if either boresight misses the
+Earth), ``footprint_error_max_km`` over the last 10 % of the run, footprints
+(``footprint_leader_deg``/``footprint_follower_deg`` = [lat, lon], geocentric),
+``follower_first_hit_s``, ``target_elevation_final_deg`` (target mode: when negative the
+target is below the horizon and the footprints are where the line of sight meets the
+Earth first, so their distance is not a tracking error), functionals (2.124)-(2.125),
+final errors, peak force and torque, and the largest boresight component of the desired
+rates (``boresight_rate_max_rad_s``, relative to F^l in nadir mode).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Optional
+
+import numpy as np
+
+from .._validate import finite_float, nonnegative, positive, unit_quaternion, vector
+from ..attitude.dynamics import RigidBody
+from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix, from_rotation_matrix
+from ..control.equilibrium import select_sign
+from ..control.law import Controller
+from ..errors import SimulationError, ToolboxInputError
+from ..orbit.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
+from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
+from ..sim.noise import uniform_ball
+from . import _pointing_kernel as K
+from .footprint import Earth, footprints
+from .nadir import R_L_NADIR, nadir_desired_frame, nadir_pointing_vector
+from .target import Target, follower_pointing_vector, leader_orbit_frame, leader_pointing_vector, pointing_frame
+
+__all__ = [
+    "ReferenceType",
+    "TranslationalGains",
+    "PointingNoise",
+    "PointingCase",
+    "PointingTrajectory",
+    "simulate_pointing",
+    "case_from_dict",
+    "simulate_scenario",
+]
+
+
+class ReferenceType(str, Enum):
+    NADIR = "nadir"  # Section 7.1
+    TARGET = "target"  # Section 7.2
+
+    @classmethod
+    def parse(cls, v) -> "ReferenceType":
+        if isinstance(v, cls):
+            return v
+        for m in cls:
+            if v == m.value:
+                return m
+        raise ToolboxInputError("reference.type", f"unknown reference {v!r}; expected 'nadir' or 'target'")
+
+
+@dataclass(frozen=True)
+class TranslationalGains:
+    """(6.19)-(6.21) gains: K_p = kp I [N/m], K_d = kd I [N s/m], gamma [1/s] (0: PD+), per-axis force limit [N]."""
+
+    kp: float = 0.003
+    kd: float = 2.0
+    gamma: float = 0.0
+    force_limit: float = math.inf
+
+    def __post_init__(self):
+        object.__setattr__(self, "kp", positive(self.kp, "controller.kp_translation"))
+        object.__setattr__(self, "kd", positive(self.kd, "controller.kd_translation"))
+        object.__setattr__(self, "gamma", nonnegative(self.gamma, "controller.gamma_translation"))
+        if self.force_limit != math.inf:
+            object.__setattr__(self, "force_limit", positive(self.force_limit, "controller.force_limit"))
+
+
+@dataclass(frozen=True)
+class PointingNoise:
+    """Ball-bounded uniform noise (Section 7.3.2): radii for r_l, v_l, p, p_dot, eps (q) and omega."""
+
+    sigma_r: float = 0.01
+    sigma_v: float = 5e-5
+    sigma_p: float = 0.01
+    sigma_p_dot: float = 5e-2
+    sigma_q: float = 0.001
+    sigma_w: float = 2e-3
+    seed: int = 0
+
+    def __post_init__(self):
+        for f in ("sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w"):
+            object.__setattr__(self, f, nonnegative(getattr(self, f), f"noise.{f}"))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ToolboxInputError("noise.seed", f"must be a non-negative integer, got {self.seed!r}")
+
+    def samples(self, n: int) -> np.ndarray:
+        """(n, 26) in the kernel layout, from :func:`toolbox.sim.noise.uniform_ball`."""
+        rng = np.random.default_rng(self.seed)
+        out = np.zeros((n, K.NNOISE))
+        for sl, sig in (
+            (slice(0, 3), self.sigma_r),
+            (slice(3, 6), self.sigma_v),
+            (slice(6, 9), self.sigma_p),
+            (slice(9, 12), self.sigma_p_dot),
+            (slice(12, 15), self.sigma_q),
+            (slice(15, 18), self.sigma_w),
+            (slice(18, 21), self.sigma_q),
+            (slice(21, 24), self.sigma_w),
+        ):
+            out[:, sl] = uniform_ball(rng, n, 3, sig)
+        return out
+
+
+def _default_attitude_controller():
+    from ..control.gains import PDPlusGains
+
+    return Controller("pd+", PDPlusGains(1.0, 2.0), "shortest", False, 0.05)
+
+
+@dataclass(frozen=True)
+class PointingCase:
+    """Everything one pointing run needs.
+
+    ``leader_q``/``follower_q`` None: start on the reference (desired attitude and rate).
+    ``follower_q_frame``/``follower_w_frame``: "inertial" or "orbit" (relative to F^l).
+    """
+
+    reference: ReferenceType
+    orbit: OrbitalElements
+    target: Optional[Target] = None
+    body: RigidBody = field(default_factory=RigidBody)
+    p0: np.ndarray = field(default_factory=lambda: np.array([200.0, 100.0, -300.0]))
+    p_dot0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    p_d: np.ndarray = field(default_factory=lambda: np.array([-200.0, 1000.0, -300.0]))
+    leader_q: Optional[np.ndarray] = None
+    leader_w: Optional[np.ndarray] = None
+    follower_q: Optional[np.ndarray] = None
+    follower_q_frame: str = "inertial"
+    follower_w: Optional[np.ndarray] = None
+    follower_w_frame: str = "inertial"
+    attitude: Controller = field(default_factory=_default_attitude_controller)
+    translation: TranslationalGains = field(default_factory=TranslationalGains)
+    noise: Optional[PointingNoise] = None
+    earth_radius: float = R_EARTH  # sphere radius of the nadir mode (7.1)
+
+    def __post_init__(self):
+        object.__setattr__(self, "reference", ReferenceType.parse(self.reference))
+        if not isinstance(self.orbit, OrbitalElements):
+            raise ToolboxInputError("orbit", "must be OrbitalElements")
+        if self.reference is ReferenceType.TARGET and not isinstance(self.target, Target):
+            raise ToolboxInputError("reference.lon", "a target reference needs a Target (lon, lat)")
+        for f in ("p0", "p_dot0", "p_d"):
+            object.__setattr__(self, f, vector(getattr(self, f), f"follower.{f}", 3))
+        for f, n in (("leader_q", 4), ("follower_q", 4)):
+            if getattr(self, f) is not None:
+                object.__setattr__(self, f, unit_quaternion(getattr(self, f), f.replace("_", ".")))
+        for f in ("leader_w", "follower_w"):
+            if getattr(self, f) is not None:
+                object.__setattr__(self, f, vector(getattr(self, f), f.replace("_", "."), 3))
+        for f in ("follower_q_frame", "follower_w_frame"):
+            if getattr(self, f) not in ("inertial", "orbit"):
+                raise ToolboxInputError(f.replace("follower_", "follower."), "must be 'inertial' or 'orbit'")
+        if self.attitude.law.value not in ("pd+", "sliding"):
+            raise ToolboxInputError("controller.law", "pointing supports 'pd+' and 'sliding'")
+        if self.attitude.equilibrium not in ("+", "-", "shortest"):
+            raise ToolboxInputError("controller.equilibrium", "pointing supports '+', '-' and 'shortest'")
+
+    @property
+    def earth(self) -> Earth:
+        return self.target.earth if self.target is not None else Earth.sphere(self.earth_radius)
+
+
+@dataclass(frozen=True)
+class PointingTrajectory:
+    """Sampled closed-loop solution; ``x`` in the layout of :mod:`._pointing_kernel`, ``aux`` forces, torques, references."""
+
+    case: PointingCase
+    t: np.ndarray
+    x: np.ndarray
+    aux: np.ndarray
+    solver: dict
+
+    # -- states --------------------------------------------------------------
+    @property
+    def r_l(self):
+        return self.x[:, 0:3]
+
+    @property
+    def p(self):
+        return self.x[:, 6:9]
+
+    @property
+    def p_dot(self):
+        return self.x[:, 9:12]
+
+    @property
+    def position_error(self):
+        return self.p - self.case.p_d
+
+    @property
+    def force(self):
+        return self.aux[:, 0:3]
+
+    @property
+    def torque_leader(self):
+        return self.aux[:, 3:6]
+
+    @property
+    def torque_follower(self):
+        return self.aux[:, 6:9]
+
+    def R_IL(self) -> np.ndarray:
+        mu = self.case.orbit.mu
+        out = np.empty((len(self.t), 3, 3))
+        for k, x in enumerate(self.x):
+            r, v = x[0:3], x[3:6]
+            out[k] = leader_orbit_frame(r, v, -mu * r / (r @ r) ** 1.5)[0]
+        return out
+
+    def r_f(self) -> np.ndarray:
+        R = self.R_IL()
+        return self.r_l + np.einsum("kij,kj->ki", R, self.p)
+
+    def _q(self, sl):
+        return self.x[:, sl]
+
+    def attitude(self, who: str, desired: bool = False) -> np.ndarray:
+        sl = {("leader", False): slice(12, 16), ("follower", False): slice(19, 23),
+              ("leader", True): slice(26, 30), ("follower", True): slice(30, 34)}[(who, desired)]
+        return self.x[:, sl]
+
+    def rate_error(self, who: str) -> np.ndarray:
+        """e_w = omega - R(q~)^T omega_d^D (body frame)."""
+        q, qd = self.attitude(who), self.attitude(who, True)
+        w = self.x[:, 16:19] if who == "leader" else self.x[:, 23:26]
+        wD = self.aux[:, 9:12] if who == "leader" else self.aux[:, 15:18]
+        out = np.empty_like(w)
+        for k in range(len(self.t)):
+            qe = _qmul(_qconj(qd[k]), q[k])
+            out[k] = w[k] - _rotation_matrix(qe).T @ wD[k]
+        return out
+
+    def attitude_error(self, who: str) -> np.ndarray:
+        """Error quaternions q~ = conj(q_d) (x) q (3.2), (N, 4)."""
+        q, qd = self.attitude(who), self.attitude(who, True)
+        return np.array([_qmul(_qconj(a), b) for a, b in zip(qd, q)])
+
+    def desired_rate(self, who: str) -> tuple[np.ndarray, np.ndarray]:
+        """(omega^d_{i,d}, its D-frame derivative) in the desired frame."""
+        return (self.aux[:, 9:12], self.aux[:, 12:15]) if who == "leader" else (self.aux[:, 15:18], self.aux[:, 18:21])
+
+    def relative_desired(self) -> np.ndarray:
+        """Follower desired attitude relative to F^l, q_l,fd = conj(q_IL) (x) q_IDf, sign-continuous (Fig. 7.2)."""
+        R = self.R_IL()
+        out = []
+        prev = None
+        for k in range(len(self.t)):
+            q = _qmul(_qconj(from_rotation_matrix(R[k])), self.x[k, 30:34])
+            if prev is not None and q @ prev < 0:
+                q = -q
+            out.append(q)
+            prev = q
+        return np.array(out)
+
+    def boresight(self, who: str, desired: bool = False) -> np.ndarray:
+        q = self.attitude(who, desired)
+        return np.array([_rotation_matrix(qk)[:, 2] for qk in q])
+
+    def footprints(self, who: str, desired: bool = False):
+        """(lat_deg, lon_deg, points_E, hit) of body z (or the desired z) - :func:`footprint.footprints`."""
+        pos = self.r_l if who == "leader" else self.r_f()
+        alpha = self.case.target.alpha if self.case.target is not None else 0.0
+        omega_e = self.case.target.omega_e if self.case.target is not None else OMEGA_EARTH
+        return footprints(self.t, pos, self.boresight(who, desired), self.case.earth, alpha=alpha, omega_e=omega_e)
+
+    def footprint_distance(self) -> np.ndarray:
+        """|footprint_leader - footprint_follower| [m] per sample (NaN where either misses)."""
+        _, _, a, _ = self.footprints("leader")
+        _, _, b, _ = self.footprints("follower")
+        return np.linalg.norm(a - b, axis=1)
+
+    def boresight_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Desired rates relative to the frame the reference is generated in, in F^d (leader, follower).
+
+        Target mode: omega^d_{i,d} (7.25); nadir mode: omega^d_{l,d} (7.4), i.e. the inertial
+        rate minus the orbit rate R^d_l omega^l_{i,l}.  Their z (boresight) components are zero
+        by (7.23)/(7.4).
+        """
+        wl, _ = self.desired_rate("leader")
+        wf, _ = self.desired_rate("follower")
+        if self.case.reference is ReferenceType.TARGET:
+            return wl, wf
+        mu = self.case.orbit.mu
+        out = []
+        for w, sl in ((wl, slice(26, 30)), (wf, slice(30, 34))):
+            o = np.empty_like(w)
+            for k, x in enumerate(self.x):
+                w_il = np.cross(x[0:3], x[3:6]) / (x[0:3] @ x[0:3])
+                o[k] = w[k] - _rotation_matrix(x[sl]).T @ w_il
+            out.append(o)
+        return out[0], out[1]
+
+    def target_elevation(self, who: str) -> Optional[np.ndarray]:
+        """Elevation [deg] of the spacecraft above the target's horizon (target mode; None for nadir).
+
+        The target is in view when it is positive; the thesis keeps tracking it when not
+        (Section 7.3.2), and the boresight then meets the Earth before the target.
+        """
+        if self.case.target is None:
+            return None
+        pos = self.r_l if who == "leader" else self.r_f()
+        out = np.empty(len(self.t))
+        for k, t in enumerate(self.t):
+            r_t = self.case.target.inertial(float(t))[0]
+            d = pos[k] - r_t
+            out[k] = math.degrees(math.asin((r_t @ d) / (np.linalg.norm(r_t) * np.linalg.norm(d))))
+        return out
+
+    def functionals(self) -> dict:
+        xf = self.x[-1]
+        return {
+            "J_pos": float(xf[34]), "J_vel": float(xf[35]), "J_pow": float(xf[36]),
+            "leader": {"J_q": float(xf[37]), "J_w": float(xf[38]), "J_p": float(xf[39])},
+            "follower": {"J_q": float(xf[40]), "J_w": float(xf[41]), "J_p": float(xf[42])},
+        }
+
+    def summary(self) -> dict:
+        d = self.footprint_distance()
+        n_tail = max(1, len(self.t) // 10)
+        tail = d[-n_tail:]
+        lat_l, lon_l, _, hit_l = self.footprints("leader")
+        lat_f, lon_f, _, hit_f = self.footprints("follower")
+        err_l = self.attitude_error("leader")[-1]
+        err_f = self.attitude_error("follower")[-1]
+        ang = lambda q: math.degrees(2.0 * math.atan2(float(np.linalg.norm(q[1:])), abs(q[0])))  # noqa: E731
+        wDl, wDf = self.boresight_rates()
+        fin = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
+        return {
+            "kind": "pointing",
+            "reference": self.case.reference.value,
+            "t_final": float(self.t[-1]),
+            "solver": self.solver,
+            "footprint_error_km": fin(d[-1] / 1e3),
+            "footprint_error_max_km": fin(np.nanmax(tail) / 1e3) if np.any(np.isfinite(tail)) else None,
+            "footprint_leader_deg": [fin(lat_l[-1]), fin(lon_l[-1])],
+            "footprint_follower_deg": [fin(lat_f[-1]), fin(lon_f[-1])],
+            "follower_first_hit_s": float(self.t[np.argmax(hit_f)]) if hit_f.any() else None,
+            "final": {
+                "position_error_m": float(np.linalg.norm(self.position_error[-1])),
+                "velocity_error_m_s": float(np.linalg.norm(self.p_dot[-1])),
+                "leader_attitude_error_deg": ang(err_l),
+                "follower_attitude_error_deg": ang(err_f),
+                "leader_rate_error_rad_s": float(np.linalg.norm(self.rate_error("leader")[-1])),
+                "follower_rate_error_rad_s": float(np.linalg.norm(self.rate_error("follower")[-1])),
+            },
+            "functionals": self.functionals(),
+            "max_force_N": float(np.abs(self.force).max()),
+            "max_torque_leader_Nm": float(np.abs(self.torque_leader).max()),
+            "max_torque_follower_Nm": float(np.abs(self.torque_follower).max()),
+            "target_elevation_final_deg": None if self.case.target is None else [
+                float(self.target_elevation("leader")[-1]), float(self.target_elevation("follower")[-1])],
+            "boresight_rate_max_rad_s": float(max(np.abs(wDl[:, 2]).max(), np.abs(wDf[:, 2]).max())),
+        }
+
+
+# ---------------------------------------------------------------------------
+# initial conditions and packing
+# ---------------------------------------------------------------------------
+def _initial_references(case: PointingCase, r, v):
+    """Initial desired attitudes q_IDl, q_IDf (constructed frames (7.1)/(7.12)/(7.30)) and their rates in ECI."""
+    mu = case.orbit.mu
+    a = -mu * r / (r @ r) ** 1.5
+    R_IL, w_L, wd_L = leader_orbit_frame(r, v, a)
+    p, pd = case.p0, case.p_dot0
+    if case.reference is ReferenceType.TARGET:
+        pv = leader_pointing_vector(case.target, 0.0, r, v, a)
+        Rl = pointing_frame(pv.l, -np.cross(r, v))
+        rf = r + R_IL @ p
+        vf = v + R_IL @ (pd + np.cross(w_L, p))
+        # p_ddot at t0 only feeds omega_dot, not the frame: use zero here
+        pvf = follower_pointing_vector(case.target, 0.0, r, v, a, R_IL, w_L, wd_L, p, pd, np.zeros(3))
+        Rf = pointing_frame(pvf.l, -np.cross(rf, vf))
+        if Rl is None or Rf is None:
+            raise ToolboxInputError("reference", "the pointing vector is parallel to the orbit normal at t0")
+        return Rl, Rf, pv.rates()[0], pvf.rates()[0]
+    Rl = R_IL @ R_L_NADIR
+    l, ld, _ = nadir_pointing_vector(r, v, a, p, pd, np.zeros(3), case.earth_radius)
+    R_LD, _ = nadir_desired_frame(l, p)
+    from .target import min_norm_rate
+
+    w_ld = min_norm_rate(l, ld, np.zeros(3))[0]
+    return Rl, R_IL @ R_LD, R_IL @ w_L, R_IL @ (w_L + w_ld)
+
+
+def initial_state(case: PointingCase) -> np.ndarray:
+    r, v = elements_to_state(case.orbit)
+    mu = case.orbit.mu
+    R_IL = leader_orbit_frame(r, v, -mu * r / (r @ r) ** 1.5)[0]
+    w_IL_I = np.cross(r, v) / (r @ r)
+    Rl, Rf, wl_I, wf_I = _initial_references(case, r, v)
+    x = np.zeros(K.NX)
+    x[0:3], x[3:6], x[6:9], x[9:12] = r, v, case.p0, case.p_dot0
+    q_dl, q_df = from_rotation_matrix(Rl), from_rotation_matrix(Rf)
+    x[26:30], x[30:34] = q_dl, q_df
+    # leader
+    if case.leader_q is None:
+        x[12:16] = q_dl
+        x[16:19] = Rl.T @ wl_I if case.leader_w is None else case.leader_w
+    else:
+        x[12:16] = case.leader_q
+        x[16:19] = np.zeros(3) if case.leader_w is None else case.leader_w
+    # follower
+    if case.follower_q is None:
+        x[19:23] = q_df
+        w = Rf.T @ wf_I if case.follower_w is None else case.follower_w
+    else:
+        q = case.follower_q
+        if case.follower_q_frame == "orbit":
+            q = _qmul(from_rotation_matrix(R_IL), q)  # q_IB = q_IL (x) q_LB
+        x[19:23] = q
+        w = np.zeros(3) if case.follower_w is None else case.follower_w
+    if case.follower_w_frame == "orbit":
+        w = w + _rotation_matrix(x[19:23]).T @ w_IL_I  # omega_IB_B = omega_LB_B + R^b_i omega_il
+    x[23:26] = w
+    return x
+
+
+def _pack(case: PointingCase):
+    g = case.translation
+    fp = np.zeros(17)
+    fp[0] = case.orbit.mu
+    fp[1] = case.body.mass
+    fp[2] = case.earth_radius
+    if case.target is not None:
+        fp[3], fp[4], fp[5:8] = case.target.omega_e, case.target.alpha, case.target.r_E
+    else:
+        fp[3] = OMEGA_EARTH
+    fp[8], fp[9], fp[10], fp[11] = g.kp, g.kd, g.gamma, g.force_limit
+    fp[12:15] = case.p_d
+    law, p, c = case.attitude.packed()
+    ip = np.array([1 if case.reference is ReferenceType.TARGET else 0, law, law], dtype=np.int64)
+    return fp, ip, p, c
+
+
+def _signs(case: PointingCase, x0) -> tuple[int, int]:
+    out = []
+    for sl_q, sl_d in ((slice(12, 16), slice(26, 30)), (slice(19, 23), slice(30, 34))):
+        q_err = _qmul(_qconj(x0[sl_d]), x0[sl_q])
+        out.append(select_sign(case.attitude.equilibrium, q_err, np.zeros(3), {}))
+    return out[0], out[1]
+
+
+def simulate_pointing(
+    case: PointingCase,
+    t_final: float,
+    *,
+    solver: str = "auto",
+    dt: float = 0.01,
+    rtol: float = 1e-11,
+    sample: float = 10.0,
+    record_every: Optional[int] = None,
+) -> PointingTrajectory:
+    """Simulate ``case`` over [0, t_final].
+
+    ``solver="auto"``: DOP853 at ``rtol`` (per-state absolute tolerances scaled to the
+    state) without noise, fixed-step RK4 at ``dt`` with noise (noise held over a step).
+    Output every ``sample`` seconds (RK4: every ``record_every`` steps, default
+    ``round(sample/dt)``).  Integration failure raises :class:`SimulationError`.
+    """
+    if not isinstance(case, PointingCase):
+        raise ToolboxInputError("case", "must be a PointingCase")
+    t_final = positive(t_final, "simulation.t_final")
+    sample = positive(sample, "simulation.sample")
+    if solver not in ("auto", "DOP853", "RK45", "RK4"):
+        raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45 or RK4")
+    if solver == "auto":
+        solver = "RK4" if case.noise is not None else "DOP853"
+    if case.noise is not None and solver != "RK4":
+        raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    x0 = initial_state(case)
+    fp, ip, p, c = _pack(case)
+    fp[15], fp[16] = _signs(case, x0)
+    J, J_inv = case.body.J_B, case.body.J_inv
+    if solver == "RK4":
+        dt = positive(dt, "simulation.dt")
+        n = int(round(t_final / dt))
+        if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
+            raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
+        rec = record_every if record_every is not None else max(1, int(round(sample / dt)))
+        noise = case.noise.samples(n + 1) if case.noise is not None else np.zeros((0, K.NNOISE))
+        T, X, A = K.pointing_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, p, c, p, c, noise)
+        if not np.all(np.isfinite(X[-1])):
+            raise SimulationError("RK4 produced a non-finite state; reduce dt")
+        info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if case.noise is None else case.noise.seed}
+        return PointingTrajectory(case, T, X, A, info)
+
+    from scipy.integrate import solve_ivp
+
+    rtol = positive(rtol, "simulation.rtol")
+    z = np.zeros(K.NNOISE)
+    scale = np.concatenate((np.full(3, 7e6), np.full(3, 7e3), np.full(3, 1e3), np.full(3, 1.0), np.ones(28), np.full(3, 1e3)))
+    atol = rtol * scale
+
+    def fun(t, x):
+        return K.pointing_rhs(t, x, fp, ip, J, J_inv, p, c, p, c, z)[0]
+
+    t_eval = np.arange(0.0, t_final, sample)
+    t_eval = np.append(t_eval, t_final)
+    sol = solve_ivp(fun, (0.0, t_final), x0, method=solver, rtol=rtol, atol=atol, t_eval=t_eval)
+    if not sol.success:
+        raise SimulationError(f"solve_ivp ({solver}) failed: {sol.message}")
+    X = sol.y.T
+    A = np.array([K.pointing_rhs(t, x, fp, ip, J, J_inv, p, c, p, c, z)[1] for t, x in zip(sol.t, X)])
+    info = {"solver": solver, "rtol": rtol, "nfev": int(sol.nfev)}
+    return PointingTrajectory(case, sol.t, X, A, info)
+
+
+# ---------------------------------------------------------------------------
+# scenario files
+# ---------------------------------------------------------------------------
+_SECTIONS = {"kind", "name", "description", "reference", "orbit", "spacecraft", "leader", "follower",
+             "controller", "noise", "simulation"}
+_REFERENCE_KEYS = {"type", "lon", "lat", "earth", "alpha"}
+_ORBIT_KEYS = {"perigee_altitude", "apogee_altitude", "inclination", "raan", "arg_perigee", "true_anomaly"}
+_LEADER_KEYS = {"q", "w"}
+_FOLLOWER_KEYS = {"p", "p_dot", "p_d", "q", "q_frame", "w", "w_frame"}
+_TRANSLATION_KEYS = {"kp_translation", "kd_translation", "gamma_translation", "force_limit"}
+_NOISE_KEYS = {"sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w", "seed"}
+_SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample"}
+
+
+def _keys(section: str, table, allowed):
+    if not isinstance(table, dict):
+        raise ToolboxInputError(section, "must be a table")
+    for k in table:
+        if k not in allowed:
+            raise ToolboxInputError(f"{section}.{k}", f"unknown key; expected one of {sorted(allowed)}")
+
+
+def _relabel(section: str, fn, *args, **kw):
+    try:
+        return fn(*args, **kw)
+    except ToolboxInputError as exc:
+        f = exc.field if exc.field.startswith(section + ".") else f"{section}.{exc.field.split('.')[-1]}"
+        raise ToolboxInputError(f, exc.problem) from None
+
+
+def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
+    """Validate a ``kind = "pointing"`` scenario dict; returns the case and the simulation options."""
+    from ..scenario import controller_from_dict
+
+    if not isinstance(raw, dict):
+        raise ToolboxInputError("scenario", "must be a table")
+    _keys("scenario", raw, _SECTIONS)
+    if raw.get("kind", "pointing") != "pointing":
+        raise ToolboxInputError("kind", f"expected 'pointing', got {raw.get('kind')!r}")
+    ref = raw.get("reference")
+    if ref is None:
+        raise ToolboxInputError("reference", "a pointing scenario needs a [reference] section")
+    _keys("reference", ref, _REFERENCE_KEYS)
+    rtype = ReferenceType.parse(ref.get("type", "nadir"))
+    earth_name = ref.get("earth", "sphere")
+    if earth_name not in ("sphere", "wgs84"):
+        raise ToolboxInputError("reference.earth", f"unknown Earth model {earth_name!r}; expected 'sphere' or 'wgs84'")
+    earth = Earth.sphere() if earth_name == "sphere" else Earth.wgs84()
+    alpha = math.radians(finite_float(ref.get("alpha", 0.0), "reference.alpha"))
+    target = None
+    if rtype is ReferenceType.TARGET:
+        for k in ("lon", "lat"):
+            if k not in ref:
+                raise ToolboxInputError(f"reference.{k}", "is required for a target reference")
+        target = Target(ref["lon"], ref["lat"], earth, alpha)
+    else:
+        for k in ("lon", "lat"):
+            if k in ref:
+                raise ToolboxInputError(f"reference.{k}", "only applies to type = 'target'")
+        if earth_name != "sphere":
+            raise ToolboxInputError("reference.earth", "the nadir reference (7.1) uses the spherical Earth")
+    if "orbit" not in raw:
+        raise ToolboxInputError("orbit", f"a {rtype.value} reference needs an [orbit] section (the leader orbit)")
+    o = raw["orbit"]
+    _keys("orbit", o, _ORBIT_KEYS)
+    for k in ("perigee_altitude", "apogee_altitude", "inclination"):
+        if k not in o:
+            raise ToolboxInputError(f"orbit.{k}", "is required")
+    orbit = _relabel(
+        "orbit", elements_from_altitudes,
+        o["perigee_altitude"], o["apogee_altitude"], o["inclination"],
+        o.get("raan", 0.0), o.get("arg_perigee", 0.0), o.get("true_anomaly", 0.0),
+    )
+    sc = raw.get("spacecraft", {})
+    _keys("spacecraft", sc, {"inertia", "mass"})
+    body = _relabel("spacecraft", RigidBody, **({"J_B": sc["inertia"]} if "inertia" in sc else {}),
+                    **({"mass": sc["mass"]} if "mass" in sc else {}))
+    lead = raw.get("leader", {})
+    _keys("leader", lead, _LEADER_KEYS)
+    foll = raw.get("follower", {})
+    _keys("follower", foll, _FOLLOWER_KEYS)
+    ctrl = dict(raw.get("controller", {}))
+    if not isinstance(ctrl, dict):
+        raise ToolboxInputError("controller", "must be a table")
+    trans = {k: ctrl.pop(k) for k in list(ctrl) if k in _TRANSLATION_KEYS}
+    att = controller_from_dict(ctrl) if ctrl else _default_attitude_controller()
+    tg = TranslationalGains(
+        trans.get("kp_translation", 0.003), trans.get("kd_translation", 2.0),
+        trans.get("gamma_translation", 0.0), trans.get("force_limit", math.inf),
+    )
+    noise = None
+    if "noise" in raw:
+        nz = raw["noise"]
+        _keys("noise", nz, _NOISE_KEYS)
+        noise = PointingNoise(**nz)
+
+    def vec(section, table, key, n, default=None):
+        if key not in table:
+            return default
+        return vector(table[key], f"{section}.{key}", n)
+
+    def quat(section, table):
+        if "q" not in table:
+            return None
+        return unit_quaternion(table["q"], f"{section}.q")
+
+    case = PointingCase(
+        reference=rtype, orbit=orbit, target=target, body=body,
+        p0=vec("follower", foll, "p", 3, np.zeros(3)),
+        p_dot0=vec("follower", foll, "p_dot", 3, np.zeros(3)),
+        p_d=vec("follower", foll, "p_d", 3, vec("follower", foll, "p", 3, np.zeros(3))),
+        leader_q=quat("leader", lead), leader_w=vec("leader", lead, "w", 3),
+        follower_q=quat("follower", foll), follower_q_frame=foll.get("q_frame", "inertial"),
+        follower_w=vec("follower", foll, "w", 3), follower_w_frame=foll.get("w_frame", "inertial"),
+        attitude=att, translation=tg, noise=noise,
+    )
+    sim = raw.get("simulation", {})
+    _keys("simulation", sim, _SIM_KEYS)
+    if "t_final" not in sim:
+        raise ToolboxInputError("simulation.t_final", "is required")
+    opts = {
+        "t_final": positive(sim["t_final"], "simulation.t_final"),
+        "solver": sim.get("solver", "auto"),
+        "dt": positive(sim.get("dt", 0.01), "simulation.dt"),
+        "rtol": positive(sim.get("rtol", 1e-11), "simulation.rtol"),
+        "sample": positive(sim.get("sample", 10.0), "simulation.sample"),
+    }
+    return case, opts
+
+
+def simulate_scenario(raw: dict) -> dict:
+    """``kind = "pointing"`` handler for :func:`toolbox.scenario.simulate_any`: validate, simulate, summarise."""
+    case, opts = case_from_dict(raw)
+    t_final = opts.pop("t_final")
+    traj = simulate_pointing(case, t_final, **opts)
+    out = traj.summary()
+    if "name" in raw:
+        out["name"] = str(raw["name"])
+    return out
