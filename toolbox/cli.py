@@ -129,7 +129,7 @@ def reproduce(study_id, list_ids, as_json, quick):
         if study_id is None and not list_ids:
             raise click.UsageError("give a study ID or --list")
         for sid, (module, title) in STUDIES.items():
-            click.echo(f"{sid:<16} {title}")
+            click.echo(f"{sid:<20} {title}")
         return
     result = run_study(study_id, quick=quick)
     if as_json:

@@ -30,6 +30,14 @@ _ALL_STUDIES = {
     "table-5.1-baseline": ("analysis.table_5_1_baseline", "Shortest-rotation rule hit rate (Table 5.1 protocol)"),
     "table-5.2": ("analysis.table_5_2", "P+- of PD+ toward both equilibria, three manoeuvres"),
     "section-2.8.2": ("analysis.section_2_8_2", "Relative orbit models, Figures 2.8-2.12"),
+    "section-6.5.1": ("analysis.section_6_5_1", "Two rigid bodies: Tables 6.1-6.2, Figures 6.1-6.3"),
+    "section-6.5.2": ("analysis.section_6_5_2", "Hybrid formation attitude, Figures 6.4-6.5"),
+    "table-6.3": ("analysis.table_6_3", "Translational control with I^2 action (Table 6.3)"),
+    "table-6.4": ("analysis.table_6_4", "Per-axis exponential gains, random manoeuvres (Table 6.4)"),
+    "section-7.3.1": ("analysis.section_7_3_1", "Nadir-pointing leader, Figures 7.2-7.5"),
+    "section-7.3.2": ("analysis.section_7_3_2", "Target-pointing leader and follower, Figures 7.6-7.8"),
+    "section-8.5.1": ("analysis.section_8_5_1", "Formation shaping with collision avoidance (Table 8.1)"),
+    "section-8.5.2": ("analysis.section_8_5_2", "Drifting spacecraft through an arrowhead formation (Figure 8.9)"),
 }
 
 

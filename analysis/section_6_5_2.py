@@ -1,0 +1,74 @@
+"""Section 6.5.2: Figures 6.4-6.5 (hybrid relative attitude and translational station keeping).
+
+Rotation: q_l(t0) = 0.5[1, 1, 1, 1], relative q(t0) = [-0.866, 0.5, 0, 0] (normalised),
+w_l(t0) = [0.8, -0.2, 0.05], relative w(t0) = [0.8, -0.2, 1], the Chapter 6 reference for both,
+k_q = 1, k_w = 2, gamma = 1, sigma = 0.1 (sigma not stated).  Noise-free (the HyEQ engine is
+event-located; noise is not applied here).  Translation: p(t0) = [0, -100, 0], p_d =
+[0, -1000, 500], K_p = 0.1 I, K_d = 2 I, gamma = 0.01 (not stated), Section 6.5.2 noise, RK4 0.1 s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolbox.attitude.dynamics import RigidBody
+from toolbox.formation.rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
+from toolbox.formation.sync import chapter6_reference
+from toolbox.formation.translational import TranslationalCase, TranslationalGains, simulate_translational
+
+from ._common import provenance, row, thesis_q
+
+
+def rotation(T: float = 60.0):
+    b = RigidBody()
+    s = FormationAttitudeSystem(b, b, HybridSyncGains(), HybridSyncGains(), chapter6_reference(), chapter6_reference())
+    return simulate_formation_attitude(s, 0.5 * np.ones(4), [0.8, -0.2, 0.05], thesis_q([-0.866, 0.5, 0.0, 0.0]),
+                                       [0.8, -0.2, 1.0], T, n_samples=3001)
+
+
+def translation(T: float = 6000.0):
+    case = TranslationalCase(noise=True)
+    return simulate_translational(case, TranslationalGains(K_p=0.1, K_d=2.0, gamma=0.01), T, solver="RK4", dt=0.1,
+                                  record_every=20)
+
+
+def run(quick: bool = False) -> dict:
+    rot = rotation(30.0 if quick else 60.0)
+    tr = translation(2000.0 if quick else 6000.0)
+    s = rot.summary()
+    rows = [row("Fig 6.4 leader jumps", None, s["jumps_leader"], "high initial rates provoke switching"),
+            row("Fig 6.4 follower jumps", None, s["jumps_follower"], "thesis shows h_f switching -1 -> +1; sigma not stated"),
+            row("Fig 6.4 final relative attitude error", None, s["final_relative_attitude_error"], ""),
+            row("Fig 6.5 final |p~| [m] (noise)", None, tr.summary()["final_position_error"], "settles close to the origin")]
+    return {"rows": rows, "rotation": rot, "translation": tr, "provenance": provenance(quick=quick)}
+
+
+def plot_figure_6_4(rot):
+    import matplotlib.pyplot as plt
+
+    qtl, el, qtf, ef = rot.errors()
+    fig, ax = plt.subplots(3, 2, figsize=(10, 8), sharex=True)
+    ax[0, 0].plot(rot.t, qtl); ax[0, 0].set_ylabel("leader q~")
+    ax[1, 0].plot(rot.t, el); ax[1, 0].set_ylabel("leader e_w [rad/s]")
+    ax[2, 0].step(rot.t, rot.x[:, 22]); ax[2, 0].set_ylabel("h_l")
+    ax[0, 1].plot(rot.t, qtf); ax[0, 1].set_ylabel("relative q~")
+    ax[1, 1].plot(rot.t, ef); ax[1, 1].set_ylabel("relative e_w [rad/s]")
+    ax[2, 1].step(rot.t, rot.x[:, 23]); ax[2, 1].set_ylabel("h_f")
+    for a in ax[2]:
+        a.set_xlabel("t [s]")
+    fig.suptitle("Figure 6.4: hybrid leader (left) and follower (right)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_figure_6_5(tr):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    ax[0].plot(tr.t, tr.p_err); ax[0].set_ylabel("p~ [m]")
+    ax[1].plot(tr.t, tr.rho_dot); ax[1].set_ylabel("p~_dot [m/s]")
+    ax[2].plot(tr.t, tr.force); ax[2].set_ylabel("F_a [N]"); ax[2].set_xlabel("t [s]")
+    for a in ax:
+        a.legend(["x", "y", "z"], fontsize=7)
+    fig.suptitle("Figure 6.5: relative position, velocity and control force")
+    return fig

@@ -1,0 +1,309 @@
+r"""Section 6.3.1: hybrid relative-attitude control of a leader-follower formation (Theorem 6.3).
+
+The leader runs the hybrid sliding law (4.15)-(4.17) on its own tracking error (the kernel
+:func:`toolbox.control._kernels._law_torque_s` with the sign s replaced by h_l, as in
+:mod:`toolbox.control.hybrid`).  The follower works in relative coordinates:
+
+* relative attitude (2.86) ``q = q_l^* (x) q_f`` and rate (2.88) ``omega = omega_f - R^fb_lb omega_l``;
+* error quaternion (6.8) ``q~_f = q_fd^* (x) q`` for a reference q_fd(t) *relative to the leader*;
+* hybrid error (6.9)-(6.12) ``e_fhq = [1 - h_f eta~_f, eps~_f]``, ``T_fh^T e_fhq = h_f eps~_f/2``,
+  ``e_fhw = omega - R(q~_f)^T omega_fd``;
+* law (6.13): ``omega_fr = R(q~_f)^T omega_fd - gamma_f T_fh^T e_fhq``, ``s_fh = e_fhw + gamma_f T_fh^T e_fhq``,
+
+  .. math:: \Upsilon_{fa} = J_f\dot\omega_{fr} + C_r(\omega)\omega_{fr} + n_r(\omega)
+            - k_{fq} T_{fh}^T e_{fhq} - k_{fw} s_{fh}
+
+  with C_r (2.91) and n_r (2.92).  We evaluate the kernel (which gives
+  ``J_f omega_fr_dot - S(J_f omega) omega_fr - k_fq T^T e - k_fw s``) at the relative state and add
+  ``S(J_f omega) omega_fr + C_r omega_fr + n_r``.  The follower applies ``tau_f = Upsilon_fa``;
+  the leader's torque then enters the relative dynamics (2.90) through
+  ``Upsilon_a = tau_f - J_f R^fb_lb J_l^-1 tau_l`` (2.89) as the bounded interconnection of
+  (B.261)-(B.264).  With ``leader_torque_feedforward = True`` the follower adds
+  ``J_f R^fb_lb J_l^-1 tau_l`` (communicated leader torque), removing the interconnection.
+* flow/jump sets (6.14): ``C_f = {h_f (k_fq eta~_f - gamma_f/2 eps~_f^T J_f e_fhw) >= -sigma_f}``,
+  D_f its complement's closure; jump map (6.15) ``h_f -> -h_f``.  The leader's sets are (4.17).
+
+Lyapunov functions: leader (B.191) ``V_l = 1/2 s_lh^T J_l s_lh + k_lq (1 - h_l eta~_l)`` and
+follower (B.270) ``V_f = 1/2 s_fh^T J_f s_fh + k_fq (1 - h_f eta~_f)``; by (B.274) a jump of h_f
+changes V_f by ``2 h_f (k_fq eta~_f - gamma_f/2 eps~_f^T J_f e_fhw) <= -2 sigma_f``.  Along flows
+without disturbance, V_l is nonincreasing (B.195) and, with the leader-torque feed-forward, so
+is V_f, hence their sum (the hybrid counterpart of (B.254)); without it, V_f sees the
+interconnection and may rise while the leader works (measured in the tests, not hidden).
+
+The simulation uses the HyEQ engine :func:`toolbox.sim.hybrid.simulate_hybrid` (event-located
+jumps, (t, j) hybrid time, :func:`toolbox.sim.hybrid.check_solution`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from numba import njit
+
+from .._validate import finite_float, positive, unit_quaternion, vector
+from ..attitude.dynamics import RigidBody
+from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix, _skew
+from ..control._kernels import LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s, _reference_rate
+from ..control.gains import SlidingGains
+from ..errors import ToolboxInputError
+from ..sim.disturbance import Disturbance
+from ..sim.hybrid import HybridSystem, check_solution, simulate_hybrid
+from ..sim.reference import Reference
+
+__all__ = ["HybridSyncGains", "FormationAttitudeSystem", "FormationAttitudeRun", "simulate_formation_attitude", "NXR"]
+
+NXR = 30
+# 0:4 q_l  4:7 w_l  7:11 q_f (inertial)  11:14 w_f  14:18 q_d (leader ref)  18:22 q_fd (relative ref)
+# 22 h_l  23 h_f  24 J_q_l  25 J_p_l  26 J_q_f  27 J_p_f  28 J_w_l  29 J_w_f
+
+
+@dataclass(frozen=True)
+class HybridSyncGains:
+    """k_q, k_w, gamma > 0 of (4.15)/(6.13) and the hysteresis sigma > 0 of (4.17)/(6.14)."""
+
+    kq: float = 1.0
+    kw: float = 2.0
+    gamma: float = 1.0
+    sigma: float = 0.1
+
+    def __post_init__(self):
+        for f in ("kq", "kw", "gamma", "sigma"):
+            object.__setattr__(self, f, positive(getattr(self, f), f))
+
+    def packed(self):
+        p = np.zeros(P_SIZE)
+        p[0], p[1], p[8], p[9] = self.kq, self.kw, self.gamma, math.inf
+        return p
+
+
+@njit(cache=True)
+def _rel(x):
+    """(q = q_l^* (x) q_f, omega = omega_f - R^fb_lb omega_l, R^fb_lb)."""
+    q = _qmul(_qconj(x[0:4]), x[7:11])
+    R = _rotation_matrix(q).T
+    return q, x[11:14] - R @ x[4:7], R
+
+
+@njit(cache=True)
+def _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
+    hl, hf = x[22], x[23]
+    ql, wl, q_d = x[0:4], x[4:7], x[14:18]
+    wd, wdd = _reference_rate(t, ref)
+    c = np.array([5, 5, 5], dtype=np.int64)
+    a = _law_torque_s(LAW_SLIDING, pl, c, hl, Jl, ql[0], ql[1], ql[2], ql[3], wl[0], wl[1], wl[2],
+                      q_d[0], q_d[1], q_d[2], q_d[3], wd[0], wd[1], wd[2], wdd[0], wdd[1], wdd[2], tkl[0], tkl[1], tkl[2])
+    tau_l = np.array([a[0], a[1], a[2]])
+    q, w, R = _rel(x)
+    q_fd = x[18:22]
+    wr, wrd = _reference_rate(t, rref)
+    b = _law_torque_s(LAW_SLIDING, pf, c, hf, Jf, q[0], q[1], q[2], q[3], w[0], w[1], w[2],
+                      q_fd[0], q_fd[1], q_fd[2], q_fd[3], wr[0], wr[1], wr[2], wrd[0], wrd[1], wrd[2], 0.0, 0.0, 0.0)
+    qt = _qmul(_qconj(q_fd), q)
+    v = _rotation_matrix(qt).T @ wr - pf[8] * 0.5 * hf * qt[1:4]  # omega_fr (6.13b)
+    W = R @ wl
+    Cr = Jf @ _skew(W) + _skew(W) @ Jf - _skew(Jf @ (w + W))  # (2.91)
+    nr = _skew(W) @ (Jf @ W) - Jf @ (R @ (Jl_inv @ np.cross(wl, Jl @ wl)))  # (2.92)
+    ups = np.array([b[0], b[1], b[2]]) + np.cross(Jf @ w, v) + Cr @ v + nr
+    tau_f = ups + ff * (Jf @ (R @ (Jl_inv @ tau_l)))
+    return tau_l, tau_f
+
+
+@njit(cache=True)
+def _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff):
+    tdl = _disturbance(t, dl)
+    tdf = _disturbance(t, df)
+    tau_l, tau_f = _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tdl * known, ff)
+    wd, _ = _reference_rate(t, ref)
+    wr, _ = _reference_rate(t, rref)
+    dx = np.zeros(30)
+    wl, wf = x[4:7], x[11:14]
+    dx[0:4] = _kinematics(x[0:4], wl)
+    dx[4:7] = Jl_inv @ (tau_l + tdl - np.cross(wl, Jl @ wl))
+    dx[7:11] = _kinematics(x[7:11], wf)
+    dx[11:14] = Jf_inv @ (tau_f + tdf - np.cross(wf, Jf @ wf))
+    dx[14:18] = _kinematics(x[14:18], wd)
+    dx[18:22] = _kinematics(x[18:22], wr)
+    qtl = _qmul(_qconj(x[14:18]), x[0:4])
+    e_lw = wl - _rotation_matrix(qtl).T @ wd
+    q, w, R = _rel(x)
+    qtf = _qmul(_qconj(x[18:22]), q)
+    e_fw = w - _rotation_matrix(qtf).T @ wr
+    dx[24] = qtl[1:4] @ qtl[1:4]
+    dx[25] = tau_l @ tau_l
+    dx[26] = qtf[1:4] @ qtf[1:4]
+    dx[27] = tau_f @ tau_f
+    dx[28] = e_lw @ e_lw
+    dx[29] = e_fw @ e_fw
+    return dx
+
+
+@njit(cache=True)
+def _errors(t, x, ref, rref):
+    """(q~_l, e_lw, q~_f, e_fhw) of (3.2)/(6.8)-(6.12)."""
+    wd, _ = _reference_rate(t, ref)
+    wr, _ = _reference_rate(t, rref)
+    qtl = _qmul(_qconj(x[14:18]), x[0:4])
+    e_lw = x[4:7] - _rotation_matrix(qtl).T @ wd
+    q, w, R = _rel(x)
+    qtf = _qmul(_qconj(x[18:22]), q)
+    e_fw = w - _rotation_matrix(qtf).T @ wr
+    return qtl, e_lw, qtf, e_fw
+
+
+@njit(cache=True)
+def _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf):
+    """Jump distances: (4.17) for the leader, (6.14) for the follower (x in D_i iff d_i <= 0)."""
+    qtl, e_lw, qtf, e_fw = _errors(t, x, ref, rref)
+    out = np.empty(2)
+    out[0] = x[22] * (pl[0] * qtl[0] - 0.5 * pl[8] * (qtl[1:4] @ (Jl @ e_lw))) + sl
+    out[1] = x[23] * (pf[0] * qtf[0] - 0.5 * pf[8] * (qtf[1:4] @ (Jf @ e_fw))) + sf
+    return out
+
+
+class FormationAttitudeSystem(HybridSystem):
+    """Leader (4.15)-(4.17) in cascade with the follower (6.13)-(6.15), as a HyEQ hybrid system."""
+
+    def __init__(self, leader: RigidBody, follower: RigidBody, leader_gains: HybridSyncGains,
+                 follower_gains: HybridSyncGains, reference: Reference, relative_reference: Reference,
+                 leader_disturbance: Optional[Disturbance] = None, follower_disturbance: Optional[Disturbance] = None,
+                 disturbance_known: bool = False, leader_torque_feedforward: bool = False,
+                 max_step: float = 0.05, event_tol: float = 1e-10):
+        for name, v, cls in (("leader", leader, RigidBody), ("follower", follower, RigidBody),
+                             ("leader_gains", leader_gains, HybridSyncGains), ("follower_gains", follower_gains, HybridSyncGains),
+                             ("reference", reference, Reference), ("relative_reference", relative_reference, Reference)):
+            if not isinstance(v, cls):
+                raise ToolboxInputError(name, f"must be a {cls.__name__}")
+        self.leader, self.follower = leader, follower
+        self.gl, self.gf = leader_gains, follower_gains
+        self.pl, self.pf = leader_gains.packed(), follower_gains.packed()
+        self.Jl = np.ascontiguousarray(leader.J_B)
+        self.Jf = np.ascontiguousarray(follower.J_B)
+        self.Jl_inv, self.Jf_inv = np.linalg.inv(self.Jl), np.linalg.inv(self.Jf)
+        self.ref, self.rref = reference.packed(), relative_reference.packed()
+        self.reference, self.relative_reference = reference, relative_reference
+        z = np.zeros(12)
+        self.dl = leader_disturbance.packed() if leader_disturbance is not None else z
+        self.df = follower_disturbance.packed() if follower_disturbance is not None else z
+        self.known = 1.0 if disturbance_known else 0.0
+        self.ff = 1.0 if leader_torque_feedforward else 0.0
+        self.max_step = float(max_step)
+        self.event_tol = float(event_tol)
+
+    def flow_map(self, t, x):
+        return _flow(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jl_inv, self.Jf, self.Jf_inv,
+                     self.ref, self.rref, self.dl, self.df, self.known, self.ff)
+
+    def jump_distance(self, t, x):
+        return _dist(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jf, self.ref, self.rref,
+                     self.gl.sigma, self.gf.sigma)
+
+    def flow_distance(self, t, x):
+        return self.jump_distance(t, x)
+
+    def jump_map(self, t, x):
+        d = self.jump_distance(t, x)
+        xp = np.array(x, dtype=float)
+        if d[0] <= self.event_tol:
+            xp[22] = -xp[22]
+        if d[1] <= self.event_tol:
+            xp[23] = -xp[23]
+        return xp
+
+    def torques(self, t, x):
+        return _torques(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jl_inv, self.Jf,
+                        self.ref, self.rref, _disturbance(float(t), self.dl) * self.known, self.ff)
+
+    def lyapunov(self, t, x) -> tuple[float, float]:
+        """(V_l (B.191), V_f (B.270)) at one state."""
+        qtl, e_lw, qtf, e_fw = _errors(float(t), np.asarray(x, float), self.ref, self.rref)
+        hl, hf = x[22], x[23]
+        s_l = e_lw + self.gl.gamma * 0.5 * hl * qtl[1:4]
+        s_f = e_fw + self.gf.gamma * 0.5 * hf * qtf[1:4]
+        Vl = 0.5 * s_l @ self.Jl @ s_l + self.gl.kq * (1.0 - hl * qtl[0])
+        Vf = 0.5 * s_f @ self.Jf @ s_f + self.gf.kq * (1.0 - hf * qtf[0])
+        return float(Vl), float(Vf)
+
+
+@dataclass(frozen=True)
+class FormationAttitudeRun:
+    system: FormationAttitudeSystem
+    solution: object  # toolbox.sim.hybrid.HybridSolution
+
+    @property
+    def t(self):
+        return self.solution.t
+
+    @property
+    def x(self):
+        return self.solution.x
+
+    def jumps_of(self, idx: int) -> int:
+        """Number of jumps of h_l (idx 22) or h_f (idx 23)."""
+        h = self.x[:, idx]
+        return int(np.sum(h[1:] != h[:-1]))
+
+    def lyapunov(self) -> np.ndarray:
+        return np.array([self.system.lyapunov(t, x) for t, x in zip(self.t, self.x)])
+
+    def errors(self):
+        out = [_errors(float(t), x, self.system.ref, self.system.rref) for t, x in zip(self.t, self.x)]
+        return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
+                np.array([o[2] for o in out]), np.array([o[3] for o in out]))
+
+    def summary(self) -> dict:
+        x = self.x[-1]
+        qtl, e_lw, qtf, e_fw = _errors(float(self.t[-1]), x, self.system.ref, self.system.rref)
+        return {"equations": "leader (4.15)-(4.17), follower (6.13)-(6.15)", "t_final": float(self.t[-1]),
+                "termination": self.solution.termination.value,
+                "jumps_leader": self.jumps_of(22), "jumps_follower": self.jumps_of(23),
+                "h_leader": int(x[22]), "h_follower": int(x[23]),
+                "J_q_leader": float(x[24]), "J_p_leader": float(x[25]), "J_q_follower": float(x[26]),
+                "J_p_follower": float(x[27]), "J_w_leader": float(x[28]), "J_w_follower": float(x[29]),
+                "final_leader_attitude_error": float(np.linalg.norm(qtl[1:4])),
+                "final_leader_rate_error": float(np.linalg.norm(e_lw)),
+                "final_relative_attitude_error": float(np.linalg.norm(qtf[1:4])),
+                "final_relative_rate_error": float(np.linalg.norm(e_fw))}
+
+
+def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_rel0, w_rel0, t_final: float, *,
+                                h_l0=None, h_f0=None, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
+                                check: bool = True) -> FormationAttitudeRun:
+    """Simulate the cascade from the leader's inertial state and the follower's *relative* state.
+
+    ``q_rel0 = q_l^* (x) q_f`` and ``w_rel0 = omega_f - R^fb_lb omega_l`` at t0 (Section 6.5.2 gives
+    the follower's initial attitude and rate in these relative coordinates).  ``h_l0``/``h_f0``:
+    initial h (default: sign of eta~(t0), +1 at 0).  With ``check`` the solution is verified by
+    :func:`check_solution` (flows in C, jumps from D with x+ = G(x)); a failure raises.
+    """
+    ql0 = unit_quaternion(q_l0, "leader.q")
+    qr0 = unit_quaternion(q_rel0, "follower.q")
+    wl0 = vector(w_l0, "leader.w", 3)
+    wr0 = vector(w_rel0, "follower.w", 3)
+    T = positive(t_final, "t_final")
+    qf0 = _qmul(ql0, qr0)
+    R = _rotation_matrix(qr0).T
+    wf0 = wr0 + R @ wl0
+    x0 = np.zeros(NXR)
+    x0[0:4], x0[4:7], x0[7:11], x0[11:14] = ql0, wl0, qf0, wf0
+    x0[14:18] = system.reference.q_d0
+    x0[18:22] = system.relative_reference.q_d0
+    eta_l = _qmul(_qconj(x0[14:18]), ql0)[0]
+    eta_f = _qmul(_qconj(x0[18:22]), qr0)[0]
+
+    def h(v, eta, name):
+        if v is None:
+            return 1.0 if eta >= 0 else -1.0
+        if v not in (1, -1):
+            raise ToolboxInputError(name, f"must be +1 or -1, got {v!r}")
+        return float(v)
+
+    x0[22] = h(h_l0, eta_l, "leader.h0")
+    x0[23] = h(h_f0, eta_f, "follower.h0")
+    sol = simulate_hybrid(system, x0, (0.0, T), solver="RK45", rtol=rtol, atol=atol,
+                          t_eval=np.linspace(0.0, T, int(n_samples)))
+    if check:
+        check_solution(system, sol, jump_tol=1e-12, raise_on_fail=True)
+    return FormationAttitudeRun(system, sol)

@@ -1,0 +1,585 @@
+r"""Sections 6.3.2 and 6.4: relative translational control on the leader-orbit model (2.62).
+
+Plant (2.62)-(2.66), leader orbit frame F^l, forces in N:
+
+.. math:: m_f\ddot p + C_t(\omega)\dot p + D_t(\dot\omega,\omega,r_f)p + n_t(r_l,r_f) = F_a + F_d
+
+with ``C_t = 2 m_f S(omega)``, ``D_t = m_f [S(omega)^2 + S(omega_dot) + mu/r_f^3 I]``,
+``n_t = mu m_f (1/r_f^3 - 1/r_l^3) r_l^l`` (the same equations as
+:func:`toolbox.orbit.relative.euclidean_matrices`, re-written here allocation-free for the compiled
+batch; a test checks the two agree).  The leader is perfectly controlled (Section 6.3.2:
+``f_la = -f_ld``), so it flies a Kepler orbit, ``r_l^l = [r_l, 0, 0]`` and
+``omega^l_{i,l} = [0, 0, nu_dot]``; the composite disturbance is then ``F_d = R^l_i f_fd``.
+
+Laws (``p~ = p - p_d``, ``p_d`` constant, ``p_r_dot = -gamma p~``, ``s = p~_dot + gamma p~``):
+
+* ``sliding`` (6.19)-(6.21), Theorem 6.4, K_p and K_d constant symmetric positive definite:
+  ``F_a = m_f p_r_ddot + C_t p_r_dot + D_t p + n_t - K_p p~ - K_d s``.
+* ``i2-exp`` (6.23)-(6.28), Theorem 6.5, per-axis exponential gains
+  ``K_p = k_p diag{exp(k_1 p~_i^2)}``, ``K_d = k_d diag{exp(k_2 s_i^2)}`` and I^2 action
+  ``- k_i zeta - k_xi xi`` with ``zeta_dot = p~`` (6.24) (integral of the position error) and
+  ``xi_dot = p~_dot`` (6.25) (integral of the velocity error), ``gamma = k_i/k_xi``.
+  Reading of the OCR: the proof's change of coordinates (B.283) ``z = xi + (k_i/k_xi) zeta``
+  gives ``z_dot = s``, so ``k_i zeta + k_xi xi = k_xi z`` and (B.284)
+  ``m_f s_dot = -(C_t + K_d) s - K_p p~ - k_xi z + b(t)`` once the constant mean a of (6.22) is
+  absorbed in z; Remark 6.6 (``-(K_d k_i/k_xi + K_p) p~``) confirms gamma = k_i/k_xi.  With
+  ``k_i = k_xi = 0`` (no integral action) gamma is the separately given ``gamma``.
+* ``scalar-exp`` (6.31): ``- k_p exp(k_1 |p~|^2) p~ - k_d exp(k_2 |s|^2) s``.
+
+Lyapunov functions (checked by the tests):
+
+* (B.277) ``V = 1/2 s^T m_f s + 1/2 p~^T K_p p~``, ``V_dot = -x^T P x + s^T F_d`` (B.280) with
+  ``x = [p~, s]`` and ``P = diag{gamma K_p, K_d}`` (the OCR's ``diag{K_d, gamma K_p}`` on
+  ``[s, p~]``); so ``V_dot <= -p_m |x|^2 + alpha |x|`` (B.281) and the ultimate bound (B.282)
+  ``|x| <= sqrt(max{m_f, k_pM}/min{m_f, k_pm}) delta``, ``delta = alpha/p_m``
+  (:func:`theorem_6_4_bound`).
+* (B.285) ``V = 1/2 [k_p/k_1 sum(exp(k_1 p~_i^2) - 1) + s^T m_f s + k_xi z^T z]``,
+  ``V_dot <= -gamma k_p |p~|^2 - k_d |s|^2 + s^T b`` (B.292), ``delta = alpha_b / min{gamma k_p, k_d}``.
+
+Functionals (2.125): ``J_pos = int p~^T p~``, ``J_vel = int p~_dot^T p~_dot``, ``J_pow = int F_a^T F_a``.
+
+Measurement noise (Section 6.5.2): ``r_l + 0.01 B^3``, ``p + 0.01 B^3``, ``v_l + 5e-3 B^3``,
+``p_dot + 5e-3 B^3`` (m, m/s); the law computes omega and omega_dot from the measured leader
+state, ``omega = S(r) v / r^T r`` (2.67) and ``omega_dot = -2 (r^T v) S(r) v/(r^T r)^2`` (2.68)
+for a Kepler leader.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Optional
+
+import numpy as np
+from numba import njit, prange
+from scipy.integrate import solve_ivp
+
+from .._validate import finite_float, nonnegative, positive, vector
+from ..errors import SimulationError, ToolboxInputError
+from ..orbit.constants import MU_EARTH, R_EARTH
+from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
+from ..orbit.perturbations import PerturbationModel, Spacecraft
+from ..orbit.relative import inertial_from_relative
+from ..sim.noise import uniform_ball
+
+__all__ = [
+    "TransLaw",
+    "TranslationalGains",
+    "TranslationalCase",
+    "TranslationalTrajectory",
+    "simulate_translational",
+    "theorem_6_4_bound",
+    "theorem_6_5_bound",
+    "batch_translational",
+    "spd_matrix",
+    "default_orbit",
+]
+
+NXT = 15  # rho(3) rho_dot(3) zeta(3) xi(3) J_pos J_vel J_pow
+LAW_SLIDING_T = 0
+LAW_I2 = 1
+LAW_SCALAR_EXP = 2
+
+
+class TransLaw(str, Enum):
+    SLIDING = "sliding"  # (6.19)-(6.21), Theorem 6.4
+    I2_EXP = "i2-exp"  # (6.23)-(6.28), Theorem 6.5
+    SCALAR_EXP = "scalar-exp"  # (6.31)
+
+    @classmethod
+    def parse(cls, v, field_name="controller.law") -> "TransLaw":
+        if isinstance(v, cls):
+            return v
+        try:
+            return cls(v)
+        except ValueError:
+            raise ToolboxInputError(field_name, f"unknown law {v!r}; expected one of {[m.value for m in cls]}") from None
+
+
+def default_orbit() -> OrbitalElements:
+    """Section 2.8.1: 600 x 750 km, i = 71 deg (other angles 0)."""
+    return elements_from_altitudes(600e3, 750e3, 71.0)
+
+
+def spd_matrix(value, field_name: str) -> np.ndarray:
+    """A gain given as a scalar (times I), 3 diagonal entries or a 3x3 matrix; must be symmetric positive definite."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ToolboxInputError(field_name, f"must be a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
+    if a.ndim == 0:
+        a = a * np.eye(3)
+    elif a.shape == (3,):
+        a = np.diag(a)
+    if a.shape != (3, 3):
+        raise ToolboxInputError(field_name, f"must be a number, 3 numbers or a 3x3 matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ToolboxInputError(field_name, "must be finite")
+    if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(a).max()))):
+        raise ToolboxInputError(field_name, "must be symmetric (K = K^T)")
+    lam = np.linalg.eigvalsh(a)
+    if not lam[0] > 0.0:
+        raise ToolboxInputError(field_name, f"must be positive definite, smallest eigenvalue {lam[0]:.6g} <= 0")
+    return a
+
+
+@dataclass(frozen=True)
+class TranslationalGains:
+    """Gains of (6.19), (6.23) or (6.31).
+
+    ``K_p``, ``K_d``: symmetric positive-definite matrices (scalar -> times I); for the
+    exponential laws they are the base matrices ``k_p I``, ``k_d I`` multiplying the
+    exponentials.  ``gamma > 0`` (6.20); ``k1, k2 >= 0`` the exponential rates (0: static);
+    ``k_i, k_xi >= 0`` the I^2 gains of (6.23), both zero or both positive (then
+    gamma = k_i/k_xi and the given gamma is ignored).
+    """
+
+    law: TransLaw = TransLaw.SLIDING
+    K_p: np.ndarray = field(default_factory=lambda: 0.1 * np.eye(3))
+    K_d: np.ndarray = field(default_factory=lambda: 2.0 * np.eye(3))
+    gamma: float = 0.01
+    k1: float = 0.0
+    k2: float = 0.0
+    k_i: float = 0.0
+    k_xi: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "law", TransLaw.parse(self.law))
+        object.__setattr__(self, "K_p", spd_matrix(self.K_p, "controller.K_p"))
+        object.__setattr__(self, "K_d", spd_matrix(self.K_d, "controller.K_d"))
+        object.__setattr__(self, "gamma", positive(self.gamma, "controller.gamma"))
+        for f in ("k1", "k2", "k_i", "k_xi"):
+            object.__setattr__(self, f, nonnegative(getattr(self, f), f"controller.{f}"))
+        if (self.k_i > 0) != (self.k_xi > 0):
+            raise ToolboxInputError("controller.k_i", "k_i and k_xi must both be zero or both be > 0 (gamma = k_i/k_xi)")
+        if self.law is not TransLaw.I2_EXP and (self.k_i > 0 or self.k_xi > 0):
+            raise ToolboxInputError("controller.k_i", f"integral action belongs to law 'i2-exp', not {self.law.value!r}")
+        if self.law is TransLaw.SLIDING and (self.k1 > 0 or self.k2 > 0):
+            raise ToolboxInputError("controller.k1", "exponential gains belong to 'i2-exp' or 'scalar-exp'")
+        self.K_p.setflags(write=False)
+        self.K_d.setflags(write=False)
+
+    @property
+    def gamma_eff(self) -> float:
+        return self.k_i / self.k_xi if self.k_xi > 0 else self.gamma
+
+    @property
+    def equation(self) -> str:
+        return {TransLaw.SLIDING: "(6.19)", TransLaw.I2_EXP: "(6.23)", TransLaw.SCALAR_EXP: "(6.31)"}[self.law]
+
+    def packed(self) -> np.ndarray:
+        """[code, gamma_eff, k1, k2, k_i, k_xi, Kp (9), Kd (9)]."""
+        code = {TransLaw.SLIDING: LAW_SLIDING_T, TransLaw.I2_EXP: LAW_I2, TransLaw.SCALAR_EXP: LAW_SCALAR_EXP}[self.law]
+        return np.concatenate(([code, self.gamma_eff, self.k1, self.k2, self.k_i, self.k_xi],
+                               self.K_p.ravel(), self.K_d.ravel()))
+
+
+def theorem_6_4_bound(m_f: float, K_p, K_d, gamma: float, alpha: float) -> dict:
+    r"""Ultimate bound of Theorem 6.4 from (B.281)-(B.282).
+
+    ``p_m = lambda_min(diag{gamma K_p, K_d})``, ``delta = alpha/p_m`` (V_dot < 0 outside the ball
+    |x| > delta, x = [p~, s]) and the ultimate radius
+    ``sqrt(max{m_f, k_pM}/min{m_f, k_pm}) delta`` (sandwich bounds of (B.277)).
+    ``alpha``: bound on |F_d| [N] (with a perfectly controlled leader, sup |R^l_i f_fd|).
+    Computed locally: toolbox.conditions.chapter6.theorem_6_4 takes scalar gains only.
+    """
+    Kp = spd_matrix(K_p, "K_p")
+    Kd = spd_matrix(K_d, "K_d")
+    m = positive(m_f, "m_f")
+    g = positive(gamma, "gamma")
+    a = nonnegative(alpha, "alpha")
+    lp = np.linalg.eigvalsh(Kp)
+    p_m = float(min(g * lp[0], np.linalg.eigvalsh(Kd)[0]))
+    delta = a / p_m
+    ratio = max(m, lp[-1]) / min(m, lp[0])
+    return {"p_m": p_m, "delta": delta, "radius": math.sqrt(ratio) * delta, "sandwich_ratio": ratio,
+            "equation": "(B.281)-(B.282)"}
+
+
+def theorem_6_5_bound(gains: TranslationalGains, alpha_b: float) -> dict:
+    """delta of Theorem 6.5 (B.292): alpha_b / min{gamma k_p, k_d}, with k_p, k_d the smallest eigenvalues of the bases."""
+    kp = float(np.linalg.eigvalsh(gains.K_p)[0])
+    kd = float(np.linalg.eigvalsh(gains.K_d)[0])
+    q_m = min(gains.gamma_eff * kp, kd)
+    return {"q_m": q_m, "delta": nonnegative(alpha_b, "alpha_b") / q_m, "equation": "(B.292)"}
+
+
+# ---------------------------------------------------------------------------
+# compiled kernels
+# ---------------------------------------------------------------------------
+@njit(cache=True)
+def _kepler_leader(t, a, e, M0, mu):
+    """Kepler leader at t: (r_l, r_dot, nu_dot, nu_ddot) from Kepler's equation (2.6) and (2.15)-(2.16)."""
+    n = math.sqrt(mu / a**3)
+    M = M0 + n * t
+    E = M if e < 0.8 else math.pi
+    for _ in range(50):
+        f = E - e * math.sin(E) - M
+        d = f / (1.0 - e * math.cos(E))
+        E -= d
+        if abs(d) < 1e-15:
+            break
+    nu = 2.0 * math.atan2(math.sqrt(1.0 + e) * math.sin(E / 2.0), math.sqrt(1.0 - e) * math.cos(E / 2.0))
+    p = a * (1.0 - e * e)
+    r = p / (1.0 + e * math.cos(nu))
+    nu_dot = math.sqrt(mu * p) / (r * r)
+    r_dot = math.sqrt(mu / p) * e * math.sin(nu)
+    nu_ddot = -2.0 * nu_dot * r_dot / r
+    return r, r_dot, nu_dot, nu_ddot, nu
+
+
+@njit(cache=True)
+def _frame_rates(rx, ry, rz, vx, vy, vz):
+    """omega = S(r) v / r^T r (2.67) and omega_dot = -2 (r.v) S(r) v / (r^T r)^2 (2.68, Kepler)."""
+    rr = rx * rx + ry * ry + rz * rz
+    hx = ry * vz - rz * vy
+    hy = rz * vx - rx * vz
+    hz = rx * vy - ry * vx
+    rv = rx * vx + ry * vy + rz * vz
+    f = -2.0 * rv / (rr * rr)
+    return hx / rr, hy / rr, hz / rr, f * hx, f * hy, f * hz
+
+
+@njit(cache=True)
+def _model_terms(m, mu, rl0, rl1, rl2, w0, w1, w2, a0, a1, a2, p, pd):
+    """C_t pd + D_t p + n_t of (2.63)-(2.65) (allocation-free); returns (3-vector, r_f)."""
+    f0 = rl0 + p[0]
+    f1 = rl1 + p[1]
+    f2 = rl2 + p[2]
+    rf = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    rl = math.sqrt(rl0 * rl0 + rl1 * rl1 + rl2 * rl2)
+    g = mu / rf**3
+    # C pd = 2 m w x pd
+    c0 = 2.0 * m * (w1 * pd[2] - w2 * pd[1])
+    c1 = 2.0 * m * (w2 * pd[0] - w0 * pd[2])
+    c2 = 2.0 * m * (w0 * pd[1] - w1 * pd[0])
+    # S(w)^2 p = w x (w x p); S(a) p = a x p
+    u0 = w1 * p[2] - w2 * p[1]
+    u1 = w2 * p[0] - w0 * p[2]
+    u2 = w0 * p[1] - w1 * p[0]
+    d0 = m * ((w1 * u2 - w2 * u1) + (a1 * p[2] - a2 * p[1]) + g * p[0])
+    d1 = m * ((w2 * u0 - w0 * u2) + (a2 * p[0] - a0 * p[2]) + g * p[1])
+    d2 = m * ((w0 * u1 - w1 * u0) + (a0 * p[1] - a1 * p[0]) + g * p[2])
+    k = mu * m * (1.0 / rf**3 - 1.0 / rl**3)
+    out = np.empty(3)
+    out[0] = c0 + d0 + k * rl0
+    out[1] = c1 + d1 + k * rl1
+    out[2] = c2 + d2 + k * rl2
+    return out, rf
+
+
+@njit(cache=True)
+def _law_force(P, m, mu, rl, vl, p, pdot, zeta, xi, p_d):
+    """F_a of (6.19)/(6.23)/(6.31) from measured leader state (rl, vl in F^l) and p, p_dot; returns (F, s)."""
+    code = int(P[0])
+    g, k1, k2, ki, kxi = P[1], P[2], P[3], P[4], P[5]
+    Kp = P[6:15].reshape((3, 3))
+    Kd = P[15:24].reshape((3, 3))
+    w0, w1, w2, a0, a1, a2 = _frame_rates(rl[0], rl[1], rl[2], vl[0], vl[1], vl[2])
+    pt = p - p_d
+    s = pdot + g * pt
+    prd = -g * pt  # p_r_dot = p_d_dot - gamma p~, p_d constant
+    prdd = -g * pdot  # p_r_ddot
+    terms_r, _ = _model_terms(m, mu, rl[0], rl[1], rl[2], w0, w1, w2, a0, a1, a2, np.zeros(3), prd)
+    # C p_r_dot + D p + n: C part from prd, D and n from p
+    Dn, _ = _model_terms(m, mu, rl[0], rl[1], rl[2], w0, w1, w2, a0, a1, a2, p, np.zeros(3))
+    # terms_r holds C prd + D*0 + n(0) = C prd (n vanishes at p = 0)
+    F = m * prdd + terms_r + Dn
+    if code == LAW_SLIDING_T:
+        F = F - Kp @ pt - Kd @ s
+    elif code == LAW_I2:
+        ep = np.empty(3)
+        es = np.empty(3)
+        for i in range(3):
+            ep[i] = math.exp(k1 * pt[i] * pt[i])
+            es[i] = math.exp(k2 * s[i] * s[i])
+        F = F - (Kp @ pt) * ep - (Kd @ s) * es - ki * zeta - kxi * xi
+    else:
+        F = F - math.exp(k1 * (pt @ pt)) * (Kp @ pt) - math.exp(k2 * (s @ s)) * (Kd @ s)
+    return F, s
+
+
+@njit(cache=True)
+def _trans_rhs_F(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise):
+    """Flow of (2.62) in closed loop; returns (dx, F_a).  noise: 12 = [r_l, p, v_l, p_dot] perturbations."""
+    r, r_dot, nu_dot, nu_ddot, nu = _kepler_leader(t, a, e, M0, mu)
+    rl = np.array([r, 0.0, 0.0])
+    vl = np.array([r_dot, r * nu_dot, 0.0])  # leader velocity in F^l coordinates
+    p = x[0:3]
+    pdot = x[3:6]
+    F, s = _law_force(P, m, mu, rl + noise[0:3], vl + noise[6:9], p + noise[3:6], pdot + noise[9:12],
+                      x[6:9], x[9:12], p_d)
+    Fd = np.empty(3)
+    for i in range(3):
+        Fd[i] = dist[i] + dist[3 + i] * math.sin(dist[6 + i] * t + dist[9 + i]) + F_ext[i]
+    terms, rf = _model_terms(m, mu, r, 0.0, 0.0, 0.0, 0.0, nu_dot, 0.0, 0.0, nu_ddot, p, pdot)
+    dx = np.empty(15)
+    dx[0:3] = pdot
+    dx[3:6] = (F + Fd - terms) / m
+    pt = p + noise[3:6] - p_d
+    dx[6:9] = pt  # zeta_dot = p~ (6.24)
+    dx[9:12] = pdot + noise[9:12]  # xi_dot = p~_dot (6.25)
+    e_p = p - p_d
+    dx[12] = e_p @ e_p
+    dx[13] = pdot @ pdot
+    dx[14] = F @ F
+    return dx, F
+
+
+@njit(cache=True)
+def _trans_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise):
+    return _trans_rhs_F(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise)[0]
+
+
+@njit(cache=True)
+def _rk4_run(x0, dt, n, rec, P, m, mu, a, e, M0, p_d, dist, noise):
+    mrec = n // rec + 1
+    T = np.empty(mrec)
+    X = np.empty((mrec, 15))
+    x = x0.copy()
+    T[0] = 0.0
+    X[0] = x
+    j = 1
+    z3 = np.zeros(3)
+    z12 = np.zeros(12)
+    has = noise.shape[0] > 0
+    for k in range(n):
+        t = k * dt
+        nz = noise[k] if has else z12
+        k1 = _trans_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, z3, nz)
+        k2 = _trans_rhs(t + dt / 2, x + dt / 2 * k1, P, m, mu, a, e, M0, p_d, dist, z3, nz)
+        k3 = _trans_rhs(t + dt / 2, x + dt / 2 * k2, P, m, mu, a, e, M0, p_d, dist, z3, nz)
+        k4 = _trans_rhs(t + dt, x + dt * k3, P, m, mu, a, e, M0, p_d, dist, z3, nz)
+        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if (k + 1) % rec == 0 and j < mrec:
+            T[j] = (k + 1) * dt
+            X[j] = x
+            j += 1
+    return T[:j], X[:j]
+
+
+@njit(cache=True, parallel=True)
+def _batch_run(X0, dt, n, P, m, mu, a, e, M0, p_d, dist):
+    """RK4 over many initial states (rows of X0); returns final states (J_pos, J_vel, J_pow in 12:15)."""
+    N = X0.shape[0]
+    out = np.empty((N, 15))
+    z3 = np.zeros(3)
+    z12 = np.zeros(12)
+    for i in prange(N):
+        x = X0[i].copy()
+        for k in range(n):
+            t = k * dt
+            k1 = _trans_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, z3, z12)
+            k2 = _trans_rhs(t + dt / 2, x + dt / 2 * k1, P, m, mu, a, e, M0, p_d, dist, z3, z12)
+            k3 = _trans_rhs(t + dt / 2, x + dt / 2 * k2, P, m, mu, a, e, M0, p_d, dist, z3, z12)
+            k4 = _trans_rhs(t + dt, x + dt * k3, P, m, mu, a, e, M0, p_d, dist, z3, z12)
+            x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[i] = x
+    return out
+
+
+# ---------------------------------------------------------------------------
+# user-facing
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TranslationalCase:
+    """A relative-translation problem on (2.62).
+
+    ``orbit``: the (perfectly controlled, hence Keplerian) leader's elements at t = 0;
+    ``rho0``/``rho_dot0``: initial relative state in F^l [m, m/s]; ``rho_d``: constant desired
+    relative position [m]; ``m_f``, ``m_l``: masses [kg] (> 0, Assumption 6.2);
+    ``disturbance``: composite F_d in F^l [N], ``constant + amplitude sin(frequency t + phase)``
+    (Assumption 6.4: constant mean a plus bounded b(t)); ``perturbations``: orbital perturbations
+    of the follower (Section 2.8.1), rotated into F^l (adaptive solver only);
+    ``noise``: the Section 6.5.2 measurement noise on/off (fixed-step solver only); ``seed``.
+    """
+
+    orbit: OrbitalElements = field(default_factory=default_orbit)
+    rho0: np.ndarray = field(default_factory=lambda: np.array([0.0, -100.0, 0.0]))
+    rho_dot0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rho_d: np.ndarray = field(default_factory=lambda: np.array([0.0, -1000.0, 500.0]))
+    m_f: float = 100.0
+    m_l: float = 100.0
+    disturbance: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    perturbations: PerturbationModel = field(default_factory=PerturbationModel)
+    noise: bool = False
+    seed: int = 0
+
+    def __post_init__(self):
+        if not isinstance(self.orbit, OrbitalElements):
+            raise ToolboxInputError("orbit", "must be an OrbitalElements")
+        for f in ("rho0", "rho_dot0", "rho_d"):
+            object.__setattr__(self, f, vector(getattr(self, f), f"follower.{f}", 3))
+        object.__setattr__(self, "m_f", positive(self.m_f, "follower.mass"))
+        object.__setattr__(self, "m_l", positive(self.m_l, "leader.mass"))
+        object.__setattr__(self, "disturbance", vector(self.disturbance, "disturbance", 12))
+        if not isinstance(self.perturbations, PerturbationModel):
+            raise ToolboxInputError("perturbations", "must be a PerturbationModel")
+        # Remark 6.4: (2.62) is singular at r_f = 0; a follower inside the Earth is not physical.
+        r0 = self.orbit.a * (1 - self.orbit.e**2) / (1 + self.orbit.e * math.cos(self.orbit.nu))
+        for f in ("rho0", "rho_d"):
+            rf = float(np.linalg.norm(np.array([r0, 0.0, 0.0]) + getattr(self, f)))
+            if not rf > self.orbit.body_radius:
+                raise ToolboxInputError(f"follower.{f}", f"puts the follower at |r_f| = {rf:.6g} m, inside the Earth "
+                                        f"(R_e = {self.orbit.body_radius:.6g} m); (2.62) is singular at the centre (Remark 6.4)")
+
+    @property
+    def M0(self) -> float:
+        return self.orbit.mean_anomaly
+
+
+@dataclass(frozen=True)
+class TranslationalTrajectory:
+    """Samples: ``t``, ``x`` (N, 15) = [rho, rho_dot, zeta, xi, J_pos, J_vel, J_pow]; ``force`` (N, 3)."""
+
+    case: TranslationalCase
+    gains: TranslationalGains
+    t: np.ndarray
+    x: np.ndarray
+    force: np.ndarray
+
+    @property
+    def rho(self):
+        return self.x[:, 0:3]
+
+    @property
+    def rho_dot(self):
+        return self.x[:, 3:6]
+
+    @property
+    def p_err(self):
+        return self.x[:, 0:3] - self.case.rho_d
+
+    @property
+    def s(self):
+        return self.x[:, 3:6] + self.gains.gamma_eff * self.p_err
+
+    def functionals(self) -> dict:
+        return {"J_pos": float(self.x[-1, 12]), "J_vel": float(self.x[-1, 13]), "J_pow": float(self.x[-1, 14])}
+
+    def lyapunov(self) -> np.ndarray:
+        """(B.277) for 'sliding'; (B.285) with z = xi + gamma zeta - a/k_xi for 'i2-exp' (a: constant mean)."""
+        g = self.gains
+        pt, s = self.p_err, self.s
+        m = self.case.m_f
+        if g.law is TransLaw.SLIDING:
+            return 0.5 * m * np.einsum("ni,ni->n", s, s) + 0.5 * np.einsum("ni,ij,nj->n", pt, g.K_p, pt)
+        kp = float(g.K_p[0, 0])
+        if g.law is TransLaw.I2_EXP:
+            pot = (kp / g.k1) * np.sum(np.expm1(g.k1 * pt**2), axis=1) if g.k1 > 0 else kp * np.sum(pt**2, axis=1)
+        else:
+            pot = (kp / g.k1) * np.expm1(g.k1 * np.sum(pt**2, axis=1)) if g.k1 > 0 else kp * np.sum(pt**2, axis=1)
+        V = 0.5 * (pot + m * np.einsum("ni,ni->n", s, s))
+        if g.k_xi > 0:
+            z = self.x[:, 9:12] + g.gamma_eff * self.x[:, 6:9] - self.case.disturbance[0:3] / g.k_xi
+            V = V + 0.5 * g.k_xi * np.einsum("ni,ni->n", z, z)
+        return V
+
+    def summary(self) -> dict:
+        pe = self.p_err[-1]
+        return {"equation": self.gains.equation, "t_final": float(self.t[-1]), **self.functionals(),
+                "final_position_error": float(np.linalg.norm(pe)),
+                "final_velocity_error": float(np.linalg.norm(self.rho_dot[-1])),
+                "final_state_norm": float(np.linalg.norm(np.r_[pe, self.s[-1]]))}
+
+
+def _forces_along(case, gains, t, X, P, a, e, M0):
+    out = np.empty((len(t), 3))
+    z3, z12 = np.zeros(3), np.zeros(12)
+    for k in range(len(t)):
+        out[k] = _trans_rhs_F(float(t[k]), X[k], P, case.m_f, case.orbit.mu, a, e, M0, case.rho_d,
+                              case.disturbance, z3, z12)[1]
+    return out
+
+
+def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t_final: float, *,
+                           solver: str = "auto", dt: float = 0.1, rtol: float = 1e-10, atol: float = 1e-10,
+                           n_samples: int = 2001, record_every: int = 10) -> TranslationalTrajectory:
+    """Simulate (2.62) in closed loop with one of the Chapter 6 laws.
+
+    ``solver``: ``"auto"`` (RK4 with noise, else DOP853), ``"DOP853"``/``"RK45"`` (adaptive; orbital
+    perturbations allowed) or ``"RK4"`` (compiled fixed step ``dt``, noise held over each step).
+    Raises SimulationError if the integrator fails or the follower reaches the Earth.
+    """
+    if not isinstance(case, TranslationalCase):
+        raise ToolboxInputError("case", "must be a TranslationalCase")
+    if not isinstance(gains, TranslationalGains):
+        raise ToolboxInputError("gains", "must be a TranslationalGains")
+    T = positive(t_final, "t_final")
+    P = gains.packed()
+    el = case.orbit
+    a, e, M0, mu = el.a, el.e, case.M0, el.mu
+    x0 = np.zeros(NXT)
+    x0[0:3], x0[3:6] = case.rho0, case.rho_dot0
+    if solver == "auto":
+        solver = "RK4" if case.noise else "DOP853"
+    if case.noise and solver != "RK4":
+        raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    if solver == "RK4":
+        if not case.perturbations.is_empty:
+            raise ToolboxInputError("perturbations", "orbital perturbations need an adaptive solver (DOP853/RK45)")
+        dt = positive(dt, "simulation.dt")
+        n = int(round(T / dt))
+        if case.noise:
+            rng = np.random.default_rng(case.seed)
+            noise = np.hstack((uniform_ball(rng, n, 3, 0.01), uniform_ball(rng, n, 3, 0.01),
+                               uniform_ball(rng, n, 3, 5e-3), uniform_ball(rng, n, 3, 5e-3)))
+        else:
+            noise = np.zeros((0, 12))
+        t, X = _rk4_run(x0, dt, n, max(1, int(record_every)), P, case.m_f, mu, a, e, M0, case.rho_d,
+                        case.disturbance, np.ascontiguousarray(noise))
+        if not np.all(np.isfinite(X)):
+            raise SimulationError("simulate_translational: non-finite state")
+        return TranslationalTrajectory(case, gains, t, X, _forces_along(case, gains, t, X, P, a, e, M0))
+    if solver not in ("DOP853", "RK45"):
+        raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")
+    z3, z12 = np.zeros(3), np.zeros(12)
+    pert = case.perturbations
+    sc = Spacecraft(mass=case.m_f)
+
+    def f_ext(t, x):
+        if pert.is_empty:
+            return z3
+        r, r_dot, nu_dot, nu_ddot, nu = _kepler_leader(t, a, e, M0, mu)
+        r_l, v_l = elements_to_state(el.with_true_anomaly(nu))
+        r_f, v_f = inertial_from_relative(r_l, v_l, x[0:3], x[3:6])
+        from ..orbit.frames import R_eci_orbit_from_state
+
+        return R_eci_orbit_from_state(r_l, v_l).T @ (case.m_f * pert.acceleration(t, r_f, v_f, sc))
+
+    def rhs(t, x):
+        return _trans_rhs(t, x, P, case.m_f, mu, a, e, M0, case.rho_d, case.disturbance, f_ext(t, x), z12)
+
+    def crash(t, x):
+        r, *_ = _kepler_leader(t, a, e, M0, mu)
+        return math.sqrt((r + x[0]) ** 2 + x[1] ** 2 + x[2] ** 2) - el.body_radius
+
+    crash.terminal = True
+    sol = solve_ivp(rhs, (0.0, T), x0, method=solver, rtol=rtol, atol=atol, t_eval=np.linspace(0.0, T, int(n_samples)),
+                    events=crash)
+    if not sol.success:
+        raise SimulationError(f"simulate_translational: integrator failed: {sol.message}")
+    if sol.status == 1:
+        raise SimulationError(f"simulate_translational: the follower reached the Earth at t = {sol.t_events[0][0]:.6g} s")
+    X = sol.y.T.copy()
+    return TranslationalTrajectory(case, gains, sol.t, X, _forces_along(case, gains, sol.t, X, P, a, e, M0))
+
+
+def batch_translational(gains: TranslationalGains, rho0s, rho_dot0s, *, t_final: float = 1000.0, dt: float = 0.5,
+                        orbit: Optional[OrbitalElements] = None, rho_d=(10.0, 20.0, -30.0), m_f: float = 100.0) -> dict:
+    """Compiled RK4 over many initial relative states (no disturbance, no noise), e.g. Table 6.4.
+
+    Returns arrays J_pos, J_vel, J_pow (one per run) and the final position-error norms.
+    """
+    el = orbit if orbit is not None else default_orbit()
+    X0 = np.zeros((len(rho0s), NXT))
+    X0[:, 0:3] = np.asarray(rho0s, dtype=float)
+    X0[:, 3:6] = np.asarray(rho_dot0s, dtype=float)
+    n = int(round(positive(t_final, "t_final") / positive(dt, "dt")))
+    pd = vector(rho_d, "rho_d", 3)
+    out = _batch_run(X0, dt, n, gains.packed(), positive(m_f, "m_f"), el.mu, el.a, el.e, el.mean_anomaly, pd, np.zeros(12))
+    if not np.all(np.isfinite(out)):
+        raise SimulationError("batch_translational: non-finite state in some run")
+    return {"J_pos": out[:, 12], "J_vel": out[:, 13], "J_pow": out[:, 14],
+            "final_error": np.linalg.norm(out[:, 0:3] - pd, axis=1)}
