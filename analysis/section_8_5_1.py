@@ -1,0 +1,126 @@
+"""Section 8.5.1, formation shaping: Table 8.1 (J_pow per follower) and the minimum distances.
+
+Protocol (Section 8.5): leader on a circular 600 km equatorial orbit; five followers
+from standstill at rho(t0) to standstill at sigma_rd (THESIS_8_5_1); avoidance first,
+leader rigid-formation task second (8.30); Lambda_r = 0.1, lambda_o = 0.5 (constant
+gain) or (8.60) with delta = 1 (variable gain), K_p = 0.8, K_d = 1, Gamma = 1; d = 10 m
+(and 5 m); k_o = 0.15; Section 8.5 noise rho + 0.1 B^3, rho_dot + 0.02 B^3 (seed 0);
+J2 + drag on the followers (the leader compensates its own); RK4 at 0.01 s; 200 s.
+Each configuration with and without the 27 N saturation.
+
+Readings that the OCR leaves open (and which we measured, not tuned):
+
+* Table 8.1's exponent is lost ("x10%").  Our saturated runs land at the printed values
+  times 10^4 (follower 1, who never meets an obstacle, within 1 %), our unsaturated runs do
+  not (the follower-1 value 2.125 would need 10^5 and then followers 3/4 are 6-8x off);
+  so Table 8.1 is the saturated case in units of 10^4 N^2 s.
+* "maximum control force 27 N for each spacecraft" is read as a per-axis limit (a Simulink
+  Saturation block).  A Euclidean-norm limit gives J_pow 20-40 % lower for every follower.
+"""
+
+from __future__ import annotations
+
+from toolbox.guidance.reconfiguration import THESIS_8_5_1, Member, ReconfigurationCase, simulate_reconfiguration
+from toolbox.orbit.perturbations import PerturbationModel
+
+from ._common import provenance, row
+
+#: Table 8.1, J_pow (x 10^4 N^2 s, our reading of the lost exponent), followers 1-5.
+TABLE_8_1 = {
+    "static-10": (2.125, 5.406, 2.721, 1.311, 2.629),
+    "dynamic-10": (2.114, 5.223, 2.273, 1.162, 2.537),
+    "dynamic-5": (2.114, 3.852, 1.835, 0.722, 2.185),
+}
+SCALE = 1e4
+
+#: (avoidance task, d) of the four configurations.
+CONFIGS = {
+    "static-10": ("static", 10.0),
+    "static-variable-10": ("static-variable", 10.0),
+    "dynamic-10": ("dynamic", 10.0),
+    "dynamic-5": ("dynamic", 5.0),
+}
+
+#: Minimum distances stated in the text of Section 8.5.1 (thesis value, wording).
+TEXT_MIN = {
+    ("static-10", "none"): (8.0, "'drops to about eight meters' (Figure 8.3)"),
+    ("static-10", "axis"): (6.0, "'drops to about six meters' (Figure 8.4)"),
+    ("static-variable-10", "none"): (None, "'instantaneously driven away' (Figure 8.5); no number"),
+    ("static-variable-10", "axis"): (5.0, "'drops to about five meters' (Figure 8.6)"),
+    ("dynamic-10", "none"): (10.0, "'never was below 10 m' (Figure 8.7)"),
+    ("dynamic-10", "axis"): (10.0, "'never dropped below 10 meters' with saturation (Figure 8.8)"),
+    ("dynamic-5", "none"): (5.0, "'never within five meters' (no figure)"),
+    ("dynamic-5", "axis"): (5.0, "'never within five meters' (Table 8.1 runs)"),
+}
+
+
+def make_case(config: str, saturation: str, *, quick: bool = False, noise: bool = True, seed: int = 0,
+              anti_windup: bool = False) -> ReconfigurationCase:
+    mode, d = CONFIGS[config]
+    members = tuple(Member(a, b) for a, b in zip(THESIS_8_5_1["rho0"], THESIS_8_5_1["rho_desired"]))
+    return ReconfigurationCase(
+        members=members, avoidance=mode, d=d, k_o=0.15, saturation=saturation, f_max=27.0,
+        noise=(0.1, 0.02) if noise else None, seed=seed, anti_windup=anti_windup,
+        perturbations=PerturbationModel(include=("j2", "drag")),
+        t_final=100.0 if quick else 200.0, dt=0.02 if quick else 0.01)
+
+
+def run(quick: bool = False, keep_runs: bool = False) -> dict:
+    runs = {}
+    for config in CONFIGS:
+        for sat in ("none", "axis"):
+            runs[(config, sat)] = simulate_reconfiguration(make_case(config, sat, quick=quick))
+    runs[("static-variable-10", "axis", "anti-windup")] = simulate_reconfiguration(
+        make_case("static-variable-10", "axis", quick=quick, anti_windup=True))
+    # norm-bounded saturation, for the reading of "27 N"
+    norm_J = {c: simulate_reconfiguration(make_case(c, "norm", quick=quick)).J_pow[-1] / SCALE for c in TABLE_8_1}
+
+    rows = []
+    for config, thesis in TABLE_8_1.items():
+        J = runs[(config, "axis")].J_pow[-1] / SCALE
+        for i, (th, m) in enumerate(zip(thesis, J)):
+            rows.append(row(f"Table 8.1 {config} follower {i + 1} J_pow [1e4 N^2 s]", th, m,
+                            "27 N per axis, noise seed 0" + ("; follower 1 meets no obstacle" if i == 0 else "")))
+    for key, (th, words) in TEXT_MIN.items():
+        r = runs[key]
+        note = f"{words}; pair {r.min_pair[0]} - {r.min_pair[1]} at t = {r.min_time:.1f} s"
+        if key == ("static-variable-10", "axis"):
+            err = max(r.summary()["final_position_error"])
+            note += f"; the loop winds up (references run away, final slot error {err:.3g} m)"
+        rows.append(row(f"min distance {key[0]} {'saturated' if key[1] == 'axis' else 'unsaturated'} [m]", th,
+                        r.min_distance, note))
+    r_aw = runs[("static-variable-10", "axis", "anti-windup")]
+    rows.append(row("min distance static-variable-10 saturated, CLIK anti-windup [m]", 5.0, r_aw.min_distance,
+                    "not in the thesis: reference held on the vehicle while saturated; no run-away"))
+
+    # ordering of J_pow per involved follower: dynamic 5 < dynamic 10 <= static 10
+    Js = {c: runs[(c, "axis")].J_pow[-1] for c in TABLE_8_1}
+    involved = [i for i in range(5) if abs(Js["static-10"][i] - Js["dynamic-5"][i]) > 1e-3 * Js["static-10"][i]]
+    ordering = {i + 1: {"dyn5<dyn10": bool(Js["dynamic-5"][i] < Js["dynamic-10"][i]),
+                        "dyn10<=static": bool(Js["dynamic-10"][i] <= Js["static-10"][i])} for i in involved}
+    thesis_order = {i + 1: {"dyn5<dyn10": TABLE_8_1["dynamic-5"][i] < TABLE_8_1["dynamic-10"][i],
+                            "dyn10<=static": TABLE_8_1["dynamic-10"][i] <= TABLE_8_1["static-10"][i]} for i in range(5)}
+    out = {
+        "rows": rows,
+        "J_pow": {f"{c}|{s}": [float(x) for x in runs[(c, s)].J_pow[-1]] for c in CONFIGS for s in ("none", "axis")},
+        "J_pow_norm_saturation": {c: [float(x) for x in v] for c, v in norm_J.items()},
+        "min_distance": {f"{k[0]}|{k[1]}": float(runs[k].min_distance) for k in TEXT_MIN},
+        "min_pair": {f"{k[0]}|{k[1]}": list(runs[k].min_pair) for k in TEXT_MIN},
+        "involved_followers": [i + 1 for i in involved],
+        "ordering": ordering,
+        "thesis_ordering": thesis_order,
+        "provenance": provenance(quick=quick, dt=0.02 if quick else 0.01, t_final=100.0 if quick else 200.0,
+                                 noise_seed=0, saturation="27 N per axis"),
+    }
+    if keep_runs:
+        out["runs"] = runs
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover
+    res = run()
+    for r in res["rows"]:
+        rel = "" if r["rel_diff"] is None else f"{100 * r['rel_diff']:+.1f}%"
+        th = "-" if r["thesis"] is None else f"{r['thesis']:.3f}"
+        print(f"{r['label']:70s} {th:>8s} {r['measured']:9.3f} {rel:>8s}  {r['note']}")
+    print("ordering", res["ordering"])

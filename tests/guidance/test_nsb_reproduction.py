@@ -1,0 +1,67 @@
+"""Section 8.5 reproduction (analysis/section_8_5_1.py, section_8_5_2.py)."""
+
+import pytest
+
+ROW_KEYS = {"label", "thesis", "measured", "rel_diff", "note"}
+
+
+@pytest.fixture(scope="module")
+def s851():
+    from analysis import section_8_5_1
+
+    return section_8_5_1.run()
+
+
+def _rows(res, prefix):
+    return {r["label"]: r for r in res["rows"] if r["label"].startswith(prefix)}
+
+
+def test_rows_format(s851):
+    assert all(set(r) == ROW_KEYS for r in s851["rows"])
+
+
+def test_table_8_1_follower_1_reference(s851):
+    # follower 1 meets no obstacle: a pure 27 N-per-axis transfer; thesis 2.125 / 2.114 / 2.114 (x 1e4)
+    for r in _rows(s851, "Table 8.1").values():
+        if "follower 1 " in r["label"]:
+            assert abs(r["rel_diff"]) < 0.02, r
+    # every Table 8.1 entry within 30 % (measured: -26 % .. +5 %)
+    assert all(abs(r["rel_diff"]) < 0.30 for r in _rows(s851, "Table 8.1").values())
+
+
+def test_table_8_1_ordering(s851):
+    # dynamic 5 m < dynamic 10 m for every follower involved; dynamic 10 m <= static 10 m for 3, 4, 5
+    order = s851["ordering"]
+    assert sorted(order) == [2, 3, 4, 5]  # follower 1 is never involved (as in the thesis: 2.114 twice)
+    assert all(o["dyn5<dyn10"] for o in order.values())
+    assert all(order[i]["dyn10<=static"] for i in (3, 4, 5))
+    J = s851["J_pow"]
+    print({k: [round(x / 1e4, 3) for x in v] for k, v in J.items() if k.endswith("axis")})
+
+
+@pytest.mark.xfail(strict=True, reason="measured: follower 2 needs 4.69e4 N^2 s with dynamic spheres vs 4.27e4 static "
+                   "(thesis 5.223 vs 5.406); its spheres open early on the leader and follower 3")
+def test_table_8_1_follower_2_dynamic_not_above_static(s851):
+    assert s851["ordering"][2]["dyn10<=static"]
+
+
+def test_minimum_distances_against_text(s851):
+    m = s851["min_distance"]
+    assert m["static-10|none"] == pytest.approx(8.0, abs=0.75)  # "about eight meters"
+    assert m["static-10|axis"] == pytest.approx(6.0, abs=0.5)  # "about six meters"
+    assert m["dynamic-10|none"] >= 10.0 - 1e-3  # "never below 10 m"
+    assert m["dynamic-5|none"] >= 5.0 - 1e-3
+    # saturated dynamic spheres: the thesis says >= d, we measure a shallow entry (reported)
+    assert 9.5 < m["dynamic-10|axis"] < 10.0
+    assert 4.5 < m["dynamic-5|axis"] < 5.0
+
+
+def test_drifting_spacecraft():
+    from analysis import section_8_5_2
+
+    res = section_8_5_2.run(quick=True)
+    assert all(set(r) == ROW_KEYS for r in res["rows"])
+    assert res["min_distance_free"] < 1.0  # the assumed drift would hit follower 1's slot
+    assert res["min_distance_f1_drifter"] > 7.5  # avoided (soft sphere entered by < 2.5 m)
+    assert res["max_excursion"] > 5.0  # follower 1 leaves its slot ...
+    assert res["t_back"] > res["t_exit"]  # ... and returns after the drifter has left the 10 m sphere

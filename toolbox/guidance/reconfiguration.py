@@ -1,0 +1,925 @@
+r"""Multi-follower formation reconfiguration with NSB collision avoidance (thesis Chapter 8).
+
+Plant (8.1)-(8.5): every follower obeys the leader-orbit-frame model (2.62)-(2.66),
+
+.. math:: m_f\ddot\rho_\iota + C_t(\omega)\dot\rho_\iota + D_t(\dot\omega, \omega, r_f)\rho_\iota
+    + n_t(r_l, r_f) = F_{a,\iota} + F_{d,\iota}
+
+(the leader is perfectly controlled on a Keplerian orbit, so ``F_a + F_d = f_af + f_df`` in
+F^l, Section 6.3.2's assumption f_al = -f_dl).  :func:`toolbox.orbit.relative.leader_orbit_model`
+is the reference implementation; the compiled kernel here repeats its C_t, D_t, n_t and is
+tested against it.
+
+Control (8.6)-(8.7), per follower (the Section 6.3.2 sliding law (6.19)-(6.21)).
+``toolbox.formation.translational`` implements (6.19) for a *constant* p_d (regulation,
+``p_r_dot = -gamma p~``), which does not take the time-varying CLIK reference, so the
+tracking form (8.7) lives in this kernel:
+
+.. math:: f_{af} = m_f\ddot\rho_r + C_t\dot\rho_r + D_t\rho + n_t - f_{df} - K_p\tilde\rho - K_d s,\quad
+    \dot\rho_r = \dot p_d - \gamma\tilde\rho,\quad s = \dot{\tilde\rho} + \gamma\tilde\rho
+
+with ``tilde rho = rho - p_d``.  The references come from the NSB guidance
+(:mod:`toolbox.guidance.nsb`), sampled every ``dt`` (8.11)-(8.12):
+``pdot_d(t_k)`` from the task merge (8.14) evaluated at the *measured* states, and
+``p_d(t_k) = p_d(t_{k-1}) + dt pdot_d(t_k)``, ``p_d(t_0) = rho(t_0)``.  Between samples
+``p_d`` moves with ``pdot_d`` (first-order hold).  ``pddot_d = 0`` in the feed-forward,
+as the thesis sets sigma_dot_od = 0 after (8.26): differentiating the guidance output
+would differentiate the measurement noise.  The stacked closed loop is then (8.8) driven
+by the bounded ``-m_f pddot_d``.
+
+Saturation (Section 8.5): ``|f_af| <= f_max`` (Euclidean norm, default) or per axis.
+Noise (Section 8.5): ``rho_m = rho + 0.1 B^3``, ``rho_dot_m = rho_dot + 0.02 B^3``, a new
+sample every step (zero-order hold), seeded.  Disturbances: the selected perturbations
+(Section 8.5: J2 and drag) act on each follower; they are evaluated at the leader's position
+(over a 100 m baseline their gradient changes them by ~1e-7 relative) and the law cancels
+them ("model based", (8.7)); a malfunctioning member drifts under them.
+
+The integrator is fixed-step RK4 (the thesis's ODE4 at 0.01 s), which also steps cleanly
+through the switching of the avoidance tasks.  Performance: J_pow = int f_af^T f_af dt
+(2.125) per follower.  Distances: every pair among the leader, the followers and the fixed
+obstacles, on the true states.
+
+Public API: :class:`ReconfigurationGains`, :class:`Member`, :class:`ReconfigurationCase`,
+:func:`simulate_reconfiguration` -> :class:`ReconfigurationResult`, :func:`simulate_scenario`
+(``kind = "reconfiguration"``), :func:`random_case`, :func:`plot_trajectories_3d`,
+:func:`plot_distances`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Optional, Sequence
+
+import numba
+import numpy as np
+
+from .._validate import nonnegative, positive, vector
+from ..errors import SimulationError, ToolboxInputError
+from ..orbit.kepler import OrbitalElements, elements_from_altitudes, orbit_rate, orbit_rate_dot, true_from_mean_anomaly
+from ..orbit.perturbations import PerturbationModel, Spacecraft
+from ..sim.noise import uniform_ball
+from .nsb import AvoidanceMode, RigidMode, parse_enum
+
+__all__ = [
+    "Saturation",
+    "ReconfigurationGains",
+    "Member",
+    "ReconfigurationCase",
+    "ReconfigurationResult",
+    "simulate_reconfiguration",
+    "random_case",
+    "simulate_scenario",
+    "case_from_dict",
+    "plot_trajectories_3d",
+    "plot_distances",
+    "THESIS_8_5_1",
+    "SECTION_8_5_ORBIT",
+]
+
+class Saturation(str, Enum):
+    NONE = "none"
+    NORM = "norm"  # |f| <= f_max
+    AXIS = "axis"  # |f_k| <= f_max per axis
+
+
+#: Section 8.5: circular LEO at 600 km, i = Omega = omega = 0.
+SECTION_8_5_ORBIT = {"perigee_altitude": 600e3, "apogee_altitude": 600e3, "inclination": 0.0}
+
+#: Section 8.5.1: five followers from standstill at rho(t0) to standstill at sigma_rd [m].
+THESIS_8_5_1 = {
+    "rho0": [(-40.0, -30.0, 0.0), (-15.0, -40.0, 5.0), (0.0, -40.0, 0.0), (15.0, -40.0, -5.0), (30.0, -40.0, 0.0)],
+    "rho_desired": [(-20.0, 20.0, 0.0), (0.0, 30.0, 0.0), (-15.0, -20.0, 0.0), (15.0, -20.0, 0.0), (20.0, 20.0, 0.0)],
+}
+
+
+@dataclass(frozen=True)
+class ReconfigurationGains:
+    """Section 8.5 gains: K_p = 0.8 I, K_d = I, Gamma = I, Lambda_r = 0.1 I, lambda_o = 0.5, delta = 1.
+
+    ``K_p``, ``K_d``, ``gamma``: (8.6)-(8.7) (scalar times identity, so k_pm = k_pM = K_p, ...);
+    ``Lambda_r``: rigid-formation CLIK gain; ``lambda_o``: constant avoidance gain (8.19)/(8.26);
+    ``delta``: robustness margin added to lambda_o* (8.60).
+    """
+
+    K_p: float = 0.8
+    K_d: float = 1.0
+    gamma: float = 1.0
+    Lambda_r: float = 0.1
+    lambda_o: float = 0.5
+    delta: float = 1.0
+
+    def __post_init__(self):
+        for f in ("K_p", "K_d", "gamma", "Lambda_r", "lambda_o", "delta"):
+            object.__setattr__(self, f, positive(getattr(self, f), f"controller.{f}"))
+
+
+@dataclass(frozen=True)
+class Member:
+    """One follower: ``rho0``/``rho_dot0`` [m, m/s] in F^l at t = 0, its slot ``rho_desired``,
+    ``mass`` [kg], and ``malfunction_time`` [s] (from then on it has no control and is only an
+    obstacle for the others; ``inf`` = healthy)."""
+
+    rho0: tuple
+    rho_desired: tuple
+    rho_dot0: tuple = (0.0, 0.0, 0.0)
+    mass: float = 100.0
+    malfunction_time: float = math.inf
+
+    def __post_init__(self):
+        object.__setattr__(self, "rho0", tuple(vector(self.rho0, "rho", 3)))
+        object.__setattr__(self, "rho_desired", tuple(vector(self.rho_desired, "rho_desired", 3)))
+        object.__setattr__(self, "rho_dot0", tuple(vector(self.rho_dot0, "rho_dot", 3)))
+        object.__setattr__(self, "mass", positive(self.mass, "mass"))
+        t = float(self.malfunction_time)
+        if math.isnan(t) or t < 0.0:
+            raise ToolboxInputError("malfunction_time", f"must be >= 0 (or inf), got {self.malfunction_time}")
+        object.__setattr__(self, "malfunction_time", t)
+
+    @property
+    def healthy(self) -> bool:
+        return math.isinf(self.malfunction_time)
+
+
+def _default_orbit():
+    return elements_from_altitudes(**SECTION_8_5_ORBIT)
+
+
+@dataclass(frozen=True)
+class ReconfigurationCase:
+    """A validated reconfiguration problem (Sections 8.1-8.5).
+
+    ``avoidance``: :class:`AvoidanceMode`; ``d`` the minimum allowed distance [m] (> 0);
+    ``k_o`` the dynamic-sphere growth (8.25) [s/m]; ``rigid``: :class:`RigidMode`;
+    ``priority``: ``("avoidance", "formation")`` (the thesis) or the reverse, and
+    ``priority_schedule``: ``((t, names), ...)`` for a supervisor that re-ranks the tasks
+    during the mission; ``obstacles``: fixed points in F^l [m]; ``f_max`` [N] with
+    ``saturation``; ``noise``: ``(sigma_p, sigma_v)`` [m, m/s] or None, ``seed``;
+    ``perturbations``: a :class:`PerturbationModel` acting on the followers;
+    ``anti_windup`` (not in the thesis, default False): while a follower's actuator saturates,
+    its CLIK reference (8.12) advances with the measured velocity instead of ``pdot_d``, so
+    ``p_d`` cannot run away from the vehicle and the proportional term ``-K_p rho_tilde``
+    cannot pull it toward an obstacle (the failure mode Section 8.4.3 describes).
+
+    Remark 8.1 is enforced: distinct slots, no slot within ``d`` of another member's slot,
+    of the leader or of an obstacle (a slot inside a sphere can never be reached).
+    """
+
+    members: tuple
+    avoidance: AvoidanceMode = AvoidanceMode.DYNAMIC
+    d: float = 10.0
+    k_o: float = 0.15
+    rigid: RigidMode = RigidMode.LEADER
+    gains: ReconfigurationGains = field(default_factory=ReconfigurationGains)
+    orbit: OrbitalElements = field(default_factory=_default_orbit)
+    t_final: float = 200.0
+    dt: float = 0.01
+    saturation: Saturation = Saturation.NONE
+    f_max: float = 27.0
+    noise: Optional[tuple] = None
+    seed: int = 0
+    obstacles: tuple = ()
+    perturbations: PerturbationModel = field(default_factory=PerturbationModel)
+    priority: tuple = ("avoidance", "formation")
+    priority_schedule: tuple = ()
+    anti_windup: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.anti_windup, bool):
+            raise ToolboxInputError("controller.anti_windup", f"must be true or false, got {self.anti_windup!r}")
+        members = tuple(self.members)
+        if not members:
+            raise ToolboxInputError("followers", "at least one follower is needed")
+        for k, m in enumerate(members):
+            if not isinstance(m, Member):
+                raise ToolboxInputError(f"followers[{k}]", "must be a Member")
+        object.__setattr__(self, "members", members)
+        object.__setattr__(self, "avoidance", parse_enum(AvoidanceMode, self.avoidance, "avoidance.task"))
+        object.__setattr__(self, "rigid", parse_enum(RigidMode, self.rigid, "formation.task"))
+        object.__setattr__(self, "saturation", parse_enum(Saturation, self.saturation, "controller.saturation"))
+        d = positive(self.d, "avoidance.d")
+        object.__setattr__(self, "d", d)
+        object.__setattr__(self, "k_o", nonnegative(self.k_o, "avoidance.k_o"))
+        object.__setattr__(self, "f_max", positive(self.f_max, "controller.f_max"))
+        object.__setattr__(self, "t_final", positive(self.t_final, "simulation.t_final"))
+        object.__setattr__(self, "dt", positive(self.dt, "simulation.dt"))
+        if not isinstance(self.gains, ReconfigurationGains):
+            raise ToolboxInputError("controller", "must be ReconfigurationGains")
+        if not isinstance(self.orbit, OrbitalElements):
+            raise ToolboxInputError("orbit", "must be OrbitalElements")
+        if not isinstance(self.perturbations, PerturbationModel):
+            raise ToolboxInputError("perturbations", "must be a PerturbationModel")
+        if self.noise is not None:
+            sp, sv = self.noise
+            object.__setattr__(self, "noise", (nonnegative(sp, "noise.sigma_p"), nonnegative(sv, "noise.sigma_v")))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ToolboxInputError("noise.seed", f"must be a non-negative integer, got {self.seed!r}")
+        obs = tuple(tuple(vector(o, f"obstacles[{k}].position", 3)) for k, o in enumerate(self.obstacles))
+        object.__setattr__(self, "obstacles", obs)
+        pr = tuple(self.priority)
+        if sorted(pr) != ["avoidance", "formation"]:
+            raise ToolboxInputError("supervisor.priority", f"must rank 'avoidance' and 'formation', got {list(pr)}")
+        object.__setattr__(self, "priority", pr)
+        sch = []
+        for k, entry in enumerate(self.priority_schedule):
+            t, names = entry
+            t = nonnegative(t, f"supervisor.schedule[{k}].t")
+            if sorted(names) != ["avoidance", "formation"]:
+                raise ToolboxInputError(f"supervisor.schedule[{k}].priority", f"must rank 'avoidance' and 'formation', got {list(names)}")
+            sch.append((t, tuple(names)))
+        if any(b[0] < a[0] for a, b in zip(sch, sch[1:])):
+            raise ToolboxInputError("supervisor.schedule", "times must be non-decreasing")
+        object.__setattr__(self, "priority_schedule", tuple(sch))
+        n_steps = round(self.t_final / self.dt)
+        if abs(n_steps * self.dt - self.t_final) > 1e-9 * max(1.0, self.t_final):
+            raise ToolboxInputError("simulation.dt", f"t_final = {self.t_final} is not a whole number of steps dt = {self.dt}")
+        self._check_slots()
+
+    def _check_slots(self):
+        """Remark 8.1: every slot must lie outside every other member's sphere of radius d."""
+        d = self.d
+        slots = [np.array(m.rho_desired) for m in self.members]
+        for i, m in enumerate(self.members):
+            if not m.healthy:
+                continue
+            si = slots[i]
+            if np.linalg.norm(si) < d:
+                raise ToolboxInputError(f"followers[{i}].rho_desired",
+                                        f"lies inside the leader's sphere (|rho_desired| = {np.linalg.norm(si):.6g} m < d = {d} m, Remark 8.1)")
+            for k, o in enumerate(self.obstacles):
+                if np.linalg.norm(si - np.array(o)) < d:
+                    raise ToolboxInputError(f"followers[{i}].rho_desired", f"lies inside obstacle {k}'s sphere (d = {d} m, Remark 8.1)")
+            for j in range(i):
+                if not self.members[j].healthy:
+                    continue
+                dist = float(np.linalg.norm(si - slots[j]))
+                if dist == 0.0:
+                    raise ToolboxInputError(f"followers[{i}].rho_desired", f"equals followers[{j}].rho_desired: two followers share a slot")
+                if dist < d:
+                    raise ToolboxInputError(f"followers[{i}].rho_desired",
+                                            f"lies inside followers[{j}]'s sphere around its slot ({dist:.6g} m < d = {d} m, Remark 8.1)")
+
+    @property
+    def n(self) -> int:
+        return len(self.members)
+
+
+@dataclass(frozen=True)
+class ReconfigurationResult:
+    """Closed-loop run.  Arrays over the N+1 samples ``t``:
+
+    ``rho``, ``rho_dot``, ``p_d``, ``pdot_d``, ``force`` (N+1, n, 3) [m, m/s, m, m/s, N] in F^l;
+    ``J_pow`` (N+1, n) running (2.125); ``obstacle`` (N+1, n) index of the active obstacle
+    (-1: avoidance inactive; 0 the leader, 1..n followers, n+1.. fixed obstacles);
+    ``lambda_o``, ``sigma_tilde``, ``e_p``, ``e_v`` (N+1, n): the avoidance gain and error
+    and the tracking-error norms it was computed from (for the (8.58)-(8.60) check);
+    ``min_distance`` / ``min_pair``: the smallest pairwise distance over the run and the
+    pair's labels; ``labels``: names of the bodies ('leader', 'follower 1', ..., 'obstacle 1').
+    """
+
+    case: ReconfigurationCase
+    t: np.ndarray
+    rho: np.ndarray
+    rho_dot: np.ndarray
+    p_d: np.ndarray
+    pdot_d: np.ndarray
+    force: np.ndarray
+    J_pow: np.ndarray
+    obstacle: np.ndarray
+    lambda_o: np.ndarray
+    sigma_tilde: np.ndarray
+    e_p: np.ndarray
+    e_v: np.ndarray
+    min_distance: float
+    min_pair: tuple
+    min_time: float
+    labels: tuple
+
+    def positions(self) -> np.ndarray:
+        """(N+1, 1 + n + n_obs, 3): leader, followers, fixed obstacles."""
+        N = len(self.t)
+        obs = np.array(self.case.obstacles, dtype=float).reshape(-1, 3)
+        return np.concatenate([np.zeros((N, 1, 3)), self.rho, np.broadcast_to(obs, (N,) + obs.shape)], axis=1)
+
+    def distance(self, a: int, b: int) -> np.ndarray:
+        """Distance history between bodies a and b (indices into :attr:`labels`)."""
+        X = self.positions()
+        return np.linalg.norm(X[:, a] - X[:, b], axis=1)
+
+    def pair_minima(self) -> dict:
+        """{(label_a, label_b): min distance} over all pairs."""
+        X = self.positions()
+        out = {}
+        for a in range(X.shape[1]):
+            for b in range(a + 1, X.shape[1]):
+                out[(self.labels[a], self.labels[b])] = float(np.linalg.norm(X[:, a] - X[:, b], axis=1).min())
+        return out
+
+    def summary(self) -> dict:
+        c = self.case
+        return {
+            "kind": "reconfiguration",
+            "followers": c.n,
+            "avoidance_task": c.avoidance.value,
+            "d": c.d,
+            "saturation": c.saturation.value,
+            "t_final": float(self.t[-1]),
+            "J_pow": [float(x) for x in self.J_pow[-1]],
+            "min_distance": float(self.min_distance),
+            "min_distance_pair": list(self.min_pair),
+            "min_distance_time": float(self.min_time),
+            "final_position_error": [float(np.linalg.norm(self.rho[-1, i] - np.array(m.rho_desired)))
+                                     for i, m in enumerate(c.members)],
+            "avoidance_active_time": [float((self.obstacle[:, i] >= 0).sum() * c.dt) for i in range(c.n)],
+        }
+
+
+# --------------------------------------------------------------------------
+# compiled kernel
+# --------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _model_terms(rho, omega_z, omega_dot_z, r_l, m, mu, out_D_rho_n):
+    """D_t rho + n_t of (2.64)-(2.65) for omega = [0, 0, w] (Keplerian leader), into out."""
+    x, y, z = rho[0], rho[1], rho[2]
+    rfx = r_l + x
+    rf3 = (rfx * rfx + y * y + z * z) ** 1.5
+    g = mu / rf3
+    w2 = omega_z * omega_z
+    # S(w)^2 = [[-w2,0,0],[0,-w2,0],[0,0,0]], S(wd) = [[0,-wd,0],[wd,0,0],[0,0,0]]
+    out_D_rho_n[0] = m * ((-w2 + g) * x - omega_dot_z * y) + mu * m * (1.0 / rf3 - 1.0 / r_l**3) * r_l
+    out_D_rho_n[1] = m * (omega_dot_z * x + (-w2 + g) * y)
+    out_D_rho_n[2] = m * g * z
+
+
+@numba.njit(cache=True)
+def _relative_accel(rho, rho_dot, f, omega_z, omega_dot_z, r_l, m, mu, out):
+    """(2.62) solved for rho_ddot with C_t = 2 m S(w) and total force f."""
+    tmp = np.empty(3)
+    _model_terms(rho, omega_z, omega_dot_z, r_l, m, mu, tmp)
+    # C rho_dot = 2 m [-w ydot, w xdot, 0]
+    out[0] = (f[0] - 2.0 * m * (-omega_z * rho_dot[1]) - tmp[0]) / m
+    out[1] = (f[1] - 2.0 * m * (omega_z * rho_dot[0]) - tmp[1]) / m
+    out[2] = (f[2] - tmp[2]) / m
+
+
+@numba.njit(cache=True)
+def _control(rho_m, rhod_m, pd, pdd, m, omega_z, omega_dot_z, r_l, mu, fd, Kp, Kd, gam, sat_mode, fmax, known, out):
+    """Sliding law (8.7) with pddot_d = 0; saturation; into out."""
+    tmp = np.empty(3)
+    _model_terms(rho_m, omega_z, omega_dot_z, r_l, m, mu, tmp)
+    et = rho_m - pd
+    rr = pdd - gam * et  # rho_dot_r (6.20)
+    s = rhod_m - rr  # (8.6)
+    rdd_r = -gam * (rhod_m - pdd)  # rho_ddot_r with pddot_d = 0
+    Cr0 = 2.0 * m * (-omega_z * rr[1])
+    Cr1 = 2.0 * m * (omega_z * rr[0])
+    out[0] = m * rdd_r[0] + Cr0 + tmp[0] - Kp * et[0] - Kd * s[0]
+    out[1] = m * rdd_r[1] + Cr1 + tmp[1] - Kp * et[1] - Kd * s[1]
+    out[2] = m * rdd_r[2] + tmp[2] - Kp * et[2] - Kd * s[2]
+    if known:
+        out[0] -= fd[0]
+        out[1] -= fd[1]
+        out[2] -= fd[2]
+    hit = False
+    if sat_mode == 1:
+        nf = math.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
+        if nf > fmax:
+            out *= fmax / nf
+            hit = True
+    elif sat_mode == 2:
+        for k in range(3):
+            if out[k] > fmax:
+                out[k] = fmax
+                hit = True
+            elif out[k] < -fmax:
+                out[k] = -fmax
+                hit = True
+    return hit
+
+
+@numba.njit(cache=True)
+def _kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nudd, adist, noise,
+            Kp, Kd, gam, Lr, lam_o, delta, k_o, d, fmax, dt, mu,
+            mode, rigid, sat_mode, sw_t, sw_order, known, aw,
+            R, RD, PD, PDD, F, JP, OB, LAM, SIG, EP, EV, DMIN):
+    n = rho0.shape[0]
+    nobs = obs.shape[0]
+    N = R.shape[0] - 1
+    nb = 1 + n + nobs
+    P = rho0.copy()
+    V = rhod0.copy()
+    pd = rho0.copy()
+    pdd = np.zeros((n, 3))
+    Jp = np.zeros(n)
+    Pm = np.empty((n, 3))
+    Vm = np.empty((n, 3))
+    vf = np.empty((n, 3))
+    vo = np.zeros((n, 3))
+    rh = np.zeros((n, 3))
+    act = np.zeros(n, dtype=np.bool_)
+    satf = np.zeros(n, dtype=np.bool_)
+    ctrl = np.zeros(n, dtype=np.bool_)
+    bodies = np.zeros((nb, 3))
+    for k in range(nobs):
+        bodies[1 + n + k] = obs[k]
+    f = np.empty(3)
+    acc = np.empty(3)
+    kP = np.empty((4, n, 3))
+    kV = np.empty((4, n, 3))
+    kJ = np.empty((4, n))
+    Ps = np.empty((n, 3))
+    Vs = np.empty((n, 3))
+    for step in range(N + 1):
+        t = step * dt
+        # ---- measurements and health
+        for i in range(n):
+            ctrl[i] = t < t_fail[i]
+            for c in range(3):
+                Pm[i, c] = P[i, c] + noise[step, i, c]
+                Vm[i, c] = V[i, c] + noise[step, i, 3 + c]
+        order = 0
+        for q in range(sw_t.shape[0]):
+            if t >= sw_t[q]:
+                order = sw_order[q]
+        # ---- rigid formation task (8.28)-(8.30)
+        ncl = 0
+        mean_st = np.zeros(3)
+        for i in range(n):
+            if ctrl[i]:
+                ncl += 1
+        if rigid == 1 and ncl > 0:
+            mdes = np.zeros(3)
+            mpos = np.zeros(3)
+            for i in range(n):
+                if ctrl[i]:
+                    mdes += rho_des[i]
+                    mpos += Pm[i]
+            mdes /= ncl
+            mpos /= ncl
+            for i in range(n):
+                if ctrl[i]:
+                    vf[i] = (rho_des[i] - mdes) - (Pm[i] - mpos)
+                    mean_st += vf[i]
+            mean_st /= ncl
+        for i in range(n):
+            if not ctrl[i]:
+                vf[i] = 0.0
+            elif rigid == 1:
+                vf[i] = Lr * (vf[i] - mean_st)  # J_b^+ Lambda sigma_tilde, J_b^+ = J_b
+            else:
+                vf[i] = Lr * (rho_des[i] - Pm[i])
+        # ---- collision avoidance (8.16)-(8.27)
+        for i in range(n):
+            act[i] = False
+            vo[i] = 0.0
+            OB[step, i] = -1
+            LAM[step, i] = 0.0
+            SIG[step, i] = 0.0
+            ep = math.sqrt(((Pm[i] - pd[i]) ** 2).sum())
+            ev = math.sqrt(((Vm[i] - pdd[i]) ** 2).sum())
+            EP[step, i] = ep
+            EV[step, i] = ev
+            if not ctrl[i]:
+                continue
+            best = -1
+            best_key = 1e300
+            best_rad = d
+            for b in range(nb):
+                if b == i + 1:
+                    continue
+                if b == 0:
+                    ox, oy, oz = 0.0, 0.0, 0.0
+                    ovx, ovy, ovz = 0.0, 0.0, 0.0
+                elif b <= n:
+                    ox, oy, oz = Pm[b - 1, 0], Pm[b - 1, 1], Pm[b - 1, 2]
+                    ovx, ovy, ovz = Vm[b - 1, 0], Vm[b - 1, 1], Vm[b - 1, 2]
+                else:
+                    ox, oy, oz = obs[b - 1 - n, 0], obs[b - 1 - n, 1], obs[b - 1 - n, 2]
+                    ovx, ovy, ovz = 0.0, 0.0, 0.0
+                rx, ry, rz = Pm[i, 0] - ox, Pm[i, 1] - oy, Pm[i, 2] - oz
+                dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+                if mode == 2:
+                    rdot = rx * (Vm[i, 0] - ovx) + ry * (Vm[i, 1] - ovy) + rz * (Vm[i, 2] - ovz)
+                    rad = max(d - k_o * rdot, d)  # (8.25)
+                    if dist < rad and dist / rad < best_key:  # (8.27)
+                        best, best_key, best_rad = b, dist / rad, rad
+                else:
+                    if dist < d and dist < best_key:  # nearest obstacle inside the sphere
+                        best, best_key, best_rad = b, dist, d
+            if best < 0:
+                continue
+            if best == 0:
+                ox, oy, oz = 0.0, 0.0, 0.0
+            elif best <= n:
+                ox, oy, oz = Pm[best - 1, 0], Pm[best - 1, 1], Pm[best - 1, 2]
+            else:
+                ox, oy, oz = obs[best - 1 - n, 0], obs[best - 1 - n, 1], obs[best - 1 - n, 2]
+            rx, ry, rz = Pm[i, 0] - ox, Pm[i, 1] - oy, Pm[i, 2] - oz
+            dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if dist <= 0.0:
+                continue
+            rh[i, 0], rh[i, 1], rh[i, 2] = rx / dist, ry / dist, rz / dist  # (8.16)
+            sig = best_rad - dist
+            lam = lam_o
+            if mode == 1:  # (8.60) + delta
+                # velocity error relative to the projected lower-priority velocity, the
+                # rho_tilde_dot of (8.58) whose avoidance part J^+ lambda sigma is written out
+                dp = rh[i, 0] * vf[i, 0] + rh[i, 1] * vf[i, 1] + rh[i, 2] * vf[i, 2]
+                ev = 0.0
+                for c in range(3):
+                    ev += (Vm[i, c] - (vf[i, c] - dp * rh[i, c])) ** 2
+                ev = math.sqrt(ev)
+                EV[step, i] = ev
+                a = Kd * sig * sig
+                bb = 2.0 * Kd * sig * (ep + ev)
+                cc = Kd * ev * ev + 2.0 * Kd * ep * ev + gam * (Kp + gam * Kd) * ep * ep
+                lam = (bb + math.sqrt(bb * bb + 4.0 * a * cc)) / (2.0 * a) + delta
+            act[i] = True
+            for c in range(3):
+                vo[i, c] = lam * sig * rh[i, c]
+            OB[step, i] = best
+            LAM[step, i] = lam
+            SIG[step, i] = sig
+        # ---- null-space merge (8.14)
+        if order == 0:  # avoidance first: pdot = v_o + (I - r r^T) v_f
+            for i in range(n):
+                if act[i]:
+                    dp = rh[i, 0] * vf[i, 0] + rh[i, 1] * vf[i, 1] + rh[i, 2] * vf[i, 2]
+                    for c in range(3):
+                        pdd[i, c] = vo[i, c] + vf[i, c] - dp * rh[i, c]
+                else:
+                    pdd[i] = vf[i]
+        else:  # formation first
+            mvo = np.zeros(3)
+            if rigid == 1 and ncl > 0:  # N_b = (1/n) 1 1^T (x) I: the common mode of v_o
+                for i in range(n):
+                    if ctrl[i]:
+                        mvo += vo[i]
+                mvo /= ncl
+            for i in range(n):
+                if ctrl[i]:
+                    pdd[i] = vf[i] + mvo  # leader task: N_r = 0 removes v_o entirely
+                else:
+                    pdd[i] = 0.0
+        for i in range(n):
+            if not ctrl[i]:
+                pdd[i] = 0.0
+                pd[i] = P[i]
+            elif step > 0:
+                if aw and satf[i]:  # anti-windup: the reference moves with the vehicle
+                    for c in range(3):
+                        pd[i, c] += dt * Vm[i, c]
+                else:
+                    pd[i] += dt * pdd[i]  # (8.12)
+        # ---- log
+        for i in range(n):
+            R[step, i] = P[i]
+            RD[step, i] = V[i]
+            PD[step, i] = pd[i]
+            PDD[step, i] = pdd[i]
+            JP[step, i] = Jp[i]
+            bodies[1 + i] = P[i]
+        dmin = 1e300
+        for a_ in range(nb):
+            for b_ in range(a_ + 1, nb):
+                dd = math.sqrt(((bodies[a_] - bodies[b_]) ** 2).sum())
+                if dd < dmin:
+                    dmin = dd
+        DMIN[step] = dmin
+        # force at t_k (for the log)
+        for i in range(n):
+            if ctrl[i]:
+                satf[i] = _control(Pm[i], Vm[i], pd[i], pdd[i], mass[i], nud[2 * step], nudd[2 * step], rl[2 * step], mu,
+                                   mass[i] * adist[2 * step], Kp, Kd, gam, sat_mode, fmax, known, f)
+                F[step, i] = f
+            else:
+                F[step, i] = 0.0
+        if step == N:
+            break
+        # ---- RK4 over [t, t + dt]; guidance held (ZOH), p_d first-order hold
+        for st in range(4):
+            if st == 0:
+                tau = 0.0
+                gi = 2 * step
+            elif st == 3:
+                tau = dt
+                gi = 2 * step + 2
+            else:
+                tau = 0.5 * dt
+                gi = 2 * step + 1
+            for i in range(n):
+                for c in range(3):
+                    if st == 0:
+                        Ps[i, c] = P[i, c]
+                        Vs[i, c] = V[i, c]
+                    else:
+                        h = 0.5 * dt if st < 3 else dt
+                        Ps[i, c] = P[i, c] + h * kP[st - 1, i, c]
+                        Vs[i, c] = V[i, c] + h * kV[st - 1, i, c]
+            for i in range(n):
+                fd = mass[i] * adist[gi]
+                if ctrl[i]:
+                    _control(Ps[i] + noise[step, i, 0:3], Vs[i] + noise[step, i, 3:6], pd[i] + tau * pdd[i], pdd[i],
+                             mass[i], nud[gi], nudd[gi], rl[gi], mu, fd, Kp, Kd, gam, sat_mode, fmax, known, f)
+                else:
+                    f[:] = 0.0
+                kJ[st, i] = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
+                _relative_accel(Ps[i], Vs[i], f + fd, nud[gi], nudd[gi], rl[gi], mass[i], mu, acc)
+                for c in range(3):
+                    kP[st, i, c] = Vs[i, c]
+                    kV[st, i, c] = acc[c]
+        for i in range(n):
+            for c in range(3):
+                P[i, c] += dt / 6.0 * (kP[0, i, c] + 2.0 * kP[1, i, c] + 2.0 * kP[2, i, c] + kP[3, i, c])
+                V[i, c] += dt / 6.0 * (kV[0, i, c] + 2.0 * kV[1, i, c] + 2.0 * kV[2, i, c] + kV[3, i, c])
+            Jp[i] += dt / 6.0 * (kJ[0, i] + 2.0 * kJ[1, i] + 2.0 * kJ[2, i] + kJ[3, i])
+
+
+_MODE = {AvoidanceMode.STATIC: 0, AvoidanceMode.STATIC_VARIABLE: 1, AvoidanceMode.DYNAMIC: 2}
+_SAT = {Saturation.NONE: 0, Saturation.NORM: 1, Saturation.AXIS: 2}
+
+
+def _leader_grid(orbit: OrbitalElements, dt: float, N: int, pert: PerturbationModel):
+    """r_l, nu_dot, nu_ddot and the followers' perturbing acceleration (F^l) at t = j dt/2."""
+    from ..orbit.frames import R_eci_orbit_from_state
+    from ..orbit.kepler import elements_to_state, propagate_kepler
+
+    tg = np.arange(2 * N + 1) * (0.5 * dt)
+    a, e, mu = orbit.a, orbit.e, orbit.mu
+    n_mean = math.sqrt(mu / a**3)
+    M = orbit.mean_anomaly + n_mean * tg
+    nu = np.asarray(true_from_mean_anomaly(M, e), dtype=float) if e > 0 else orbit.nu + n_mean * tg
+    p = a * (1.0 - e * e)
+    rl = p / (1.0 + e * np.cos(nu))
+    nud = np.asarray(orbit_rate(nu, a, e, mu), dtype=float) * np.ones_like(tg)
+    nudd = np.asarray(orbit_rate_dot(nu, a, e, mu), dtype=float) * np.ones_like(tg)
+    adist = np.zeros((len(tg), 3))
+    if not pert.is_empty:
+        sc = Spacecraft(mass=100.0)
+        # the perturbation changes slowly: evaluate every 1 s and interpolate
+        stride = max(1, int(round(1.0 / (0.5 * dt))))
+        idx = np.unique(np.r_[np.arange(0, len(tg), stride), len(tg) - 1])
+        vals = np.empty((len(idx), 3))
+        for q, j in enumerate(idx):
+            el = propagate_kepler(orbit, float(tg[j]))
+            r, v = elements_to_state(el)
+            vals[q] = R_eci_orbit_from_state(r, v).T @ pert.acceleration(float(tg[j]), r, v, sc)
+        for c in range(3):
+            adist[:, c] = np.interp(tg, tg[idx], vals[:, c])
+    return rl, nud, nudd, adist
+
+
+def simulate_reconfiguration(case: ReconfigurationCase) -> ReconfigurationResult:
+    """Simulate the closed loop of Chapter 8 (see the module docstring)."""
+    if not isinstance(case, ReconfigurationCase):
+        raise ToolboxInputError("case", "must be a ReconfigurationCase")
+    n, dt = case.n, case.dt
+    N = int(round(case.t_final / dt))
+    g = case.gains
+    rho0 = np.array([m.rho0 for m in case.members], dtype=float)
+    rhod0 = np.array([m.rho_dot0 for m in case.members], dtype=float)
+    rho_des = np.array([m.rho_desired for m in case.members], dtype=float)
+    mass = np.array([m.mass for m in case.members], dtype=float)
+    t_fail = np.array([m.malfunction_time for m in case.members], dtype=float)
+    obs = np.array(case.obstacles, dtype=float).reshape(-1, 3)
+    rl, nud, nudd, adist = _leader_grid(case.orbit, dt, N, case.perturbations)
+    noise = np.zeros((N + 1, n, 6))
+    if case.noise is not None:
+        rng = np.random.default_rng(case.seed)
+        noise[:, :, 0:3] = uniform_ball(rng, (N + 1) * n, 3, case.noise[0]).reshape(N + 1, n, 3)
+        noise[:, :, 3:6] = uniform_ball(rng, (N + 1) * n, 3, case.noise[1]).reshape(N + 1, n, 3)
+    sched = [(0.0, case.priority)] + list(case.priority_schedule)
+    sw_t = np.array([s[0] for s in sched], dtype=float)
+    sw_order = np.array([0 if s[1][0] == "avoidance" else 1 for s in sched], dtype=np.int64)
+    R = np.zeros((N + 1, n, 3)); RD = np.zeros_like(R); PD = np.zeros_like(R); PDD = np.zeros_like(R); F = np.zeros_like(R)
+    JP = np.zeros((N + 1, n)); OB = np.zeros((N + 1, n), dtype=np.int64)
+    LAM = np.zeros((N + 1, n)); SIG = np.zeros_like(LAM); EP = np.zeros_like(LAM); EV = np.zeros_like(LAM)
+    DMIN = np.zeros(N + 1)
+    _kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nudd, adist, noise,
+            g.K_p, g.K_d, g.gamma, g.Lambda_r, g.lambda_o, g.delta, case.k_o, case.d, case.f_max, dt, case.orbit.mu,
+            _MODE[case.avoidance], 1 if case.rigid is RigidMode.BARYCENTER else 0, _SAT[case.saturation],
+            sw_t, sw_order, True, case.anti_windup, R, RD, PD, PDD, F, JP, OB, LAM, SIG, EP, EV, DMIN)
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(JP))):
+        raise SimulationError("simulate_reconfiguration: the state left the finite range (reduce dt)")
+    labels = ("leader",) + tuple(f"follower {i + 1}" for i in range(n)) + tuple(f"obstacle {k + 1}" for k in range(len(obs)))
+    t = np.arange(N + 1) * dt
+    k = int(np.argmin(DMIN))
+    X = np.concatenate([np.zeros((1, 3)), R[k], obs], axis=0)
+    best, pair = math.inf, (labels[0], labels[1])
+    for a in range(len(X)):
+        for b in range(a + 1, len(X)):
+            dd = float(np.linalg.norm(X[a] - X[b]))
+            if dd < best:
+                best, pair = dd, (labels[a], labels[b])
+    return ReconfigurationResult(case, t, R, RD, PD, PDD, F, JP, OB, LAM, SIG, EP, EV,
+                                 float(DMIN[k]), pair, float(t[k]), labels)
+
+
+# --------------------------------------------------------------------------
+# random cases (property tests, Monte Carlo)
+# --------------------------------------------------------------------------
+def random_case(seed: int, n: Optional[int] = None, *, avoidance=AvoidanceMode.DYNAMIC, d: float = 10.0,
+                box: float = 60.0, **kwargs) -> ReconfigurationCase:
+    """A seeded random reconfiguration of 5-10 followers from standstill to standstill.
+
+    Start points and slots are drawn in the cube ``[-box, box]^3`` (F^l) by rejection, all
+    pairwise separations (the leader at the origin included) at least ``1.5 d``, so the
+    problem satisfies Remark 8.1 with margin and nobody starts inside a sphere.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 11)) if n is None else int(n)
+
+    def draw(count):
+        pts = [np.zeros(3)]
+        while len(pts) < count + 1:
+            p = rng.uniform(-box, box, 3)
+            if all(np.linalg.norm(p - q) >= 1.5 * d for q in pts):
+                pts.append(p)
+        return pts[1:]
+
+    starts, slots = draw(n), draw(n)
+    members = tuple(Member(tuple(s), tuple(g)) for s, g in zip(starts, slots))
+    return ReconfigurationCase(members=members, avoidance=avoidance, d=d, **kwargs)
+
+
+# --------------------------------------------------------------------------
+# the scenario handler
+# --------------------------------------------------------------------------
+_TOP = {"kind", "name", "description", "orbit", "avoidance", "formation", "controller", "followers",
+        "obstacles", "noise", "perturbations", "simulation", "supervisor"}
+_AVOID = {"task", "d", "k_o", "lambda_o", "delta"}
+_FORM = {"task", "Lambda_r"}
+_CTRL = {"K_p", "K_d", "gamma", "saturation", "f_max", "anti_windup"}
+_FOLLOWER = {"rho", "rho_desired", "rho_dot", "mass", "malfunction_time"}
+_NOISE = {"sigma_p", "sigma_v", "seed"}
+_SIM = {"t_final", "dt"}
+_SUP = {"priority", "schedule"}
+
+
+def _table(name, t, allowed):
+    if t is None:
+        return {}
+    if not isinstance(t, dict):
+        raise ToolboxInputError(name, "must be a table")
+    for k in t:
+        if k not in allowed:
+            raise ToolboxInputError(f"{name}.{k}", f"unknown key; expected one of {sorted(allowed)}")
+    return t
+
+
+def _relabel(prefix, fn, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except ToolboxInputError as exc:
+        f = exc.field
+        if not f.startswith(prefix.split(".")[0].split("[")[0]):
+            f = f"{prefix}.{f.split('.')[-1]}"
+        raise ToolboxInputError(f, exc.problem) from None
+
+
+def case_from_dict(raw: dict) -> ReconfigurationCase:
+    """Validate a ``kind = "reconfiguration"`` scenario dict into a :class:`ReconfigurationCase`.
+
+    Keys (all optional unless marked)::
+
+        [orbit]       perigee_altitude, apogee_altitude [m], inclination, raan, arg_perigee,
+                      true_anomaly [deg]  (default: Section 8.5, 600 km circular, i = 0)
+        [avoidance]   task = "static" | "static-variable" | "dynamic" (required), d [m] (10),
+                      k_o [s/m] (0.15), lambda_o (0.5), delta (1.0)
+        [formation]   task = "leader" | "barycenter" ("leader"), Lambda_r (0.1)
+        [controller]  K_p (0.8), K_d (1.0), gamma (1.0), saturation = "none" | "norm" | "axis",
+                      f_max [N] (27; setting it alone implies saturation = "norm"),
+                      anti_windup = false (true: CLIK reference follows the vehicle while saturated)
+        [[followers]] rho (required), rho_desired (required), rho_dot, mass (100),
+                      malfunction_time [s] (drifting member from then on)
+        [[obstacles]] position = [x, y, z]   (fixed in F^l)
+        [noise]       sigma_p [m] (0.1), sigma_v [m/s] (0.02), seed (0)   (Section 8.5; omit: none)
+        [perturbations] j2, drag, ... = true/false  (on the followers; leader compensated)
+        [supervisor]  priority = ["avoidance", "formation"], schedule = [{t = 50.0, priority = [...]}]
+        [simulation]  t_final [s] (200), dt [s] (0.01)
+    """
+    from ..orbit.scenario import orbit_from_dict, perturbations_from_dict
+
+    if not isinstance(raw, dict):
+        raise ToolboxInputError("scenario", "must be a table")
+    for k in raw:
+        if k not in _TOP:
+            raise ToolboxInputError(k, f"unknown section or key for kind = 'reconfiguration'; expected one of {sorted(_TOP)}")
+    if raw.get("kind", "reconfiguration") != "reconfiguration":
+        raise ToolboxInputError("kind", f"must be 'reconfiguration', got {raw.get('kind')!r}")
+    orbit_t = raw.get("orbit") or {}
+    if not isinstance(orbit_t, dict):
+        raise ToolboxInputError("orbit", "must be a table")
+    orbit = orbit_from_dict({**SECTION_8_5_ORBIT, **{"raan": 0.0, "arg_perigee": 0.0, "true_anomaly": 0.0}, **orbit_t})
+
+    av = _table("avoidance", raw.get("avoidance"), _AVOID)
+    if "task" not in av:
+        raise ToolboxInputError("avoidance.task", "is required ('static', 'static-variable' or 'dynamic')")
+    mode = parse_enum(AvoidanceMode, av["task"], "avoidance.task")
+    d = positive(av.get("d", 10.0), "avoidance.d")
+    k_o = nonnegative(av.get("k_o", 0.15), "avoidance.k_o")
+    fm = _table("formation", raw.get("formation"), _FORM)
+    rigid = parse_enum(RigidMode, fm.get("task", "leader"), "formation.task")
+    ct = _table("controller", raw.get("controller"), _CTRL)
+    gains = ReconfigurationGains(
+        K_p=positive(ct.get("K_p", 0.8), "controller.K_p"), K_d=positive(ct.get("K_d", 1.0), "controller.K_d"),
+        gamma=positive(ct.get("gamma", 1.0), "controller.gamma"),
+        Lambda_r=positive(fm.get("Lambda_r", 0.1), "formation.Lambda_r"),
+        lambda_o=positive(av.get("lambda_o", 0.5), "avoidance.lambda_o"),
+        delta=positive(av.get("delta", 1.0), "avoidance.delta"))
+    sat = parse_enum(Saturation, ct.get("saturation", "norm" if "f_max" in ct else "none"), "controller.saturation")
+    f_max = positive(ct.get("f_max", 27.0), "controller.f_max")
+
+    fl = raw.get("followers")
+    if not isinstance(fl, list) or not fl:
+        raise ToolboxInputError("followers", "at least one [[followers]] entry is required")
+    members = []
+    for i, f in enumerate(fl):
+        name = f"followers[{i}]"
+        f = _table(name, f, _FOLLOWER)
+        for req in ("rho", "rho_desired"):
+            if req not in f:
+                raise ToolboxInputError(f"{name}.{req}", "is required")
+        members.append(_relabel(name, Member, f["rho"], f["rho_desired"], f.get("rho_dot", (0.0, 0.0, 0.0)),
+                                f.get("mass", 100.0), f.get("malfunction_time", math.inf)))
+    obs_l = raw.get("obstacles", [])
+    if not isinstance(obs_l, list):
+        raise ToolboxInputError("obstacles", "must be an array of tables [[obstacles]]")
+    obstacles = []
+    for k, o in enumerate(obs_l):
+        o = _table(f"obstacles[{k}]", o, {"position"})
+        if "position" not in o:
+            raise ToolboxInputError(f"obstacles[{k}].position", "is required")
+        obstacles.append(vector(o["position"], f"obstacles[{k}].position", 3))
+    noise, seed = None, 0
+    if "noise" in raw:
+        nz = _table("noise", raw["noise"], _NOISE)
+        noise = (nonnegative(nz.get("sigma_p", 0.1), "noise.sigma_p"), nonnegative(nz.get("sigma_v", 0.02), "noise.sigma_v"))
+        seed = nz.get("seed", 0)
+    pert, _ = perturbations_from_dict(raw.get("perturbations"))
+    sim = _table("simulation", raw.get("simulation"), _SIM)
+    sup = _table("supervisor", raw.get("supervisor"), _SUP)
+    priority = tuple(sup.get("priority", ("avoidance", "formation")))
+    schedule = []
+    for k, e in enumerate(sup.get("schedule", [])):
+        e = _table(f"supervisor.schedule[{k}]", e, {"t", "priority"})
+        if "t" not in e or "priority" not in e:
+            raise ToolboxInputError(f"supervisor.schedule[{k}]", "needs t and priority")
+        schedule.append((e["t"], tuple(e["priority"])))
+    return ReconfigurationCase(
+        members=tuple(members), avoidance=mode, d=d, k_o=k_o, rigid=rigid, gains=gains, orbit=orbit,
+        t_final=sim.get("t_final", 200.0), dt=sim.get("dt", 0.01), saturation=sat, f_max=f_max,
+        noise=noise, seed=seed, obstacles=tuple(obstacles), perturbations=pert,
+        priority=priority, priority_schedule=tuple(schedule), anti_windup=ct.get("anti_windup", False))
+
+
+def simulate_scenario(raw: dict) -> dict:
+    """``kind = "reconfiguration"``: validate (unknown keys raise ToolboxInputError naming the
+    field), simulate, and return the JSON-able summary (``J_pow`` per follower [N^2 s],
+    ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``)."""
+    return simulate_reconfiguration(case_from_dict(raw)).summary()
+
+
+# --------------------------------------------------------------------------
+# figures (Figures 8.3-8.9)
+# --------------------------------------------------------------------------
+def plot_trajectories_3d(result: ReconfigurationResult, ax=None, title: str = ""):
+    """3D paths in F^l: start (o), slot (x), leader (*) and fixed obstacles (s)."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig = plt.figure(figsize=(6, 5))
+        ax = fig.add_subplot(projection="3d")
+    for i, m in enumerate(result.case.members):
+        line, = ax.plot(result.rho[:, i, 0], result.rho[:, i, 1], result.rho[:, i, 2],
+                        label=f"follower {i + 1}" + ("" if m.healthy else " (drifting)"))
+        ax.scatter(*m.rho0, color=line.get_color(), marker="o")
+        if m.healthy:
+            ax.scatter(*m.rho_desired, color=line.get_color(), marker="x")
+    ax.scatter(0, 0, 0, color="k", marker="*", s=80, label="leader")
+    for o in result.case.obstacles:
+        ax.scatter(*o, color="grey", marker="s")
+    ax.set_xlabel("x (radial) [m]")
+    ax.set_ylabel("y (along-track) [m]")
+    ax.set_zlabel("z (normal) [m]")
+    ax.set_title(title or f"{result.case.avoidance.value} avoidance, d = {result.case.d} m")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_distances(result: ReconfigurationResult, pairs: Sequence[tuple], ax=None, title: str = ""):
+    """Distance histories of the given body pairs (indices into ``result.labels``) with the d line."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 3))
+    for a, b in pairs:
+        ax.plot(result.t, result.distance(a, b), label=f"{result.labels[a]} - {result.labels[b]}")
+    ax.axhline(result.case.d, color="k", ls="--", lw=0.8, label=f"d = {result.case.d} m")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    return ax
