@@ -7,9 +7,12 @@ partition (4.22) and hysteresis (4.23); sigma = 0.1 for the hybrid laws (not sta
 Table 4.2: noise-free (RK45 at 1e-9, located jumps).  Table 4.3: Section 2.8.1 noise
 (sigma_q = 0.05, sigma_w = 0.01) over one orbit (5896 s) with the compiled RK4 at 0.01 s, over
 several noise seeds (mean and spread).  The thesis used one realisation of its own noise generator,
-so exact agreement is impossible; only the noise-driven part of J_p depends on it.  The orbital
-perturbation torques of Section 2.8.1 (drag, J2, gravity gradient, ~1e-5 N m) are not included:
-their contribution to J_p (~1e-10 N^2 m^2 s) is far below the noise contribution.
+so exact agreement is impossible; only the noise-driven part of J_p depends on it.
+
+The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
+offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
+law (``disturbances=True``, the default): they move the one-orbit functionals by ~1e-7 relative.
+The noisy runs (compiled RK4) do not carry them; at that size they are far below the noise.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ KEYS = ("J_q", "J_w", "J_p")
 
 
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
-        record_every: int = 100, quick: bool = False) -> dict:
+        record_every: int = 100, quick: bool = False, disturbances: bool = True) -> dict:
     """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed."""
     if quick:
         seeds = tuple(seeds)[:1]
@@ -51,6 +54,17 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
         for k, key in enumerate(KEYS):
             rows.append(row(f"Table 4.2 {name} {key}", THESIS_42[name][k], getattr(tr, key),
                             f"{tr.jumps} jumps {list(tr.jump_kinds)}"))
+        if disturbances:
+            from ._section_3_5 import orbital_disturbance
+
+            trd = simulate_hybrid_attitude(body, spec, Q0, W0, t_final, max_step=0.25,
+                                           disturbance=orbital_disturbance(t_final))
+            assert check_solution(trd.system, trd.solution).ok
+            runs[(name, "orbital torques")] = trd
+            for k, key in enumerate(KEYS):
+                rows.append(row(f"Table 4.2 {name} {key} (with orbital torques)", THESIS_42[name][k],
+                                getattr(trd, key), "Section 2.8.1 gravity gradient + drag at r_c, J2/drag orbit; "
+                                f"{trd.jumps} jumps"))
         if not noise:
             continue
         vals = {key: [] for key in KEYS}

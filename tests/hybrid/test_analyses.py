@@ -48,6 +48,11 @@ def test_table_4_2_short():
     # noise raises J_p, barely touches J_q
     assert rows["Table 4.3 PD+ J_p"]["measured"] > rows["Table 4.2 PD+ J_p"]["measured"]
     assert rows["Table 4.3 PD+ J_q"]["measured"] == pytest.approx(rows["Table 4.2 PD+ J_q"]["measured"], rel=0.01)
+    # the Section 2.8.1 orbital torques (~1e-6 N m) move the functionals by far less than 1e-4
+    for name in ("PD+", "Sliding surface", "Supervisor"):
+        for key in ("J_q", "J_w", "J_p"):
+            assert rows[f"Table 4.2 {name} {key} (with orbital torques)"]["measured"] == pytest.approx(
+                rows[f"Table 4.2 {name} {key}"]["measured"], rel=1e-4)
 
 
 def test_section_4_4_3_jump_times():
