@@ -63,6 +63,10 @@ VIOLATIONS = [
     ("6.4", CascadeGains(kdt=0.01, gamma_t=0.01), Bounds(force=0.05), "translational ultimate bound in position region"),
     ("8", NSBGains(lam1=1.0, lam2=0.6, lam_o=5.0), B, "lambda_1 above 2 lambda_2 (collision avoidance active)"),
     ("8", NSBGains(lam_o=0.5), B, "task gain above lambda_o*"),
+    # k_dM > k_dm raises lambda_o* of (8.60) from 2.3 to 8.9 (B below)
+    ("8", NSBGains(lam_o=5.0, kd_max=40.0), B, "task gain above lambda_o*"),
+    ("6.2", CascadeGains(kfp=1.0, kfd=0.05), Bounds(disturbance=0.05), "follower ultimate bound keeps eta sign"),
+    ("6.5", CascadeGains(kdt=0.01), Bounds(force=0.05, residual=1.0), "residual below target"),
 ]
 
 
@@ -132,3 +136,44 @@ def test_psi_violation_leaves_no_residual():
     v = check("3.11", OutputFeedbackGains(150.0, 12.0, 600.0, 25.0), B)
     assert not v.condition("psi positive (ld above ld*)").holds
     assert math.isinf(v.delta) and not v.feasible
+
+
+# ---- Chapters 6 and 8 ------------------------------------------------------------------
+def test_lambda_o_star_is_root_of_8_59():
+    from toolbox.conditions.chapter8 import lambda_o_star, quadratic_8_59
+
+    for g in (NSBGains(), NSBGains(kd=4.0, kd_max=9.0, kp_max=3.0, gamma=0.5)):
+        lo = lambda_o_star(g, B)
+        a = g.kd * B.task_err ** 2
+        assert abs(quadratic_8_59(lo, g, B)) <= 1e-12 * a * lo * lo  # the positive root of (8.59)
+        assert quadratic_8_59(1.01 * lo, g, B) > 0 > quadratic_8_59(0.99 * lo, g, B)
+    # closed form at the defaults: a = 10, b = 2*10*1.1 = 22, c = 10*0.01 + 2 + 0.1*(1 + 1)*1 = 2.3
+    assert lambda_o_star(NSBGains(), B) == pytest.approx((22 + math.sqrt(22 ** 2 + 4 * 10 * 2.3)) / 20, rel=1e-14)
+
+
+def test_theorem_6_1_is_attitude_cascade():
+    from toolbox.conditions.chapter6 import growth_bound_B248
+
+    v = check("6.1", CascadeGains(kfp=2.0, kfd=3.0), B)
+    assert v.feasible and v.delta is None
+    assert not any("translational" in c.name for c in v.conditions)
+    z = v.condition("interconnection linear growth (Assumption A.2)").value
+    # (B.248): 1/2 [(1/Jx^2 + 1/Jy^2 + 1/Jz^2)(kfp^2 + 4 kfd^2)]^1/2
+    assert z == pytest.approx(0.5 * math.sqrt(sum(1 / j ** 2 for j in (4.35, 4.33, 3.664)) * (4 + 36)), rel=1e-12)
+    assert growth_bound_B248(2.0, 3.0, B.inertia) == z
+    with pytest.raises(ToolboxInputError):
+        CascadeGains(kfp=-1.0)
+    with pytest.raises(ToolboxInputError):
+        NSBGains(kd=10.0, kd_max=5.0)
+
+
+def test_theorem_6_2_follower_sees_leader_residual():
+    g = CascadeGains()
+    v0 = check("6.2", g, Bounds(disturbance=0.001))
+    v1 = check("6.2", g, Bounds(disturbance=0.002))
+    # delta_f = (beta_d + zeta_V R_l)/q_fm is linear in beta_d (R_l is)
+    assert v1.delta == pytest.approx(2 * v0.delta, rel=1e-12)
+    assert v0.delta > check("3.5", SlidingGains(g.kp, g.kd, g.gamma), Bounds(disturbance=0.001)).delta
+    # a leader violation is not isolated: zeta_V/q_fm >= 8 sqrt(5)/2 > 1 carries R_l into the follower
+    v = check("6.2", CascadeGains(kp=0.01, kd=0.01, kfp=100.0, kfd=100.0), Bounds(disturbance=0.05))
+    assert set(v.failed) == {"leader ultimate bound keeps eta sign", "follower ultimate bound keeps eta sign"}

@@ -151,3 +151,66 @@ def test_lyapunov_sandwich_B132():
         V = 0.5 * (e @ e + w @ b.inertia @ w) + 0.5 * (q[1:] / 2) @ b.inertia @ w
         x2 = e @ e + w @ w
         assert lo * x2 - 1e-12 <= V <= hi * x2 + 1e-12
+
+
+# ---- B.7 (Theorem 3.6, density function): divergences (B.49), (B.52)-(B.55) ----------------
+def _div(fun, x, h=1e-6):
+    """Divergence by central differences."""
+    x = np.asarray(x, float)
+    return sum((fun(x + h * e)[i] - fun(x - h * e)[i]) / (2 * h) for i, e in enumerate(np.eye(len(x))))
+
+
+def _spd(m):
+    A = np.asarray(m, float).reshape(3, 3)
+    return A @ A.T + 0.5 * np.eye(3)  # any SPD inertia, principal axes not aligned with the body frame
+
+
+mat = st.lists(st.floats(-2, 2), min_size=9, max_size=9)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(mat, vec, vec, st.floats(0.1, 5), st.floats(0.1, 5), st.floats(0.1, 3), quat)
+def test_divergence_identities_B52_B55(m, s_vec, wd, kq, kw, gamma, q):
+    Jg = _spd(m)
+    Ji = np.linalg.inv(Jg)
+    s_vec, wd = np.asarray(s_vec), np.asarray(wd)
+    # (B.52): div_s J^-1 S(J s) s = 0 and (B.53): div_s J^-1 S(J w_d) s = 0 (tr(J^-1 S(a)) = 0: sym x skew)
+    assert abs(_div(lambda s: Ji @ skew(Jg @ s) @ s, s_vec)) < 1e-8
+    assert abs(_div(lambda s: Ji @ skew(Jg @ wd) @ s, s_vec)) < 1e-8
+    # (B.54): along (B.30), with w = s + w_r, w_r = w_d - gamma T^T e_q (independent of s):
+    # div_s s_dot = -kw tr(J^-1)  (= -c kw, c = 1/J_x + 1/J_y + 1/J_z in principal axes)
+    eta, eps = q[0], q[1:]
+    Tq = eps / 2
+    w_r = wd - gamma * Tq
+
+    def s_dot(s):
+        return Ji @ (skew(Jg @ (s + w_r)) @ s - kw * s - kq * Tq)
+
+    c = float(np.sum(1.0 / np.linalg.eigvalsh(Jg)))
+    assert _div(s_dot, s_vec) == pytest.approx(-kw * c, rel=1e-7, abs=1e-8)
+    # (B.48)-(B.49): in the chart e_q = [1 - eta, eps], e_q_dot = T_e (s - gamma T_e^T e_q) has
+    # divergence -3 gamma eta/4 (the T_e s part is divergence-free)
+    def eq_dot(e):
+        et, ep = 1.0 - e[0], e[1:]
+        T = 0.5 * np.vstack((ep, et * np.eye(3) + skew(ep)))
+        return T @ (s_vec - gamma * T.T @ e)
+
+    e0 = np.array([1 - eta, *eps])
+    assert _div(eq_dot, e0) == pytest.approx(-0.75 * gamma * eta, abs=1e-8)
+    # (B.55): the total divergence -(3 gamma eta/4 + c kw)
+    assert _div(eq_dot, e0) + _div(s_dot, s_vec) == pytest.approx(-(0.75 * gamma * eta + c * kw), abs=1e-7)
+
+
+# ---- B.19 (Theorem 6.1): growth bound (B.248) of the interconnection (B.239) ---------------
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(quat, quat, st.floats(0.1, 5), st.floats(0.1, 5))
+def test_growth_bound_B248(ql, qr, kfp, kfd):
+    from toolbox.attitude.quaternion import _rotation_matrix
+    from toolbox.conditions.chapter6 import growth_bound_B248
+
+    Ji = np.linalg.inv(J)
+    T = Te(ql, 1)  # ||T_le|| = 1/2
+    R = _rotation_matrix(qr)
+    # g(x) x2 enters e_fw_dot as J_f^-1 (kfp T_le^T e_lq + kfd R e_lw): operator norm of [kfp J^-1 T^T, kfd J^-1 R]
+    G = np.hstack((kfp * Ji @ T.T, kfd * Ji @ R))
+    assert np.linalg.norm(G, 2) <= growth_bound_B248(kfp, kfd, J) * (1 + 1e-12)

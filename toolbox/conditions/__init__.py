@@ -4,6 +4,8 @@ r"""Gain-feasibility conditions of the thesis theorems (Appendix B), two levels 
   readings in each module's docstring).
 * :func:`certify` - the tight level: worst case over the compact operating region
   (CasADi/IPOPT multistart + seeded sampling + NumPy recheck; cvxpy LMI where it fits).
+* :func:`linearized_certificate` - local decay rate and quadratic Lyapunov function of the
+  CasADi linearization (python-control ``lyap``/``lqr``), compared with the proof's V.
 * :func:`design` - smallest gains meeting the closed-form conditions.
 * :func:`verify` - seeded Monte Carlo simulation of the prediction (Chapter 3 laws).
 * :func:`check_from_scenario` - the CLI entry (``toolbox check FILE [--tight] [--json]``).
@@ -17,9 +19,10 @@ from .api import LAW_THEOREM, THEOREMS, check, check_from_scenario, certify, des
 from .params import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, NSBGains,
                      OutputFeedbackGains)
 from .verdict import Certificate, Condition, Verdict
+from .linearized import LinearCertificate, linearized_certificate
 
 __all__ = [
     "check", "certify", "design", "verify", "check_from_scenario", "Verdict", "Condition", "Certificate", "Bounds",
     "OutputFeedbackGains", "HybridPDGains", "HybridSlidingGains", "HybridOutputFeedbackGains", "CascadeGains",
-    "NSBGains", "THEOREMS", "LAW_THEOREM",
+    "NSBGains", "THEOREMS", "LAW_THEOREM", "LinearCertificate", "linearized_certificate",
 ]

@@ -72,47 +72,101 @@ def check(theorem, gains, bounds: Bounds) -> Verdict:
     return THEOREMS[t][0](gains, bounds)
 
 
-def _with_tight(v: Verdict, lam_tight, certs, delta_tight=None, conservatism=None, extra_notes=()):
+def _with_tight(v: Verdict, lam_tight, certs, delta_tight=None, conservatism=None, extra_notes=(), linearized=None):
     conds = []
     for c in v.conditions:
         if c.lambda_max is not None and lam_tight is not None:
-            c = replace(c, lambda_max_tight=max(lam_tight, c.lambda_max) if c.required or True else lam_tight)
+            c = replace(c, lambda_max_tight=max(lam_tight, c.lambda_max))
         conds.append(c)
     return replace(v, conditions=tuple(conds), certificates=tuple(certs), delta_tight=delta_tight,
-                   conservatism=conservatism, notes=tuple(v.notes) + tuple(extra_notes))
+                   conservatism=conservatism, notes=tuple(v.notes) + tuple(extra_notes), linearized=linearized)
+
+
+def _linearized(t, gains, bounds):
+    from .linearized import LAW_OF_THEOREM, linearized_certificate
+
+    return linearized_certificate(t, gains, bounds) if t in LAW_OF_THEOREM else None
+
+
+def _tight_region_ok(delta_t, c_m, c_M, b: Bounds, *, region=True):
+    """The practical-stability consequences evaluated with the tight residual (same rules as the closed form)."""
+    if delta_t is None:
+        return True
+    if not (delta_t is not None and math.isfinite(delta_t)):
+        return False
+    R = math.sqrt(c_M / c_m) * delta_t
+    ok = R < math.sqrt(2.0) and (not region or R < b.delta_w)
+    if b.residual is not None:
+        ok = ok and delta_t <= b.residual
+    return ok
+
+
+#: closed-form conditions whose role the tight certificates take over (so the tight
+#: feasibility does not need them): the triangulation threshold (3.10), the lambda intervals,
+#: and the consequences re-evaluated with the tight residual.
+_TIGHT_REPLACES = {"kp above triangulation threshold", "lambda interval (triangulated)", "lambda interval (Schur)",
+                   "Y positive definite", "ultimate bound inside operating region", "ultimate bound keeps eta sign",
+                   "residual below target", "Q positive definite", "flow decrease matrix positive"}
 
 
 def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3000, n_starts: int = 6) -> Verdict:
     """Tight level: worst case over the compact operating region (CasADi/IPOPT multistart +
     seeded sampling, cvxpy LMI for the constant P of (B.132)/(B.207)).  Available for
-    3.5, 3.9 (and C3.1), 3.11 (and C3.2, 3.12), 4.3.
+    3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, 4.1, 4.2, 4.3.
 
     The verdict carries the certificates, ``lambda_max_tight`` on the lambda-bounding
     conditions (the closed-form lambda_max is a valid lower bound of it; if a solver reports a
     smaller value the certificate's recheck fails and the closed form is kept), ``delta_tight``
     and ``conservatism`` (ratios tight/closed of the admissible lambda range and closed/tight of
-    the residual).
+    the residual; ``tight_feasible``: the theorem's conditions with the tight worst cases in place
+    of the closed-form thresholds, which admits every closed-form-feasible gain set and more).
+    For the Chapter 3 state-feedback laws (3.5, C3.1, 3.9, 3.10; and the flows of 4.1, 4.2) it
+    also carries ``linearized`` (:func:`toolbox.conditions.linearized.linearized_certificate`).
     """
     t = _theorem(theorem)
     v = check(t, gains, bounds)
+    b = bounds
     kw = dict(seed=seed, n_samples=n_samples, n_starts=n_starts)
-    if t == "3.5":
-        cert_, dt = c3.certify_3_5(gains, bounds, seed=seed, n_starts=n_starts)
+    lin = _linearized(t, gains, bounds)
+    others_ok = all(c.holds for c in v.conditions if c.required and c.name not in _TIGHT_REPLACES)
+    if t in ("3.5", "4.2"):
+        if t == "3.5":
+            cert_, dt = c3.certify_3_5(gains, bounds, seed=seed, n_starts=n_starts)
+            certs, q_ok = [cert_], True
+            sg = gains
+        else:
+            certs, dt = c4.certify_4_2(gains, bounds, **kw)
+            q_ok = certs[0].certified and certs[0].margin > 0
+            sg = SlidingGains(gains.kq, gains.kw, gains.gamma)
         cons = {"residual_ratio": (v.delta / dt) if dt else 1.0}
-        return _with_tight(v, None, [cert_], dt, cons)
-    if t in ("3.9", "C3.1"):
-        cl, cp, lam_t, pm_t = c3.certify_3_9(gains, bounds, lam=v.lam, **kw)
-        lam_c = next(c.lambda_max for c in v.conditions if c.name == "lambda interval (Schur)")
+        c6, c7 = 0.5 * min(sg.kq, b.j_m), 0.5 * max(sg.kq, b.j_M)
+        cons["tight_feasible"] = bool(others_ok and q_ok and all(c.certified for c in certs)
+                                      and _tight_region_ok(dt, c6, c7, b, region=False))
+        return _with_tight(v, None, certs, dt, cons, linearized=lin)
+    if t in ("3.9", "C3.1", "3.10", "4.1"):
+        if t == "4.1":
+            cl, cp, lam_t, pm_t = c4.certify_4_1(gains, bounds, **kw)
+            v39 = c3.theorem_3_9(PDPlusGains(gains.kp, gains.kd), bounds)
+            lam_c = next(c.lambda_max for c in v39.conditions if c.name == "lambda interval (Schur)")
+            lam_used = v39.lam
+        else:
+            cl, cp, lam_t, pm_t = c3.certify_3_9(gains, bounds, lam=v.lam, **kw)
+            name = "lambda interval (triangulated)" if t == "3.10" else "lambda interval (Schur)"
+            lam_c = next(c.lambda_max for c in v.conditions if c.name == name)
+            lam_used = v.lam
     elif t in ("3.11", "C3.2", "3.12"):
-        g = gains if t == "3.11" else OutputFeedbackGains(gains.kp, gains.kd, gains.lp, gains.ld, 0, 0, 0) if t == "C3.2" else gains
+        g = OutputFeedbackGains(gains.kp, gains.kd, gains.lp, gains.ld, 0, 0, 0) if t == "C3.2" else gains
         cl, cp, lam_t, pm_t = c3.certify_3_11(g, bounds, lam=v.lam, **kw)
         lam_c = min(next(c.lambda_max for c in v.conditions if c.name == "lambda interval nonempty"), 1.0)
+        lam_used = v.lam
     elif t == "4.3":
         cl, cp, lam_t, pm_t = c4.certify_4_3(gains, bounds, lam=v.lam, **kw)
         lam_c = min(next(c.lambda_max for c in v.conditions if c.lambda_max is not None and "Q" in c.name
                          or c.name == "lambda interval nonempty"), 1.0)
+        lam_used = v.lam
     else:
-        raise ToolboxInputError("theorem", f"certify is implemented for 3.5, 3.9, C3.1, 3.11, C3.2, 3.12, 4.3; got {t}")
+        raise ToolboxInputError("theorem", f"certify is implemented for 3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, "
+                                           f"4.1, 4.2, 4.3; got {t}")
     certs = [cl, cp]
     notes = []
     if t in ("3.11", "C3.2", "3.12", "4.3"):
@@ -129,7 +183,14 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
         "lambda_max_closed": lam_c,
         "lambda_max_tight": max(lam_t, lam_c),
     }
-    return _with_tight(v, max(lam_t, lam_c), certs, delta_t, cons, notes)
+    if t in ("3.9", "C3.1", "3.10", "4.1"):
+        alpha_hi = float(gains.alpha(2.0)) if t == "3.10" else (math.exp(2 * gains.k1) if isinstance(gains, ExpGains)
+                                                                else 1.0)
+        lam_y = lam_used if (lam_used is not None and math.isfinite(lam_used) and lam_used > 0) else 0.5 * lam_t
+        c_m, c_M = c3.pd_lyapunov_bounds(gains.kp, gains.kp * alpha_hi, lam_y, bounds)
+        cons["tight_feasible"] = bool(others_ok and cl.certified and cp.certified and pm_t > 0 and lam_t > 0
+                                      and _tight_region_ok(delta_t if bounds.disturbance > 0 else None, c_m, c_M, b))
+    return _with_tight(v, max(lam_t, lam_c), certs, delta_t, cons, notes, linearized=lin)
 
 
 # ---------------------------------------------------------------------------
@@ -204,8 +265,8 @@ _GAIN_KEYS = {
     HybridPDGains: ("kp", "kd", "sigma"),
     HybridSlidingGains: ("kq", "kw", "gamma", "sigma"),
     HybridOutputFeedbackGains: ("kp", "kd", "lp", "ld", "sigma", "delta_q", "lam"),
-    CascadeGains: ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f"),
-    NSBGains: ("kp", "kd", "gamma", "lam1", "lam2", "lam_o"),
+    CascadeGains: ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f", "kfp", "kfd", "gamma", "gamma_f"),
+    NSBGains: ("kp", "kd", "gamma", "lam1", "lam2", "lam_o", "kp_max", "kd_max"),
 }
 _BOUND_KEYS = ("w_d", "w_d_dot", "disturbance", "delta_w", "j_bounds", "eta_e_min", "z_max", "residual", "force",
                "pos_err", "vel_err", "task_err")

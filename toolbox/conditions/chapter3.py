@@ -48,6 +48,7 @@ __all__ = [
     "theorem_3_12",
     "certify_3_5",
     "certify_3_9",
+    "certify_3_10",
     "certify_3_11",
     "pd_lyapunov_bounds",
 ]
@@ -313,12 +314,30 @@ def _sym(M):
     return 0.5 * (M + M.T)
 
 
-def _blocks_3_9(g: ExpGains, J, syms):
+def _pd_gain_fns(g):
+    """(kp, kd, alpha, beta, nu) of a PD-family gain set as CasADi-ready callables of r = |x|^2."""
+    from .linearized import _ca_alpha, _ca_nu
+
+    if isinstance(g, PDPlusGains):
+        one = lambda r: 1.0 + 0.0 * r
+        return g.kp, g.kd, one, one, one
+    if isinstance(g, ExpGains):
+        return g.kp, g.kd, (lambda r: ca.exp(g.k1 * r)), (lambda r: ca.exp(g.k2 * r)), (lambda r: 1.0 + 0.0 * r)
+    if isinstance(g, NonlinearGains):
+        a, bt, n = g.alpha, g.beta, g.nu
+        return (g.kp, g.kd, (lambda r: _ca_alpha(a.code, a.k, a.a, r)), (lambda r: _ca_alpha(bt.code, bt.k, bt.a, r)),
+                (lambda r: _ca_nu(n.code, n.k, n.a, r)))
+    raise ToolboxInputError("gains", f"not a PD-family gain set: {type(g).__name__}")
+
+
+def _blocks_3_9(g, J, syms):
+    """Blocks of P(x) of (B.87) (Theorem 3.9) / (B.105) (Theorem 3.10, alpha, beta, nu general)."""
     q, ew, wd = syms["q"], syms["e_w"], syms["w_d"]
     eta, eps = q[0], q[1:4]
     r_q = 2 * (1 - eta)
-    d = g.kp * ca.exp(g.k1 * r_q) * (1 + eta) / 8.0  # |T_e^T e_q|^2 = (1 + eta)/8 |e_q|^2 exactly
-    cw = g.kd * ca.exp(g.k2 * ca.sumsqr(ew))
+    kp, kd, fa, fb, fn = _pd_gain_fns(g)
+    d = kp * fa(r_q) * (1 + eta) / 8.0  # |T_e^T e_q|^2 = (1 + eta)/8 |e_q|^2 exactly
+    cw = kd * fb(ca.sumsqr(ew)) * fn(r_q)
     Mx = cw * ca.DM.eye(3) - cert.skew(ca.mtimes(J, ew + wd))
     A = eta * ca.DM.eye(3) + cert.skew(eps)
     Rjj = -0.25 * _sym(ca.mtimes(A.T, J))
@@ -326,11 +345,14 @@ def _blocks_3_9(g: ExpGains, J, syms):
 
 
 def certify_3_9(gains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):
-    r"""Tight level of Theorem 3.9: the largest lambda with ``P(x; lambda) > 0`` on the region and
-    ``min lambda_min P(x; lambda)`` there (hemisphere, ``|e_w| <= Delta``, ``|w_d| <= beta_w``).
+    r"""Tight level of Theorem 3.9 (and Corollary 3.1, Theorem 3.10): the largest lambda with
+    ``P(x; lambda) > 0`` on the region and ``min lambda_min P(x; lambda)`` there (hemisphere,
+    ``|e_w| <= Delta``, ``|w_d| <= beta_w``).
 
-    P of (B.87) with ``p11 = lambda k_p e^{k1|e_q|^2} (1 + eta)/8 I`` (Lemma 3.1's exact ratio).
-    ``P = [[lambda d I, lambda/2 T_e M], [., c I + lambda R]]`` so ``P > 0`` iff
+    P of (B.87) with ``p11 = lambda k_p alpha(|e_q|^2) (1 + eta)/8 I`` (Lemma 3.1's exact ratio)
+    and ``c = k_d beta(|e_w|^2) nu(|e_q|^2)`` (``alpha = e^{k1 r}``, ``beta = e^{k2 r}``, ``nu = 1`` for
+    3.9; the Table 3.1 functions for 3.10, (B.105), at the actual state instead of ``beta(Delta^2)``
+    and ``nu(4)``).  ``P = [[lambda d I, lambda/2 T_e M], [., c I + lambda R]]`` so ``P > 0`` iff
     ``lambda < 1 / lambda_max(c^-1 (-R + M^T M/(16 d))``.  Returns (cert_lambda, cert_pm, lam_tight, p_m_tight).
     """
     if isinstance(gains, PDPlusGains):
@@ -338,18 +360,21 @@ def certify_3_9(gains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_st
     b = bounds
     J = ca.DM(b.inertia)
     region = [("quat", "q", 0.0), ("ball", "e_w", b.delta_w, 3), ("ball", "w_d", b.w_d, 3)]
+    which = "B.105" if isinstance(gains, NonlinearGains) else "B.87"
 
     def build_MC(s):
         d, cw, Mx, Rjj, _ = _blocks_3_9(gains, J, s)
         Meff = -Rjj + ca.mtimes(Mx.T, Mx) / (16.0 * d)
         return Meff, cw * ca.DM.ones(3)
 
-    c1 = cert.max_gen_eig_over_region("lambda_max of P(x) (B.87)", build_MC, region, n_samples=n_samples,
+    c1 = cert.max_gen_eig_over_region(f"lambda_max of P(x) ({which})", build_MC, region, n_samples=n_samples,
                                       n_starts=n_starts, seed=seed)
     jM_true = float(np.linalg.eigvalsh(b.inertia)[-1])
     lam_t = min(1.0 / c1.margin if c1.margin > 0 else math.inf, 2 * math.sqrt(gains.kp / jM_true), 1.0)
     if lam is None:
-        lam = theorem_3_9(gains, b).lam
+        lam = (theorem_3_10(gains, b) if isinstance(gains, NonlinearGains) else theorem_3_9(gains, b)).lam
+    if not (lam is not None and math.isfinite(lam) and lam > 0):
+        lam = 0.5 * lam_t
     lam_eval = lam
 
     def build_Q(s):
@@ -358,9 +383,15 @@ def certify_3_9(gains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_st
         bot = ca.horzcat(0.5 * lam_eval * ca.mtimes(T, Mx).T, cw * ca.DM.eye(3) + lam_eval * Rjj)
         return ca.vertcat(top, bot)
 
-    c2 = cert.min_eig_over_region("p_m of P(x; lambda) (B.92)", build_Q, region, n_samples=n_samples,
-                                  n_starts=n_starts, seed=seed + 1)
+    c2 = cert.min_eig_over_region(f"p_m of P(x; lambda) ({'B.110' if which == 'B.105' else 'B.92'})", build_Q, region,
+                                  n_samples=n_samples, n_starts=n_starts, seed=seed + 1)
     return c1, c2, lam_t, c2.margin
+
+
+def certify_3_10(gains: NonlinearGains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):
+    """Tight level of Theorem 3.10: :func:`certify_3_9` on P of (B.105) with the actual alpha, beta, nu."""
+    _check_type(gains, NonlinearGains, "3.10")
+    return certify_3_9(gains, bounds, lam=lam, seed=seed, n_samples=n_samples, n_starts=n_starts)
 
 
 # ---------------------------------------------------------------------------

@@ -37,6 +37,8 @@ from .chapter3 import (
     _gd,
     _output_feedback_closed,
     _residual_target,
+    certify_3_5,
+    certify_3_9,
     certify_output_feedback,
     theorem_3_5,
     theorem_3_9,
@@ -44,7 +46,8 @@ from .chapter3 import (
 from .params import Bounds, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains
 from .verdict import Condition, Verdict
 
-__all__ = ["theorem_4_1", "theorem_4_2", "theorem_4_3", "certify_4_3", "lp_triple_star", "lp_triple_star_tight"]
+__all__ = ["theorem_4_1", "theorem_4_2", "theorem_4_3", "certify_4_1", "certify_4_2", "certify_4_3", "lp_triple_star",
+           "lp_triple_star_tight"]
 
 
 def _hysteresis(sigma, eq, upper=1.0, what="1"):
@@ -89,6 +92,50 @@ def theorem_4_2(gains: HybridSlidingGains, bounds: Bounds) -> Verdict:
         conds += _residual_target(delta, b, "B.41")
     return Verdict("4.2", "hybrid sliding surface (4.15)-(4.17)", tuple(conds), delta=delta,
                    delta_equation="B.41" if delta else "", gains=_gd(g), bounds=b.to_dict())
+
+
+def certify_4_1(gains: HybridPDGains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):
+    """Tight level of Theorem 4.1 / Corollary 4.2.
+
+    Flow: P(x; lambda) of (B.87) with k1 = k2 = 0 at the actual state (:func:`chapter3.certify_3_9`),
+    on ``h eta >= 0`` (Lemma 4.1 needs it, module docstring).  Jump: (B.176)-(B.177) is an
+    identity, ``V(G(x)) - V(x) = 2 h k_p eta <= -2 sigma k_p`` on D, so its closed form is already tight.
+    Returns (cert_lambda, cert_pm, lam_tight, p_m_tight).
+    """
+    _check_type(gains, HybridPDGains, "4.1")
+    g = PDPlusGains(gains.kp, gains.kd)
+    if lam is None:
+        lam = theorem_3_9(g, bounds).lam
+    return certify_3_9(g, bounds, lam=lam, seed=seed, n_samples=n_samples, n_starts=n_starts)
+
+
+def certify_4_2(gains: HybridSlidingGains, bounds: Bounds, *, seed=0, n_samples=3000, n_starts=6):
+    r"""Tight level of Theorem 4.2 / Corollary 4.3.
+
+    Flow (B.194) at the actual state: ``V_dot = -k_w |s|^2 - gamma k_q |T_h^T e_hq|^2`` with
+    ``|T_h^T e_hq|^2 = (1 + h eta)/8 |e_hq|^2`` exactly, so the flow matrix is
+    ``Q(x) = diag{gamma k_q (1 + h eta)/8 I_4, k_w I_3}``; its minimum eigenvalue over ``h eta >= 0``
+    is certified by the NLP machinery (it equals ``min{gamma k_q/8, k_w}`` of the closed form: the
+    1/8 of Lemma 4.1 is attained at ``h eta = 0``).  The jump (B.199) is an identity (tight).  With a
+    disturbance the residual is the tight one of Theorem 3.5 (:func:`chapter3.certify_3_5`).
+    Returns (certificates, delta_tight or None).
+    """
+    _check_type(gains, HybridSlidingGains, "4.2")
+    g, b = gains, bounds
+    region = [("quat", "q", 0.0)]
+
+    def build_Q(s):
+        eta = s["q"][0]
+        return ca.diag(ca.vertcat(g.gamma * g.kq * (1 + eta) / 8.0 * ca.DM.ones(4), g.kw * ca.DM.ones(3)))
+
+    c1 = cert.min_eig_over_region("flow decrease matrix Q(x) (B.194)", build_Q, region, n_samples=min(n_samples, 1000),
+                                  n_starts=n_starts, seed=seed)
+    certs = [c1]
+    delta_t = None
+    if b.disturbance > 0:
+        c2, delta_t = certify_3_5(SlidingGains(g.kq, g.kw, g.gamma), b, seed=seed, n_starts=n_starts)
+        certs.append(c2)
+    return certs, delta_t
 
 
 def lp_triple_star(kp, ld, lam, delta_q, b: Bounds) -> float:

@@ -1,27 +1,52 @@
-r"""Chapter 6 (leader-follower cascades, proofs B.19-B.23), as far as the conditions are algebraic.
+r"""Chapter 6 (leader-follower formations, proofs B.19-B.23), as far as the conditions are algebraic.
 
-* Theorems 6.1/6.2: cascade of the attitude loop (Theorem 3.3 / 3.5) and the translational loop.
-  Checked: each subsystem's condition (positive gains, P > 0), Assumption A.x linear growth of the
-  interconnection (B.248) (a bound exists for bounded gains: reported, always true), and, with
-  disturbances, the practical residuals.  Not checkable algebraically: the integrability
-  conditions of the cascade theorems (A.5) beyond the growth bound.
-* Theorem 6.4: translational sliding law (6.19), ``V_dot <= -p_m |x|^2 + sigma |x|`` (B.281) with
-  ``P = diag{K_d, gamma K_p}``; ``delta = sigma/p_m`` and the sandwich ratio
-  ``max{m_f, k_pM}/min{m_f, k_pm}`` of (B.282).  ``sigma`` is the force-disturbance bound
-  (``bounds.force``, [N]).
-* Theorem 6.5: (6.23) with the integral state (B.283); same P structure (reported like 6.4).
+* Theorem 6.1 (B.19): leader PD+ (3.14) and follower (6.6), both *attitude* loops; the follower
+  error system is ``x1_dot = f(x1) + g(x) x2`` (B.237) with ``x2`` the leader's errors, which
+  converge exponentially (Theorem 3.3: ``k_p, k_d > 0``, Assumption A.3).  Assumption A.1 holds
+  with the constants (B.244), (B.247) for any positive follower gains; Assumption A.2 is the growth
+  bound (B.248): ``||g(x)|| <= zeta = 1/2 [(1/J_x^2 + 1/J_y^2 + 1/J_z^2)(k_fp^2 + 4 k_fd^2)]^{1/2}``
+  (reading: the OCR lost the squares; ``||J^-1||_F ||[k_fp T, k_fd R]||`` with ``||T|| = 1/2``
+  gives exactly this, see tests/proofs).  Checked: positivity of both gain pairs; zeta reported.
+* Theorem 6.2 (B.20): leader sliding (3.17) and follower (6.7) with disturbances.  Leader: the
+  Theorem 3.5 conditions.  Follower: ``Q_f = diag{gamma_f k_fq/8, k_fw}`` (Assumption A.6,
+  defined like (B.41)) with the interconnection of (B.252) bounded (Assumption A.4, (B.253)) by
+  ``zeta_V |x2|``, ``zeta_V = 1/2 (k_fq^2 + 4 k_fw^2)^{1/2}`` in ``V_f_dot`` (the ``J^-1`` of (B.249)
+  cancels against ``s^T J``).  Once the leader is in its ball ``|x2| <= R_l`` the follower sees the
+  disturbance ``beta_d + zeta_V R_l``: ``delta_f = (beta_d + zeta_V R_l)/q_fm`` (our reading of
+  Assumptions A.6-A.7, (B.254)-(B.260), which state only existence), ultimate bound
+  ``R_f = sqrt(c7/c6) delta_f < sqrt 2`` (Assumption 3.1 for the follower).
+* Theorem 6.4 (B.22): translational sliding law (6.19), ``V_dot <= -p_m |x|^2 + sigma |x|`` (B.281)
+  with ``P = diag{K_d, gamma K_p}``; ``delta = sigma/p_m`` and the sandwich ratio
+  ``max{m_f, k_pM}/min{m_f, k_pm}`` of (B.282).  ``sigma = a_fd + m_f/m_l (a_ld + a_la)`` is
+  ``bounds.force`` [N] (the total, leader terms included).
+* Theorem 6.5 (B.23): (6.23) after the change of coordinates (B.283); ``V_dot <= -x^T Q x + a_d |x|``
+  (B.292) with ``Q = diag{gamma k_p, k_d}``, ``gamma = k_i/k_2`` (``gamma_t``); ``a_d`` bounds only the
+  oscillating part ``b(t)`` of Assumption 6.4 (``bounds.force`` here: conservative), the mean is
+  removed by the integral action.  The lower Lyapunov bound (B.290) ``c16 = 1/2 min{k_p, m_f, 1}``.
+  The upper bound (B.287) is exponential, so no quadratic sandwich / ultimate-bound ratio exists:
+  only ``delta`` is reported.
 """
 
 from __future__ import annotations
 
 import math
 
-from ..control.gains import PDPlusGains, SlidingGains
+import numpy as np
+
+from ..control.gains import SlidingGains
 from .chapter3 import _gd, _residual_target, theorem_3_5
 from .params import Bounds, CascadeGains
 from .verdict import Condition, Verdict
 
-__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5"]
+__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5", "growth_bound_B248"]
+
+SQRT2 = math.sqrt(2.0)
+
+
+def growth_bound_B248(kfp, kfd, inertia) -> float:
+    """zeta of (B.248): ``1/2 [||J^-1||_F^2 (k_fp^2 + 4 k_fd^2)]^{1/2}`` (``||J^-1||_F^2 = sum 1/J_i^2``)."""
+    Ji = np.linalg.inv(np.asarray(inertia, float))
+    return 0.5 * math.sqrt(float(np.sum(Ji * Ji)) * (kfp * kfp + 4.0 * kfd * kfd))
 
 
 def _translational(g: CascadeGains, b: Bounds, eq="B.281"):
@@ -38,27 +63,43 @@ def _translational(g: CascadeGains, b: Bounds, eq="B.281"):
 
 
 def theorem_6_1(gains: CascadeGains, bounds: Bounds) -> Verdict:
-    """Theorem 6.1: cascade of PD+ attitude (Theorem 3.3, UES) and translational PD-sliding (B.19)."""
+    """Theorem 6.1: leader PD+ (3.14), follower (6.6); cascade Theorem A.11 (Assumptions A.1-A.3)."""
     g, b = gains, bounds
-    conds = [Condition("attitude PD+ gains positive (Theorem 3.3)", "B.17", min(g.kp, g.kd), 0.0, "lower"),
-             Condition("interconnection linear growth (Assumption A.x)", "B.248",
-                       0.5 * (g.kpt + 4 * g.kdt), math.inf, "upper", note="|g(x)| <= c |x|, c finite")]
-    t, delta = _translational(g, b)
-    conds += t
-    return Verdict("6.1", "leader-follower cascade, PD+ attitude", tuple(conds), delta=delta, delta_equation="B.281",
-                   gains=_gd(g), bounds=b.to_dict(), notes=("integrability conditions of the cascade theorem not checked",))
+    zeta = growth_bound_B248(g.kfp, g.kfd, b.inertia)
+    conds = [
+        Condition("leader PD+ gains positive (Theorem 3.3, Assumption A.3)", "B.9", min(g.kp, g.kd), 0.0, "lower"),
+        Condition("follower gains positive (Assumption A.1)", "B.238", min(g.kfp, g.kfd), 0.0, "lower",
+                  note="f(x1) of (B.238) is the UES PD+ loop of Theorem 3.3"),
+        Condition("interconnection linear growth (Assumption A.2)", "B.248", zeta, math.inf, "upper",
+                  required=False, note="||g(x)|| <= zeta, zeta = 1/2 [sum 1/J_i^2 (kfp^2 + 4 kfd^2)]^1/2"),
+    ]
+    return Verdict("6.1", "leader-follower attitude synchronization, PD+ (6.6)", tuple(conds),
+                   gains=_gd(g), bounds=b.to_dict(), notes=(f"growth constant zeta = {zeta:.6g} (B.248)",))
 
 
 def theorem_6_2(gains: CascadeGains, bounds: Bounds) -> Verdict:
-    """Theorem 6.2: cascade with the sliding attitude loop of Theorem 3.5 (practical) (B.20), (B.254)."""
+    """Theorem 6.2: leader sliding (3.17), follower (6.7) with disturbances; Theorem A.12 (A.4-A.7)."""
     g, b = gains, bounds
-    va = theorem_3_5(SlidingGains(g.kp, g.kd, 1.0), b)
-    conds = [c for c in va.conditions]
-    t, delta = _translational(g, b)
-    conds += t
-    return Verdict("6.2", "leader-follower cascade, sliding attitude", tuple(conds), delta=max(va.delta, delta),
-                   delta_equation="B.254", gains=_gd(g), bounds=b.to_dict(),
-                   notes=("attitude gains read as kq = kp, kw = kd, gamma = 1",))
+    vl = theorem_3_5(SlidingGains(g.kp, g.kd, g.gamma), b)
+    c6l, c7l = 0.5 * min(g.kp, b.j_m), 0.5 * max(g.kp, b.j_M)
+    R_l = math.sqrt(c7l / c6l) * vl.delta
+    zeta_v = 0.5 * math.sqrt(g.kfp ** 2 + 4 * g.kfd ** 2)
+    q_fm = min(g.gamma_f * g.kfp / 8.0, g.kfd)
+    delta_f = (b.disturbance + zeta_v * R_l) / q_fm
+    c6f, c7f = 0.5 * min(g.kfp, b.j_m), 0.5 * max(g.kfp, b.j_M)
+    R_f = math.sqrt(c7f / c6f) * delta_f
+    conds = [Condition("leader " + c.name, c.equation, c.value, c.bound, c.kind, c.strict, c.required,
+                       note=c.note) for c in vl.conditions]
+    conds += [
+        Condition("follower Q positive definite (Assumption A.6)", "B.41", q_fm, 0.0, "lower",
+                  note="Q_f = diag{gamma_f kfq/8, kfw}"),
+        Condition("follower ultimate bound keeps eta sign", "B.258", R_f, SQRT2, "upper",
+                  note="R_f = sqrt(c7/c6) (beta_d + zeta_V R_l)/q_fm < sqrt 2 (Assumption 3.1)"),
+    ] + _residual_target(max(vl.delta, delta_f), b, "B.254")
+    return Verdict("6.2", "leader-follower attitude synchronization, sliding (6.7)", tuple(conds),
+                   delta=max(vl.delta, delta_f), delta_equation="B.254", gains=_gd(g), bounds=b.to_dict(),
+                   notes=(f"leader delta = {vl.delta:.6g}, R_l = {R_l:.6g}; follower delta = {delta_f:.6g} "
+                          f"(zeta_V = {zeta_v:.6g})", "leader gains read as kq = kp, kw = kd; follower kfq = kfp, kfw = kfd"))
 
 
 def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
@@ -70,8 +111,16 @@ def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 
 def theorem_6_5(gains: CascadeGains, bounds: Bounds) -> Verdict:
-    """Theorem 6.5: (6.23) after the change of coordinates (B.283); P structure as in 6.4."""
-    v = theorem_6_4(gains, bounds)
-    return Verdict("6.5", "translational law with integral action (6.23)", v.conditions, delta=v.delta,
-                   delta_equation="B.284", gains=v.gains, bounds=v.bounds,
-                   notes=("the integral-state bound of (B.283) is not checked",))
+    """Theorem 6.5: (6.23) after the change of coordinates (B.283); (B.290), (B.292)."""
+    g, b = gains, bounds
+    q_m = min(g.gamma_t * g.kpt, g.kdt)
+    delta = b.force / q_m
+    conds = [
+        Condition("Q positive definite", "B.292", q_m, 0.0, "lower", note="Q = diag{gamma kp I, kd I}, gamma = ki/k2"),
+        Condition("lower Lyapunov bound positive", "B.290", 0.5 * min(g.kpt, g.m_f, 1.0), 0.0, "lower",
+                  note="c16 = 1/2 min{kp, m_f, 1}"),
+    ] + _residual_target(delta, b, "B.292")
+    return Verdict("6.5", "translational law with integral action (6.23)", tuple(conds), delta=delta,
+                   delta_equation="B.292", gains=_gd(g), bounds=b.to_dict(),
+                   notes=("bounds.force is used for a_d (bound of b(t), Assumption 6.4): conservative",
+                          "upper Lyapunov bound (B.287) is exponential: no ultimate-bound ratio"))

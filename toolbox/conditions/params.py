@@ -200,8 +200,13 @@ class HybridOutputFeedbackGains:
 
 @dataclass(frozen=True)
 class CascadeGains:
-    """Leader-follower cascade gains (Chapter 6): attitude (kp, kd) / (kq, kw, gamma) and
-    translational (kpt, kdt, gamma_t) of the follower; ``m_f`` follower mass [kg]."""
+    """Leader-follower gains (Chapter 6).
+
+    Attitude (Theorems 6.1/6.2): leader ``kp, kd`` ((3.14); read as ``kq, kw`` of (3.17) in 6.2,
+    with ``gamma``), follower ``kfp, kfd`` ((6.6); ``kfq, kfw`` of (6.7) in 6.2, with ``gamma_f``);
+    ``None`` uses the leader's.  Translational (Theorems 6.4/6.5): ``kpt, kdt, gamma_t`` of
+    (6.19)-(6.21) (in 6.5 ``gamma_t`` is ``gamma = k_i/k_2`` of (6.23)); ``m_f`` follower mass [kg].
+    """
 
     kp: float = 1.0
     kd: float = 2.0
@@ -209,16 +214,23 @@ class CascadeGains:
     kdt: float = 10.0
     gamma_t: float = 1.0
     m_f: float = 100.0
+    kfp: Optional[float] = None
+    kfd: Optional[float] = None
+    gamma: float = 1.0
+    gamma_f: Optional[float] = None
 
     def __post_init__(self):
-        _pos(self, ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f"))
+        _pos(self, ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f", "gamma"))
+        for n, d in (("kfp", self.kp), ("kfd", self.kd), ("gamma_f", self.gamma)):
+            object.__setattr__(self, n, d if getattr(self, n) is None else positive(getattr(self, n), n))
 
 
 @dataclass(frozen=True)
 class NSBGains:
     """Null-space-based formation control (Chapter 8, (8.50)-(8.60)).
 
-    ``kp, kd``: position / velocity gains (bounds of K_p, K_d), ``gamma``: sliding
+    ``kp, kd``: lower bounds ``k_pm, k_dm`` of K_p, K_d; ``kp_max, kd_max`` their upper bounds
+    ``k_pM, k_dM`` (``None``: constant gains, equal to the lower ones); ``gamma``: sliding
     gain, ``lam1, lam2``: task gains of (8.51), ``lam_o``: collision-avoidance task gain.
     """
 
@@ -228,6 +240,14 @@ class NSBGains:
     lam1: float = 1.0
     lam2: float = 0.2
     lam_o: float = 0.5
+    kp_max: Optional[float] = None
+    kd_max: Optional[float] = None
 
     def __post_init__(self):
         _pos(self, ("kp", "kd", "gamma", "lam1", "lam2", "lam_o"))
+        for n, lo in (("kp_max", self.kp), ("kd_max", self.kd)):
+            v = getattr(self, n)
+            v = lo if v is None else positive(v, n)
+            if v < lo:
+                raise ToolboxInputError(n, f"the upper gain bound must be >= the lower one ({lo}), got {v}")
+            object.__setattr__(self, n, v)

@@ -156,6 +156,8 @@ class Verdict:
     notes: tuple = ()
     gains: Optional[dict] = None
     bounds: Optional[dict] = None
+    #: :class:`toolbox.conditions.linearized.LinearCertificate` (certify, Chapter 3 state feedback)
+    linearized: Optional[object] = None
 
     @property
     def feasible(self) -> bool:
@@ -187,6 +189,8 @@ class Verdict:
             d["delta_tight"] = _f(self.delta_tight)
         if self.certificates:
             d["certificates"] = [c.to_dict() for c in self.certificates]
+        if self.linearized is not None:
+            d["linearized"] = self.linearized.to_dict()
         if self.conservatism is not None:
             d["conservatism"] = {k: _f(v) if isinstance(v, (int, float, np.floating)) else v
                                  for k, v in self.conservatism.items()}
@@ -202,6 +206,8 @@ class Verdict:
         def g(x):
             if x is None:
                 return "-"
+            if isinstance(x, (bool, np.bool_)):
+                return str(bool(x))
             return f"{x:.4g}" if isinstance(x, (float, int, np.floating)) else str(x)
 
         head = f"Theorem {self.theorem}: {self.title}  ->  {'FEASIBLE' if self.feasible else 'NOT FEASIBLE'}"
@@ -226,6 +232,10 @@ class Verdict:
         for c in self.certificates:
             lines.append(f"certificate {c.name}: {c.status}, certified={c.certified}, margin={g(c.margin)} "
                          f"[{c.solver} {c.solver_version}]")
+        if self.linearized is not None:
+            L = self.linearized
+            lines.append(f"linearized: decay rate {g(L.decay_rate)} (proof's V certifies {g(L.proof_decay_rate)}, "
+                         f"lyap P {g(L.P_decay_rate)}, LQR {g(L.lqr_decay_rate)}) [{L.status}, certified={L.certified}]")
         if self.conservatism:
             lines.append("conservatism: " + ", ".join(f"{k}={g(v)}" for k, v in self.conservatism.items()))
         for n in self.notes:
