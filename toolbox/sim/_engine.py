@@ -86,49 +86,6 @@ def _rhs(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
 
 
 @njit(cache=True)
-def _rk4_run(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise):
-    """Classical RK4 (the thesis's ODE4) over n steps of dt, recording every rec steps.
-
-    ``noise`` is (n, 7) (held over each step) or (0, 7) for none.  Returns the
-    recorded times, states and applied torques (torque at the recorded time,
-    with that step's noise sample).
-    """
-    nrec = (n + rec - 1) // rec + 1
-    T = np.empty(nrec)
-    X = np.empty((nrec, NX))
-    TAU = np.empty((nrec, 3))
-    x = x0.copy()
-    z3 = np.zeros(3)
-    n_q = np.zeros(4)
-    n_w = np.zeros(3)
-    has_noise = noise.shape[0] > 0
-    i = 0
-    t = t0
-    for k in range(n):
-        t = t0 + k * dt
-        if has_noise:
-            n_q = noise[k, 0:4]
-            n_w = noise[k, 4:7]
-        k1, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, z3, known, n_q, n_w)
-        if k % rec == 0:
-            T[i] = t
-            X[i] = x
-            TAU[i] = tau
-            i += 1
-        h2 = 0.5 * dt
-        k2 = _rhs(t + h2, x + h2 * k1, J, J_inv, law, p, c, s, ref, dist, z3, known, n_q, n_w)
-        k3 = _rhs(t + h2, x + h2 * k2, J, J_inv, law, p, c, s, ref, dist, z3, known, n_q, n_w)
-        k4 = _rhs(t + dt, x + dt * k3, J, J_inv, law, p, c, s, ref, dist, z3, known, n_q, n_w)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    t = t0 + n * dt
-    _, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, z3, known, n_q, n_w)
-    T[i] = t
-    X[i] = x
-    TAU[i] = tau
-    return T, X, TAU
-
-
-@njit(cache=True)
 def _orbit_torque(q, r_I, f_I, J, mu, r_c):
     """Gravity gradient (2.121) plus the offset torque S(r_c) f (2.122), body frame.
 
@@ -143,12 +100,24 @@ def _orbit_torque(q, r_I, f_I, J, mu, r_c):
 
 
 @njit(cache=True)
-def _rk4_run_orbit(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c):
-    """:func:`_rk4_run` with the Section 2.8.1 orbital torques evaluated at every stage.
+def _stage_torque(x, k, orbit, J, mu, r_c):
+    """Orbital torque at half-step index k of the table, or zero without a table."""
+    if orbit.shape[0] == 0:
+        return np.zeros(3)
+    o = orbit[k]
+    return _orbit_torque(x[0:4], o[0:3], o[3:6], J, mu, r_c)
 
-    ``orbit`` is (2 n + 1, 6): the centre of mass r_I and the surface force f_I at
-    t0 + j dt/2 (the attitude-independent part, tabulated once); the torque's
-    attitude dependence is evaluated exactly at each RK4 stage.
+
+@njit(cache=True)
+def _rk4_run(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c):
+    """Classical RK4 (the thesis's ODE4) over n steps of dt, recording every rec steps.
+
+    ``noise`` is (n, 7) (held over each step) or (0, 7) for none.  ``orbit`` is
+    (2 n + 1, 6) or (0, 6): the centre of mass r_I and the surface force f_I at
+    t0 + j dt/2 (the attitude-independent part of the Section 2.8.1 torques,
+    tabulated once); their attitude dependence is evaluated exactly at each RK4
+    stage.  Returns the recorded times, states and applied torques (torque at
+    the recorded time, with that step's noise sample).
     """
     nrec = (n + rec - 1) // rec + 1
     T = np.empty(nrec)
@@ -165,28 +134,26 @@ def _rk4_run_orbit(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known,
         if has_noise:
             n_q = noise[k, 0:4]
             n_w = noise[k, 4:7]
-        o0, o1, o2 = orbit[2 * k], orbit[2 * k + 1], orbit[2 * k + 2]
-        d1 = _orbit_torque(x[0:4], o0[0:3], o0[3:6], J, mu, r_c)
-        k1, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, d1, known, n_q, n_w)
+        k1, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, _stage_torque(x, 2 * k, orbit, J, mu, r_c), known,
+                           n_q, n_w)
         if k % rec == 0:
             T[i] = t
             X[i] = x
             TAU[i] = tau
             i += 1
         xa = x + h2 * k1
-        k2 = _rhs(t + h2, xa, J, J_inv, law, p, c, s, ref, dist, _orbit_torque(xa[0:4], o1[0:3], o1[3:6], J, mu, r_c),
+        k2 = _rhs(t + h2, xa, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xa, 2 * k + 1, orbit, J, mu, r_c),
                   known, n_q, n_w)
         xb = x + h2 * k2
-        k3 = _rhs(t + h2, xb, J, J_inv, law, p, c, s, ref, dist, _orbit_torque(xb[0:4], o1[0:3], o1[3:6], J, mu, r_c),
+        k3 = _rhs(t + h2, xb, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xb, 2 * k + 1, orbit, J, mu, r_c),
                   known, n_q, n_w)
         xc = x + dt * k3
-        k4 = _rhs(t + dt, xc, J, J_inv, law, p, c, s, ref, dist, _orbit_torque(xc[0:4], o2[0:3], o2[3:6], J, mu, r_c),
+        k4 = _rhs(t + dt, xc, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xc, 2 * k + 2, orbit, J, mu, r_c),
                   known, n_q, n_w)
         x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     t = t0 + n * dt
-    oN = orbit[2 * n]
-    _, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, _orbit_torque(x[0:4], oN[0:3], oN[3:6], J, mu, r_c),
-                      known, n_q, n_w)
+    _, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, _stage_torque(x, 2 * n, orbit, J, mu, r_c), known,
+                      n_q, n_w)
     T[i] = t
     X[i] = x
     TAU[i] = tau

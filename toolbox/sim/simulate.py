@@ -36,7 +36,7 @@ from ..control._kernels import _lyapunov
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
-from ._engine import NX, _rhs, _rhs_tau, _rk4_run, _rk4_run_orbit
+from ._engine import NX, _rhs, _rhs_tau, _rk4_run
 from .disturbance import Disturbance
 from .noise import MeasurementNoise
 from .reference import Reference
@@ -241,11 +241,11 @@ def simulate(
         args = loop.kernel_args(s)
         extra = loop.disturbance.torque if loop.disturbance is not None else None
         if extra is None:
-            T, X, TAU = _rk4_run(x0, 0.0, dt, n, int(record_every), *args, noise)
+            T, X, TAU = _rk4_run(x0, 0.0, dt, n, int(record_every), *args, noise, np.zeros((0, 6)), 0.0, np.zeros(3))
         elif hasattr(extra, "tabulate") and np.array_equal(extra.J_B, loop.body.J_B):
             # orbital torques: attitude-independent part tabulated once, compiled loop (same equations)
-            T, X, TAU = _rk4_run_orbit(x0, 0.0, dt, n, int(record_every), *args, noise, extra.tabulate(dt, n),
-                                       extra.mu, np.asarray(extra.r_c_B, float))
+            T, X, TAU = _rk4_run(x0, 0.0, dt, n, int(record_every), *args, noise, extra.tabulate(dt, n),
+                                 extra.mu, np.asarray(extra.r_c_B, float))
         else:  # a Python callable cannot enter the compiled loop: same RK4 stages, driven from Python
             T, X, TAU = _rk4_python(x0, dt, n, int(record_every), args, noise, extra)
         if not np.all(np.isfinite(X[-1])):
