@@ -99,6 +99,15 @@ class _Doc:
         return "\n".join(parts)
 
 
+def _label(ctrl) -> str:
+    """'pd+ (3.15) kp=2 kd=2': law, equation and the scalar gains."""
+    import dataclasses
+
+    gains = " ".join(f"{f.name}={getattr(ctrl.gains, f.name):g}" for f in dataclasses.fields(ctrl.gains)
+                     if isinstance(getattr(ctrl.gains, f.name), float))
+    return f"{ctrl.law.value} {ctrl.equation} {gains}"
+
+
 def _functional_rows(runs: dict) -> list:
     rows = []
     for label, (ctrl, tr) in runs.items():
@@ -165,10 +174,10 @@ def write_report(file, out_dir) -> list[Path]:
     runs = {}
     base = scenario.loop.controller
     tr = scenario.simulate()
-    runs[f"{base.law.value} (chosen, {tr.sign:+d})"] = (base, tr, scenario.loop)
+    runs[f"{_label(base)}, eq. {tr.sign:+d} (chosen)"] = (base, tr, scenario.loop)
     if file:
         other = scenario.simulate(sign=-tr.sign)
-        runs[f"{base.law.value} (other equilibrium, {other.sign:+d})"] = (base, other, scenario.loop)
+        runs[f"{_label(base)}, eq. {other.sign:+d} (other equilibrium)"] = (base, other, scenario.loop)
     else:
         ctrl2 = controller_from_dict(DEFAULT_COMPARISON)
         loop2 = dataclasses.replace(scenario.loop, controller=ctrl2)
@@ -176,7 +185,7 @@ def write_report(file, out_dir) -> list[Path]:
 
         tr2 = simulate(loop2, scenario.q0, scenario.w0, scenario.t_final, solver=scenario.solver, dt=scenario.dt,
                        rtol=scenario.rtol, atol=scenario.atol)
-        runs[f"sliding (kq=1, kw=2, gamma=1, {tr2.sign:+d})"] = (ctrl2, tr2, loop2)
+        runs[f"{_label(ctrl2)}, eq. {tr2.sign:+d}"] = (ctrl2, tr2, loop2)
 
     doc.heading("Performance functionals (2.124)")
     doc.para("J_q = int eps~^T eps~ dt, J_w = int e_w^T e_w dt, J_p = int tau^T tau dt, integrated as states.")
