@@ -213,3 +213,29 @@ def test_bad_spans():
     with pytest.raises(ToolboxInputError) as e:
         simulate_hybrid(Ball(), [1.0, 0.0], (0.0, 1.0), priority="sometimes")
     assert e.value.field == "priority"
+
+
+def test_t_eval_with_an_event_before_the_first_output_time():
+    # Regression: a flow segment ended by an event before any t_eval point made solve_ivp return
+    # y = [] and the engine crash.  A ball dropped from 1 m bounces at t = sqrt(2/g) = 0.4515 s.
+    from toolbox.sim.hybrid import HybridSystem, check_solution, simulate_hybrid
+
+    g = 9.81
+
+    class Ball(HybridSystem):
+        def flow_map(self, t, x):
+            return np.array([x[1], -g])
+
+        def jump_map(self, t, x):
+            return np.array([0.0, -0.8 * x[1]])
+
+        def flow_distance(self, t, x):
+            return np.array([x[0]])
+
+        def jump_distance(self, t, x):
+            return np.array([x[0] if x[1] < 0 else 1.0])
+
+    sol = simulate_hybrid(Ball(), np.array([1.0, 0.0]), (0.0, 1.0), jspan=(0, 1), t_eval=np.array([0.9, 1.0]))
+    assert sol.jumps == 1
+    assert sol.jump_times[0] == pytest.approx(np.sqrt(2.0 / g), abs=1e-9)
+    assert check_solution(Ball(), sol).ok

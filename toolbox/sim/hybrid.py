@@ -425,7 +425,10 @@ def simulate_hybrid(
                 cause, msg = Termination.NONFINITE, f"solver: {sol.message}"
                 break
             raise SimulationError(f"solve_ivp ({solver}) failed at t = {t}: {sol.message}")
-        ts, ys = list(sol.t), [sol.y[:, i] for i in range(sol.y.shape[1])]
+        # with t_eval, a segment ended by an event before its first output time has no samples
+        # (solve_ivp then returns y as an empty list); the event point below still ends it
+        y = np.asarray(sol.y, dtype=float).reshape(len(x), -1)
+        ts, ys = list(sol.t), [y[:, i] for i in range(y.shape[1])]
         if sol.status == 1:  # terminal event: the event point is the last sample of the flow
             tev = min(float(a[0]) for a in sol.t_events if len(a))
             yev = None
