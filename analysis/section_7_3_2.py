@@ -4,8 +4,21 @@ Setup (thesis): i = 79 deg (perigee 600 km, apogee 750 km, RAAN = argument of pe
 Section 2.8.1, so the leader starts above the target); p(t0) = [0, -100, 0] m at rest,
 p_d = [0, -1000, 500] m; q_l(t0) = q_f(t0) = [0.9437, 0.1277, 0.1449, -0.2685] (normalised),
 omega_l(t0) = [1.745, -3.491, 0.873] 1e-2 rad/s, follower at rest relative to the leader body;
-K_p = K_d = 0.5 I (translation, gamma = 0: the PD+ form of (6.19)); attitude k_q = 5, k_w = 10,
-gamma = 1 (sliding form of (6.13)); one orbital period (5896 s).  Noise (ball radii): r_l 0.01 m,
+K_p = K_d = 0.5 I (translation) and k_q = 5, k_w = 10, gamma = 1 (attitude); one orbital period (5896 s).
+
+Reading of the gains (re-read of the text): "We utilized the control laws presented in Section
+6.3 ... K_p = K_d = 0.5I for control of relative translation, and k_lq = k_fq = 5, k_lw = k_fw = 10
+and gamma_l = gamma_f = 1 for control of relative rotation"; the mass is the Section 2.8.1 100 kg
+("simulation data as presented in Section 2.8.1 if otherwise is not stated").  So the translation
+is the 6.3.2 sliding law (6.19)-(6.21), whose gamma the text does not print.  Its error dynamics
+m p~'' + (K_d + m gamma) p~' + (K_p + K_d gamma) p~ = 0 give, noise-free (measured, 1500 s):
+gamma = 0 (PD+): zeta = 0.035, |p~| = 217 m at 500 s, peak |p_dot| 60 m/s; gamma = 0.1: settles
+below 1 m at 140 s, peak 30 m/s; gamma = 1: poles -0.01 and -0.995 1/s, |p~| = 6.8 m at 500 s,
+below 1 m at 692 s, peak |p_dot| 8.6 m/s.  Figure 7.6's velocity axis spans +-10 m/s, which
+only gamma = 1 fits; we therefore use gamma_translation = 1 (= the rotational gamma).  The peak
+force is ~900 N (K_p e + K_d s on a 1030 m error); the figure's force axis (+-5) cannot be read
+from the OCR, so a saturation is not assumed.  The attitude runs with the Chapter 3 sliding law
+(the default here); ``run(hybrid=True)`` uses the Section 6.3.1 hybrid formation law instead.  Noise (ball radii): r_l 0.01 m,
 p 0.01 m, v_l 5e-5 m/s, p_dot 5e-2 m/s (OCR "5x1072" read as 5 x 10^-2), eps 0.001, omega 2e-3 rad/s.
 
 Two runs: noise-free (DOP853) and noisy (RK4; dt = 0.01 s as the thesis, 0.05 s in ``quick``
@@ -35,7 +48,7 @@ SCENARIO = {
     "leader": {"q": Q0, "w": W0},
     "follower": {"p": [0.0, -100.0, 0.0], "p_d": [0.0, -1000.0, 500.0], "q": Q0, "w": W0},
     "controller": {"law": "sliding", "kq": 5.0, "kw": 10.0, "gamma": 1.0,
-                   "kp_translation": 0.5, "kd_translation": 0.5},
+                   "kp_translation": 0.5, "kd_translation": 0.5, "gamma_translation": 1.0},
     "simulation": {"t_final": 5896.0, "sample": 2.0},
 }
 NOISE = {"sigma_r": 0.01, "sigma_v": 5e-5, "sigma_p": 0.01, "sigma_p_dot": 5e-2,
@@ -65,9 +78,16 @@ def _settle(tr, tol):
     return float(tr.t[out[-1] + 1]) if len(out) and out[-1] + 1 < len(tr.t) else float("nan")
 
 
-def run(quick: bool = False) -> dict:
-    tr = _simulate(SCENARIO)
-    raw = copy.deepcopy(SCENARIO)
+HYBRID_CONTROLLER = {"attitude_law": "hybrid-formation", "kq": 5.0, "kw": 10.0, "gamma": 1.0, "sigma": 0.1,
+                     "kp_translation": 0.5, "kd_translation": 0.5, "gamma_translation": 1.0}
+
+
+def run(quick: bool = False, hybrid: bool = False) -> dict:
+    base = copy.deepcopy(SCENARIO)
+    if hybrid:
+        base["controller"] = dict(HYBRID_CONTROLLER)
+    tr = _simulate(base)
+    raw = copy.deepcopy(base)
     raw["noise"] = dict(NOISE)
     if quick:
         raw["simulation"] = {"t_final": 1000.0, "sample": 2.0, "dt": 0.05}
@@ -107,12 +127,21 @@ def run(quick: bool = False) -> dict:
         row("noisy |p - p_d| after 1000 s, max [m]", None, float(en[keep].max()) if keep.any() else float("nan"),
             "thesis: 'kept within a few centimeters'"),
         row("noise-free |p - p_d| < 1 m after [s]", 500.0, _settle(tr, 1.0),
-            "thesis value read off the 0-500 s panels of Figure 7.6; with K_p = K_d = 0.5 I and m = 100 kg "
-            "the PD+ is underdamped (zeta = 0.035): the printed gains cannot settle in 500 s - unresolved reading"),
+            "thesis value read off the 0-500 s panels of Figure 7.6; sliding (6.19)-(6.21) with gamma = 1: "
+            "slow pole -0.01 1/s gives 692 s (PD+ gamma = 0 never settles, zeta = 0.035)"),
+        row("noise-free peak |p_dot| per axis [m/s]", 10.0, float(np.abs(tr.p_dot).max()),
+            "Figure 7.6 velocity axis +-10 m/s; gamma = 0 gives 60, gamma = 1 gives 8.6"),
         row("max |force| per axis, noise-free [N]", None, float(np.abs(tr.force).max()),
             "K_p = 0.5 N/m on a 1030 m initial error, no saturation stated"),
         row("max |torque| per axis, leader [N m]", None, float(np.abs(tr.torque_leader).max()), ""),
     ]
+    if hybrid:
+        sm, smn = tr.summary(), trn.summary()
+        rows.append(row("hybrid: jumps leader / follower, noise-free", None, float(sm["jumps_leader"] + sm["jumps_follower"]),
+                        f"{sm['jumps_leader']} / {sm['jumps_follower']}, final h = {sm['h_leader']}, {sm['h_follower']}; "
+                        f"check_solution ok = {tr.check().ok}"))
+        rows.append(row("hybrid: jumps leader / follower, noisy", None, float(smn["jumps_leader"] + smn["jumps_follower"]),
+                        f"{smn['jumps_leader']} / {smn['jumps_follower']}, sigma = 0.1; check_solution ok = {trn.check().ok}"))
     return {"rows": rows, "trajectory": tr, "noisy": trn, "provenance": provenance(quick=quick)}
 
 

@@ -16,12 +16,37 @@ State ``x`` (``NX = 43``):
 34:37    J_pos, J_vel, J_pow of the follower translation (2.125)
 37:40    J_q, J_w, J_p (2.124) of the leader attitude
 40:43    J_q, J_w, J_p (2.124) of the follower attitude
+43       s_l / h_l  leader equilibrium sign: fixed (Chapter 3 laws) or the hybrid h_l (4.15)-(4.17)
+44       s_f / h_f  follower sign: fixed, or the hybrid h_f of (6.13)-(6.15)
 =======  ==========================================================================
 
 Float parameters ``fp``: 0 mu, 1 follower mass, 2 sphere radius r_e (nadir mode),
 3 omega_e, 4 alpha, 5:8 target r_t^ef, 8 kp_t, 9 kd_t, 10 gamma_t, 11 force limit,
-12:15 p_d, 15 s_leader, 16 s_follower.  Integer parameters ``ip``: 0 mode
-(0 nadir, 1 target), 1 leader law family, 2 follower law family.
+12:15 p_d, 15 hysteresis sigma_l, 16 sigma_f, 17 torque limit of the hybrid-formation law,
+18 leader-torque feed-forward (0/1).  Integer parameters ``ip``: 0 mode
+(0 nadir, 1 target), 1 leader law family, 2 follower law family, 3 attitude law kind
+(0: Chapter 3 kernel ``_law_torque`` with the fixed signs x[43:45]; 1: Section 6.3.1 hybrid
+formation law, :func:`toolbox.formation.rotational._torques`, with h = x[43:45]).
+
+Hybrid formation law: adapter to the Chapter 7 generators
+---------------------------------------------------------
+:mod:`toolbox.formation.rotational` reads its references through
+``_reference_rate(t, ref)`` (a sinusoidal :class:`~toolbox.sim.reference.Reference`) and the
+propagated states ``x[14:18]`` (q_d) and ``x[18:22]`` (q_fd relative to the leader body).
+Here the references come on line from the Chapter 7 generators, so :func:`_formation_inputs`
+builds that 30-state vector from the (measured) pointing state and packs each rate pair
+(omega, omega_dot) as a one-instant reference: amplitude |(omega_i, omega_dot_i)|, frequency 1,
+phase atan2(omega_i, omega_dot_i), evaluated at t = 0, so ``_reference_rate(0, ref)``
+returns exactly (omega, omega_dot) to rounding.  The follower's relative reference is
+(7.31) ``q_lb,fd = q_IBl^* (x) q_IDf`` (relative to the *actual* leader body), (7.36)
+``omega_fd = omega_IDf^fd - R^fd_lb omega_l`` and its fd-frame derivative (7.37),
+
+.. math:: \dot\omega_{fd} = R^{fd}_i\dot\omega^i_{i,fd} + S(\omega_{fd}) R^{fd}_{lb}\omega_l
+          - R^{fd}_{lb}\dot\omega_l,\quad \dot\omega_l = J_l^{-1}(\tau_l - S(\omega_l) J_l\omega_l),
+
+which needs the leader's torque: ``_torques`` is called once for tau_l (its leader part does
+not read the relative reference) and again for tau_f.  The owner could instead expose
+``_torques`` taking (omega_d, omega_dot_d, omega_fd, omega_dot_fd) directly.
 Noise ``nz`` (26): 0:3 r_l, 3:6 v_l, 6:9 p, 9:12 p_dot, 12:15 eps_l, 15:18 w_l,
 18:21 eps_f, 21:24 w_f (24:26 unused).
 """
@@ -35,8 +60,12 @@ from numba import njit
 
 from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
 from ..control._kernels import _law_torque
+from ..formation.rotational import _dist as _formation_dist
+from ..formation.rotational import _torques as _formation_torques
 
-NX = 43
+NX = 45
+IX_HL = 43
+IX_HF = 44
 NAUX = 21
 NNOISE = 26
 
@@ -86,8 +115,68 @@ def _noisy_q(q, d):
 
 
 @njit(cache=True)
+def _pack_rate(w, wd):
+    """One-instant reference: ``_reference_rate(0, ref) == (w, wd)`` (see the module docstring)."""
+    ref = np.zeros(9)
+    for i in range(3):
+        ref[i] = math.sqrt(w[i] * w[i] + wd[i] * wd[i])
+        ref[3 + i] = 1.0
+        ref[6 + i] = math.atan2(w[i], wd[i])
+    return ref
+
+
+@njit(cache=True)
+def _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff):
+    """(x30, ref, rref, tau_l) for :mod:`toolbox.formation.rotational` from the measured pointing state."""
+    x30 = np.zeros(30)
+    qlm = _noisy_q(x[12:16], nz[12:15])
+    wlm = x[16:19] + nz[15:18]
+    x30[0:4] = qlm
+    x30[4:7] = wlm
+    x30[7:11] = _noisy_q(x[19:23], nz[18:21])
+    x30[11:14] = x[23:26] + nz[21:24]
+    x30[14:18] = q_dl
+    q_fd = _qmul(_qconj(qlm), q_df)  # (7.31)
+    x30[18:22] = q_fd
+    x30[22] = x[IX_HL]
+    x30[23] = x[IX_HF]
+    ref = _pack_rate(wDl, wdDl)
+    zero3 = np.zeros(3)
+    tau_l = _formation_torques(0.0, x30, pl, pf, J, J_inv, J, ref, ref, zero3, ff)[0]
+    for i in range(3):
+        tau_l[i] = min(max(tau_l[i], -tlim), tlim)
+    wl_dot = J_inv @ (tau_l - np.cross(wlm, J @ wlm))
+    R = _rotation_matrix(q_fd).T  # R^fd_lb
+    Rw = R @ wlm
+    w_rel = wDf - Rw  # (7.36)
+    wd_rel = wdDf + np.cross(w_rel, Rw) - R @ wl_dot  # (7.37)
+    return x30, ref, _pack_rate(w_rel, wd_rel), tau_l
+
+
+@njit(cache=True)
+def _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff):
+    """(tau_l, tau_f): leader (4.15), follower (6.13) through ``rotational._torques``; per-axis limit ``tlim``."""
+    x30, ref, rref, tau_l = _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff)
+    tau_f = _formation_torques(0.0, x30, pl, pf, J, J_inv, J, ref, rref, np.zeros(3), ff)[1]
+    for i in range(3):
+        tau_f[i] = min(max(tau_f[i], -tlim), tlim)
+    return tau_l, tau_f
+
+
+@njit(cache=True)
 def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     """(dx, aux): aux = [F^l (3), tau_l (3), tau_f (3), w_D_l, wdot_D_l, w_D_f, wdot_D_f]."""
+    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, False)
+
+
+@njit(cache=True)
+def pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
+    """Jump distances (d_l, d_f) of (4.17) and (6.14) via ``rotational._dist`` (x in D_i iff d_i <= 0)."""
+    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, True)[1][0:2]
+
+
+@njit(cache=True)
+def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
     mu = fp[0]
     m = fp[1]
     r = x[0:3].copy()
@@ -171,8 +260,22 @@ def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     qf = x[19:23].copy()
     wf = x[23:26].copy()
     zero3 = np.zeros(3)
-    tau_l = _law_torque(ip[1], pl, cl, fp[15], J, _noisy_q(ql, nz[12:15]), wl + nz[15:18], q_dl, wDl, wdDl, zero3)
-    tau_f = _law_torque(ip[2], pf, cf, fp[16], J, _noisy_q(qf, nz[18:21]), wf + nz[21:24], q_df, wDf, wdDf, zero3)
+    if distance_only:
+        out = np.zeros(NAUX)
+        if ip[3] == 1:
+            x30, ref, rref, _ = _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf,
+                                                  fp[17], fp[18])
+            z7 = np.zeros(7)  # x30 is already the measured state: no further noise
+            d = _formation_dist(0.0, x30, pl, pf, J, J, ref, rref, fp[15], fp[16], z7, z7)
+            out[0], out[1] = d[0], d[1]
+        else:
+            out[0], out[1] = 10.0, 10.0  # fixed signs: no jump set
+        return np.zeros(NX), out
+    if ip[3] == 1:
+        tau_l, tau_f = _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, fp[17], fp[18])
+    else:
+        tau_l = _law_torque(ip[1], pl, cl, x[IX_HL], J, _noisy_q(ql, nz[12:15]), wl + nz[15:18], q_dl, wDl, wdDl, zero3)
+        tau_f = _law_torque(ip[2], pf, cf, x[IX_HF], J, _noisy_q(qf, nz[18:21]), wf + nz[21:24], q_df, wDf, wdDf, zero3)
     dx = np.empty(NX)
     dx[0:3] = v
     dx[3:6] = a
@@ -199,6 +302,8 @@ def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     dx[40] = qe[1:4] @ qe[1:4]
     dx[41] = ew @ ew
     dx[42] = tau_f @ tau_f
+    dx[43] = 0.0  # h (or the fixed sign) is constant along flows (6.15a)
+    dx[44] = 0.0
     aux = np.empty(NAUX)
     aux[0:3] = F
     aux[3:6] = tau_l
@@ -236,3 +341,90 @@ def pointing_rk4(x0, dt, n, rec, fp, ip, J, J_inv, pl, cl, pf, cf, noise):
         k4 = pointing_rhs(t + dt, x + dt * k3, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
         x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return T[:k], X[:k], A[:k]
+
+
+@njit(cache=True)
+def pointing_hybrid_rk4(x0, dt, n, rec, fp, ip, J, J_inv, pl, cl, pf, cf, noise, tol, jmax, zeno_n):
+    """Fixed-step RK4 with the (t, j) semantics of :func:`toolbox.sim.hybrid._simulate_fixed`, compiled.
+
+    At each step start t_k the jump distances (4.17)/(6.14) are evaluated on the measured state
+    (noise sample k, held over the step); while x is in D it jumps (h -> -h for each d_i <= tol,
+    jump priority), the pre- and post-jump samples recorded at t_k; then one RK4 step flows.
+    Records every ``rec``-th step and every jump.  Returns (T, Jc, X, A, cause) with cause
+    0 tspan, 1 jspan, 2 outside C u D, 3 non-finite, 4 Zeno (``zeno_n`` jumps at one t_k).
+    """
+    cap = n // rec + 2 + 2 * jmax + 2
+    T = np.empty(cap)
+    JJ = np.empty(cap, dtype=np.int64)
+    X = np.empty((cap, NX))
+    A = np.empty((cap, NAUX))
+    x = x0.copy()
+    z = np.zeros(NNOISE)
+    i = 0
+    j = 0
+    cause = 0
+    for k in range(n + 1):
+        t = k * dt
+        nzi = noise[k] if noise.shape[0] > 0 else z
+        ok = True
+        for m in range(NX):
+            if not math.isfinite(x[m]):
+                ok = False
+        if not ok:
+            cause = 3
+            break
+        recorded = False
+        if k % rec == 0 or k == n:
+            T[i] = t
+            JJ[i] = j
+            X[i] = x
+            A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
+            i += 1
+            recorded = True
+        if k == n:
+            break
+        njump = 0
+        stop = False
+        while True:
+            d = pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)
+            if min(d[0], d[1]) > tol:
+                break
+            if j >= jmax:
+                cause = 1
+                stop = True
+                break
+            if not recorded:
+                T[i] = t
+                JJ[i] = j
+                X[i] = x
+                A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
+                i += 1
+            x = x.copy()
+            if d[0] <= tol:
+                x[IX_HL] = -x[IX_HL]
+            if d[1] <= tol:
+                x[IX_HF] = -x[IX_HF]
+            j += 1
+            T[i] = t
+            JJ[i] = j
+            X[i] = x
+            A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
+            i += 1
+            recorded = True
+            njump += 1
+            if njump >= zeno_n:
+                cause = 4
+                stop = True
+                break
+        if stop:
+            break
+        d = pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)
+        if min(d[0], d[1]) < -tol:
+            cause = 2
+            break
+        k1 = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
+        k2 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k1, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
+        k3 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k2, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
+        k4 = pointing_rhs(t + dt, x + dt * k3, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
+        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return T[:i], JJ[:i], X[:i], A[:i], cause

@@ -9,15 +9,31 @@ minimum-norm rates (see the module docstring of :mod:`.target` for why).
 
 Controllers
 -----------
-* Attitude: the toolbox Chapter 3 laws (:class:`toolbox.control.law.Controller`,
-  evaluated by the compiled kernel ``_law_torque``) tracking the inertial desired
-  frame with its rate and acceleration as feed-forward, and per-axis saturation
-  ``torque_limit``.  ``law = "pd+"`` gives the rotational half of the 3+3DOF PD+ of
-  Section 7.3.1; ``law = "sliding"`` (kq, kw, gamma) has the form of (6.13) (the
-  Section 6.3.1 law; with exact feed-forward of the leader's motion its error
-  dynamics equal those of (3.16); the hysteresis of (6.14)-(6.15) is not modelled,
-  the equilibrium is fixed at t0 by ``equilibrium``).  ``toolbox.formation`` was not
-  available when this was written; its Section 6.3 laws can be plugged in later.
+* Attitude, ``[controller] attitude_law`` (:class:`AttitudeLaw`; the older key ``law``
+  still selects the first two):
+
+  - ``"pd+"`` / ``"sliding"``: the toolbox Chapter 3 laws (:class:`toolbox.control.law.Controller`,
+    compiled kernel ``_law_torque``) tracking the inertial desired frame with its rate and
+    acceleration as feed-forward, equilibrium fixed at t0 by ``equilibrium`` (no hysteresis).
+    ``"pd+"`` is the rotational half of the 3+3DOF PD+ of Section 7.3.1.
+  - ``"hybrid-formation"`` (:class:`HybridFormationLaw`, Section 6.3.1, Theorem 6.3): the leader
+    by the hybrid sliding law (4.15)-(4.17) on its Chapter 7 reference, the follower by the
+    relative hybrid law (6.13) with relative error quaternion (6.8), hybrid errors (6.9)-(6.12)
+    and hysteresis switching (6.14)-(6.15), on the relative reference (7.31), (7.36)-(7.37)
+    (relative to the *actual* leader body).  The torques and jump distances are those of
+    :mod:`toolbox.formation.rotational` (``_torques``, ``_dist``), reached through the adapter
+    documented in :mod:`._pointing_kernel`.  Gains ``kq, kw, gamma`` (shared by leader and
+    follower, as in Section 7.3.2: k_lq = k_fq = 5, k_lw = k_fw = 10, gamma = 1) and hysteresis
+    ``sigma`` in (0, 1); ``equilibrium`` gives h(t0); ``leader_torque_feedforward`` (default
+    false: (6.13) as printed) adds the communicated leader torque J_f R^fb_lb J_l^-1 tau_l.
+    Without it the interconnection of (2.89) stays: the follower is practically stable with a
+    steady |eps~_f| = 2 |J_f R J_l^-1 tau_l| / (k_q + k_w gamma) (measured within 4 %), i.e.
+    ~1.7e-5 and a ~130 m footprint offset in the 7.3.2 pass, where the leader's tracking torque
+    is ~1e-4 N m; with it the footprints agree to 1e-8 m.  Runs use the HyEQ engine
+    :func:`toolbox.sim.hybrid.simulate_hybrid` (adaptive) or the compiled hybrid RK4 (noise);
+    the trajectory carries ``hybrid`` (the (t, j, x) solution) and ``check()``.
+
+  ``torque_limit`` saturates each applied torque per axis.
 * Translation, (6.19)-(6.21) with constant p_d:
 
   .. math:: F = m\ddot p_r + C_t\dot p_r + D_t p + n_t - K_p\tilde p - K_d s,\quad
@@ -56,7 +72,8 @@ TOML (``kind = "pointing"``)
     w = [0.0, 0.0, 0.0]             # rad/s
     w_frame = "orbit"               # "inertial" (omega_IB_B) or "orbit" (omega_LB_B)
     [controller]
-    law = "pd+"               # attitude law: "pd+" (kp, kd) or "sliding" (kq, kw, gamma)
+    attitude_law = "pd+"      # "pd+" (kp, kd), "sliding" (kq, kw, gamma) or "hybrid-formation"
+                              #   (kq, kw, gamma, sigma, leader_torque_feedforward); alias: law
     kp = 1.0
     kd = 2.0
     equilibrium = "shortest"  # "+", "-", "shortest"
@@ -79,6 +96,7 @@ TOML (``kind = "pointing"``)
     dt = 0.01                 # RK4 step (noise held over each step)
     rtol = 1e-11
     sample = 10.0             # output interval [s]
+    max_step = 0.5            # hybrid-formation, adaptive: solver step cap [s] (event location)
 
 Summary (``toolbox simulate --json``): ``footprint_error_km`` (distance between the
 leader's and follower's footprints at t_final, None if either boresight misses the
@@ -88,7 +106,18 @@ Earth), ``footprint_error_max_km`` over the last 10 % of the run, footprints
 target is below the horizon and the footprints are where the line of sight meets the
 Earth first, so their distance is not a tracking error), functionals (2.124)-(2.125),
 final errors, peak force and torque, and the largest boresight component of the desired
-rates (``boresight_rate_max_rad_s``, relative to F^l in nadir mode).
+rates (``boresight_rate_max_rad_s``, relative to F^l in nadir mode), ``attitude_law``; for
+``hybrid-formation`` also ``jumps_leader``/``jumps_follower``, their jump times, final
+``h_leader``/``h_follower``, ``h0``, ``sigma`` and the hybrid ``termination``.
+
+Nadir mode on the ellipsoidal Earth: not provided (``earth = "wgs84"`` is rejected for
+``type = "nadir"``).  (7.1) defines the follower's pointing vector with the sphere radius r_e
+as a constant, l = -(|r_l| - r_e) e_r - p; on an ellipsoid r_e becomes r_e(phi(t)) of the
+leader's geocentric latitude, whose first and second time derivatives enter (7.6)-(7.8).  That
+is a small extension (r_e = ab/sqrt(b^2 cos^2 phi + a^2 sin^2 phi), chain rule through
+sin phi = z/|r|), but the thesis does not state it, and the leader's nadir boresight -e_r would
+then not be the ellipsoid normal, so "nadir" needs a definition (geocentric or geodetic) first.
+The target mode already uses r_e(lambda, phi) (7.10) on WGS-84.
 """
 
 from __future__ import annotations
@@ -105,6 +134,8 @@ from ..attitude.dynamics import RigidBody
 from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix, from_rotation_matrix
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
+from ..formation.rotational import HybridSyncGains
+from ..sim.hybrid import HybridSolution, HybridSystem, Priority, Termination, check_solution, simulate_hybrid
 from ..errors import SimulationError, ToolboxInputError
 from ..orbit.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
@@ -116,6 +147,9 @@ from .target import Target, follower_pointing_vector, leader_orbit_frame, leader
 
 __all__ = [
     "ReferenceType",
+    "AttitudeLaw",
+    "HybridFormationLaw",
+    "PointingHybridSystem",
     "TranslationalGains",
     "PointingNoise",
     "PointingCase",
@@ -138,6 +172,67 @@ class ReferenceType(str, Enum):
             if v == m.value:
                 return m
         raise ToolboxInputError("reference.type", f"unknown reference {v!r}; expected 'nadir' or 'target'")
+
+
+class AttitudeLaw(str, Enum):
+    """``[controller] attitude_law`` of ``kind = "pointing"``."""
+
+    PD_PLUS = "pd+"  # (3.14)/(3.15), fixed equilibrium
+    SLIDING = "sliding"  # (3.16)/(3.17), fixed equilibrium
+    HYBRID_FORMATION = "hybrid-formation"  # leader (4.15)-(4.17), follower (6.8)-(6.15)
+
+    @classmethod
+    def parse(cls, v) -> "AttitudeLaw":
+        if isinstance(v, cls):
+            return v
+        for m in cls:
+            if v == m.value:
+                return m
+        raise ToolboxInputError("controller.attitude_law",
+                                f"unknown attitude law {v!r}; expected one of {[m.value for m in cls]}")
+
+
+@dataclass(frozen=True)
+class HybridFormationLaw:
+    """Section 6.3.1 attitude control of the pointing pair (Theorem 6.3).
+
+    Leader: hybrid sliding law (4.15)-(4.17) on its Chapter 7 reference; follower: the relative
+    hybrid law (6.13)-(6.15) on the relative reference (7.31), (7.36)-(7.37).  Both evaluated by
+    :func:`toolbox.formation.rotational._torques` / ``_dist`` (through the adapter of
+    :mod:`._pointing_kernel`).  ``leader``/``follower``: k_q, k_w, gamma > 0 and hysteresis
+    sigma in (0, 1) (and sigma < k_q, so a jump is reachable at rest).  ``torque_limit``: per-axis
+    saturation of the applied torques.  ``leader_torque_feedforward``: the follower adds
+    ``J_f R^fb_lb J_l^-1 tau_l`` (communicated leader torque; not part of (6.13), default off).
+    ``equilibrium``: initial h_l, h_f: ``"shortest"`` (sign of eta~(t0), +1 at 0), ``"+"`` or ``"-"``.
+    """
+
+    leader: HybridSyncGains = field(default_factory=lambda: HybridSyncGains(5.0, 10.0, 1.0, 0.1))
+    follower: HybridSyncGains = field(default_factory=lambda: HybridSyncGains(5.0, 10.0, 1.0, 0.1))
+    torque_limit: float = math.inf
+    leader_torque_feedforward: bool = False
+    equilibrium: str = "shortest"
+
+    def __post_init__(self):
+        for who in ("leader", "follower"):
+            g = getattr(self, who)
+            if not isinstance(g, HybridSyncGains):
+                raise ToolboxInputError(f"controller.{who}", "must be HybridSyncGains")
+            if not 0.0 < g.sigma < 1.0:
+                raise ToolboxInputError("controller.sigma", f"must lie in (0, 1), got {g.sigma}")
+            if not g.sigma < g.kq:
+                raise ToolboxInputError("controller.sigma", f"must be < kq = {g.kq} (a jump must be reachable), got {g.sigma}")
+        if self.torque_limit != math.inf:
+            object.__setattr__(self, "torque_limit", positive(self.torque_limit, "controller.torque_limit"))
+        if not isinstance(self.leader_torque_feedforward, bool):
+            raise ToolboxInputError("controller.leader_torque_feedforward", "must be true or false")
+        if self.equilibrium not in ("+", "-", "shortest"):
+            raise ToolboxInputError("controller.equilibrium", "must be '+', '-' or 'shortest'")
+
+    law = AttitudeLaw.HYBRID_FORMATION
+
+    @property
+    def equation(self) -> str:
+        return "leader (4.15)-(4.17), follower (6.8)-(6.15)"
 
 
 @dataclass(frozen=True)
@@ -220,10 +315,14 @@ class PointingCase:
     follower_q_frame: str = "inertial"
     follower_w: Optional[np.ndarray] = None
     follower_w_frame: str = "inertial"
-    attitude: Controller = field(default_factory=_default_attitude_controller)
+    attitude: object = field(default_factory=_default_attitude_controller)  # Controller | HybridFormationLaw
     translation: TranslationalGains = field(default_factory=TranslationalGains)
     noise: Optional[PointingNoise] = None
     earth_radius: float = R_EARTH  # sphere radius of the nadir mode (7.1)
+
+    @property
+    def hybrid(self) -> bool:
+        return isinstance(self.attitude, HybridFormationLaw)
 
     def __post_init__(self):
         object.__setattr__(self, "reference", ReferenceType.parse(self.reference))
@@ -242,6 +341,10 @@ class PointingCase:
         for f in ("follower_q_frame", "follower_w_frame"):
             if getattr(self, f) not in ("inertial", "orbit"):
                 raise ToolboxInputError(f.replace("follower_", "follower."), "must be 'inertial' or 'orbit'")
+        if isinstance(self.attitude, HybridFormationLaw):
+            return
+        if not isinstance(self.attitude, Controller):
+            raise ToolboxInputError("controller", "must be a Controller or a HybridFormationLaw")
         if self.attitude.law.value not in ("pd+", "sliding"):
             raise ToolboxInputError("controller.law", "pointing supports 'pd+' and 'sliding'")
         if self.attitude.equilibrium not in ("+", "-", "shortest"):
@@ -261,6 +364,28 @@ class PointingTrajectory:
     x: np.ndarray
     aux: np.ndarray
     solver: dict
+    hybrid: Optional[HybridSolution] = None  # the (t, j, x) solution when attitude_law = "hybrid-formation"
+    system: Optional["PointingHybridSystem"] = None
+
+    # -- hybrid time ---------------------------------------------------------
+    @property
+    def h(self) -> np.ndarray:
+        """(N, 2): h_l, h_f (the fixed signs for the Chapter 3 laws)."""
+        return self.x[:, K.IX_HL:K.IX_HF + 1]
+
+    def jumps_of(self, who: str) -> int:
+        h = self.h[:, 0 if who == "leader" else 1]
+        return int(np.sum(h[1:] != h[:-1]))
+
+    def jump_times_of(self, who: str) -> np.ndarray:
+        h = self.h[:, 0 if who == "leader" else 1]
+        return self.t[1:][h[1:] != h[:-1]]
+
+    def check(self, jump_tol: float = 1e-12):
+        """:func:`toolbox.sim.hybrid.check_solution` of the hybrid run (flows in C, jumps from D, x+ = G(x))."""
+        if self.hybrid is None:
+            raise ToolboxInputError("controller.attitude_law", "only a hybrid-formation run has a hybrid solution")
+        return check_solution(self.system, self.hybrid, jump_tol=jump_tol)
 
     # -- states --------------------------------------------------------------
     @property
@@ -442,7 +567,20 @@ class PointingTrajectory:
             "target_elevation_final_deg": None if self.case.target is None else [
                 float(self.target_elevation("leader")[-1]), float(self.target_elevation("follower")[-1])],
             "boresight_rate_max_rad_s": float(max(np.abs(wDl[:, 2]).max(), np.abs(wDf[:, 2]).max())),
+            "attitude_law": self.case.attitude.law.value,
+            **self._hybrid_summary(),
         }
+
+    def _hybrid_summary(self) -> dict:
+        if self.hybrid is None:
+            return {}
+        return {"jumps_leader": self.jumps_of("leader"), "jumps_follower": self.jumps_of("follower"),
+                "jump_times_leader_s": self.jump_times_of("leader").tolist(),
+                "jump_times_follower_s": self.jump_times_of("follower").tolist(),
+                "h_leader": int(self.h[-1, 0]), "h_follower": int(self.h[-1, 1]),
+                "h0": [int(self.h[0, 0]), int(self.h[0, 1])],
+                "sigma": [self.case.attitude.leader.sigma, self.case.attitude.follower.sigma],
+                "termination": self.hybrid.termination.value}
 
 
 # ---------------------------------------------------------------------------
@@ -504,12 +642,13 @@ def initial_state(case: PointingCase) -> np.ndarray:
     if case.follower_w_frame == "orbit":
         w = w + _rotation_matrix(x[19:23]).T @ w_IL_I  # omega_IB_B = omega_LB_B + R^b_i omega_il
     x[23:26] = w
+    x[K.IX_HL], x[K.IX_HF] = _signs(case, x)
     return x
 
 
 def _pack(case: PointingCase):
     g = case.translation
-    fp = np.zeros(17)
+    fp = np.zeros(19)
     fp[0] = case.orbit.mu
     fp[1] = case.body.mass
     fp[2] = case.earth_radius
@@ -519,17 +658,94 @@ def _pack(case: PointingCase):
         fp[3] = OMEGA_EARTH
     fp[8], fp[9], fp[10], fp[11] = g.kp, g.kd, g.gamma, g.force_limit
     fp[12:15] = case.p_d
-    law, p, c = case.attitude.packed()
-    ip = np.array([1 if case.reference is ReferenceType.TARGET else 0, law, law], dtype=np.int64)
-    return fp, ip, p, c
+    a = case.attitude
+    if isinstance(a, HybridFormationLaw):
+        fp[15], fp[16] = a.leader.sigma, a.follower.sigma
+        fp[17] = a.torque_limit
+        fp[18] = 1.0 if a.leader_torque_feedforward else 0.0
+        from ..control._kernels import LAW_SLIDING
+
+        ip = np.array([1 if case.reference is ReferenceType.TARGET else 0, LAW_SLIDING, LAW_SLIDING, 1], dtype=np.int64)
+        c = np.array([5, 5, 5], dtype=np.int64)
+        return fp, ip, (a.leader.packed(), c), (a.follower.packed(), c)
+    law, p, c = a.packed()
+    ip = np.array([1 if case.reference is ReferenceType.TARGET else 0, law, law, 0], dtype=np.int64)
+    return fp, ip, (p, c), (p, c)
 
 
 def _signs(case: PointingCase, x0) -> tuple[int, int]:
+    """Initial s (Chapter 3 laws) or h (hybrid) of leader and follower from eta~(t0) (3.2)."""
     out = []
     for sl_q, sl_d in ((slice(12, 16), slice(26, 30)), (slice(19, 23), slice(30, 34))):
         q_err = _qmul(_qconj(x0[sl_d]), x0[sl_q])
         out.append(select_sign(case.attitude.equilibrium, q_err, np.zeros(3), {}))
     return out[0], out[1]
+
+
+def _thin(t, j, sample):
+    """Indices kept for output: first, last, both samples of every jump, first sample of each ``sample`` bin."""
+    n = len(t)
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    dj = np.diff(j) != 0
+    keep[1:] |= dj
+    keep[:-1] |= dj
+    b = np.floor(t / sample + 1e-9)
+    keep[1:] |= b[1:] > b[:-1]
+    return np.nonzero(keep)[0]
+
+
+class PointingHybridSystem(HybridSystem):
+    """The pointing closed loop with the hybrid formation attitude law, as a HyEQ hybrid system.
+
+    Flow map: :func:`._pointing_kernel.pointing_rhs` (h constant, (6.15a)); distances:
+    :func:`._pointing_kernel.pointing_jump_distance` = (d_l, d_f) of (4.17)/(6.14), evaluated by
+    :func:`toolbox.formation.rotational._dist` (C = {d >= 0}, D = {d <= 0}); jump map (4.16)/(6.15b):
+    h_i -> -h_i for each d_i <= event_tol.  With ``noise`` (n, 26) and ``dt``, distances at t use
+    the noise sample round(t/dt), as the fixed-step run does (held over the step).
+    """
+
+    def __init__(self, case: PointingCase, max_step: float = 0.5, event_tol: float = 1e-10,
+                 noise: Optional[np.ndarray] = None, dt: Optional[float] = None):
+        if not isinstance(case, PointingCase) or not case.hybrid:
+            raise ToolboxInputError("case", "needs a PointingCase with attitude_law = 'hybrid-formation'")
+        self.case = case
+        self.fp, self.ip, (self.pl, self.cl), (self.pf, self.cf) = _pack(case)
+        self.J, self.J_inv = case.body.J_B, case.body.J_inv
+        self.max_step = positive(max_step, "simulation.max_step")
+        self.event_tol = float(event_tol)
+        self._z = np.zeros(K.NNOISE)
+        self._noise, self._dt = noise, dt
+
+    def _nz(self, t):
+        if self._noise is None or self._noise.shape[0] == 0:
+            return self._z
+        k = int(round(float(t) / self._dt))
+        return self._noise[min(max(k, 0), self._noise.shape[0] - 1)]
+
+    def flow_map(self, t, x):
+        return K.pointing_rhs(float(t), np.asarray(x, float), self.fp, self.ip, self.J, self.J_inv,
+                              self.pl, self.cl, self.pf, self.cf, self._nz(t))[0]
+
+    def aux(self, t, x):
+        return K.pointing_rhs(float(t), np.asarray(x, float), self.fp, self.ip, self.J, self.J_inv,
+                              self.pl, self.cl, self.pf, self.cf, self._nz(t))[1]
+
+    def jump_distance(self, t, x):
+        return K.pointing_jump_distance(float(t), np.asarray(x, float), self.fp, self.ip, self.J, self.J_inv,
+                                        self.pl, self.cl, self.pf, self.cf, self._nz(t))
+
+    def flow_distance(self, t, x):
+        return self.jump_distance(t, x)
+
+    def jump_map(self, t, x):
+        d = self.jump_distance(t, x)
+        xp = np.array(x, dtype=float)
+        if d[0] <= self.event_tol:
+            xp[K.IX_HL] = -xp[K.IX_HL]
+        if d[1] <= self.event_tol:
+            xp[K.IX_HF] = -xp[K.IX_HF]
+        return xp
 
 
 def simulate_pointing(
@@ -541,6 +757,8 @@ def simulate_pointing(
     rtol: float = 1e-11,
     sample: float = 10.0,
     record_every: Optional[int] = None,
+    max_step: float = 0.5,
+    jmax: int = 10000,
 ) -> PointingTrajectory:
     """Simulate ``case`` over [0, t_final].
 
@@ -548,6 +766,13 @@ def simulate_pointing(
     state) without noise, fixed-step RK4 at ``dt`` with noise (noise held over a step).
     Output every ``sample`` seconds (RK4: every ``record_every`` steps, default
     ``round(sample/dt)``).  Integration failure raises :class:`SimulationError`.
+
+    ``attitude_law = "hybrid-formation"``: adaptive runs go through the HyEQ engine
+    :func:`toolbox.sim.hybrid.simulate_hybrid` (event-located jumps, scalar atol = rtol,
+    ``max_step`` caps the step so no double crossing of a jump surface is missed); RK4 runs through
+    the compiled :func:`._pointing_kernel.pointing_hybrid_rk4` (jumps at step starts, on the
+    measured state).  Both return ``traj.hybrid`` (t, j, x) for :func:`check_solution`; samples
+    are the ``sample`` grid plus every event point and every pre/post-jump pair.
     """
     if not isinstance(case, PointingCase):
         raise ToolboxInputError("case", "must be a PointingCase")
@@ -560,8 +785,7 @@ def simulate_pointing(
     if case.noise is not None and solver != "RK4":
         raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
     x0 = initial_state(case)
-    fp, ip, p, c = _pack(case)
-    fp[15], fp[16] = _signs(case, x0)
+    fp, ip, (pl, cl), (pf, cf) = _pack(case)
     J, J_inv = case.body.J_B, case.body.J_inv
     if solver == "RK4":
         dt = positive(dt, "simulation.dt")
@@ -570,29 +794,55 @@ def simulate_pointing(
             raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
         rec = record_every if record_every is not None else max(1, int(round(sample / dt)))
         noise = case.noise.samples(n + 1) if case.noise is not None else np.zeros((0, K.NNOISE))
-        T, X, A = K.pointing_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, p, c, p, c, noise)
+        info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if case.noise is None else case.noise.seed}
+        if case.hybrid:
+            system = PointingHybridSystem(case, max_step=max_step, noise=noise, dt=dt)
+            T, JJ, X, A, cause = K.pointing_hybrid_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, pl, cl, pf, cf, noise,
+                                                      system.event_tol, int(jmax), 100)
+            term = [Termination.TSPAN, Termination.JSPAN, Termination.OUTSIDE, Termination.NONFINITE,
+                    Termination.ZENO][cause]
+            if term in (Termination.NONFINITE, Termination.OUTSIDE):
+                raise SimulationError(f"hybrid RK4 run ended early ({term.value}) at t = {T[-1]}; reduce dt")
+            sol = HybridSolution(t=T, j=JJ, x=X, termination=term, message=term.value, priority=Priority.JUMPS,
+                                 solver={"solver": "RK4", "dt": dt})
+            return PointingTrajectory(case, T, X, A, info, sol, system)
+        T, X, A = K.pointing_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, pl, cl, pf, cf, noise)
         if not np.all(np.isfinite(X[-1])):
             raise SimulationError("RK4 produced a non-finite state; reduce dt")
-        info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if case.noise is None else case.noise.seed}
         return PointingTrajectory(case, T, X, A, info)
 
     from scipy.integrate import solve_ivp
 
     rtol = positive(rtol, "simulation.rtol")
     z = np.zeros(K.NNOISE)
-    scale = np.concatenate((np.full(3, 7e6), np.full(3, 7e3), np.full(3, 1e3), np.full(3, 1.0), np.ones(28), np.full(3, 1e3)))
+    t_eval = np.arange(0.0, t_final, sample)
+    t_eval = np.append(t_eval, t_final)
+    if case.hybrid:
+        system = PointingHybridSystem(case, max_step=max_step)
+        # t_eval=None: simulate_hybrid (toolbox.sim.hybrid, line ~428) fails with AttributeError when a flow
+        # segment between two events contains no t_eval point (solve_ivp then returns y as an empty list),
+        # so the engine records every solver step and the trajectory is thinned to the sample grid
+        # plus every pre/post-jump pair; ``traj.hybrid`` keeps the full solution for check_solution.
+        sol = simulate_hybrid(system, x0, (0.0, t_final), (0, int(jmax)), solver=solver, rtol=rtol, atol=rtol)
+        if sol.termination not in (Termination.TSPAN, Termination.JSPAN):
+            raise SimulationError(f"hybrid run ended early: {sol.termination.value}: {sol.message}")
+        keep = _thin(sol.t, sol.j, sample)
+        A = np.array([system.aux(t, x) for t, x in zip(sol.t[keep], sol.x[keep])])
+        info = {"solver": solver, "rtol": rtol, "atol": rtol, "max_step": system.max_step, "engine": "toolbox.sim.hybrid",
+                "nfev": int(sol.solver.get("nfev", 0))}
+        return PointingTrajectory(case, sol.t[keep], sol.x[keep], A, info, sol, system)
+    scale = np.concatenate((np.full(3, 7e6), np.full(3, 7e3), np.full(3, 1e3), np.full(3, 1.0), np.ones(28),
+                            np.full(3, 1e3), np.ones(2)))
     atol = rtol * scale
 
     def fun(t, x):
-        return K.pointing_rhs(t, x, fp, ip, J, J_inv, p, c, p, c, z)[0]
+        return K.pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, z)[0]
 
-    t_eval = np.arange(0.0, t_final, sample)
-    t_eval = np.append(t_eval, t_final)
     sol = solve_ivp(fun, (0.0, t_final), x0, method=solver, rtol=rtol, atol=atol, t_eval=t_eval)
     if not sol.success:
         raise SimulationError(f"solve_ivp ({solver}) failed: {sol.message}")
     X = sol.y.T
-    A = np.array([K.pointing_rhs(t, x, fp, ip, J, J_inv, p, c, p, c, z)[1] for t, x in zip(sol.t, X)])
+    A = np.array([K.pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, z)[1] for t, x in zip(sol.t, X)])
     info = {"solver": solver, "rtol": rtol, "nfev": int(sol.nfev)}
     return PointingTrajectory(case, sol.t, X, A, info)
 
@@ -608,7 +858,7 @@ _LEADER_KEYS = {"q", "w"}
 _FOLLOWER_KEYS = {"p", "p_dot", "p_d", "q", "q_frame", "w", "w_frame"}
 _TRANSLATION_KEYS = {"kp_translation", "kd_translation", "gamma_translation", "force_limit"}
 _NOISE_KEYS = {"sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w", "seed"}
-_SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample"}
+_SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample", "max_step"}
 
 
 def _keys(section: str, table, allowed):
@@ -625,6 +875,34 @@ def _relabel(section: str, fn, *args, **kw):
     except ToolboxInputError as exc:
         f = exc.field if exc.field.startswith(section + ".") else f"{section}.{exc.field.split('.')[-1]}"
         raise ToolboxInputError(f, exc.problem) from None
+
+
+_HYBRID_KEYS = {"attitude_law", "kq", "kw", "gamma", "sigma", "torque_limit", "leader_torque_feedforward", "equilibrium"}
+
+
+def _attitude_from_dict(ctrl: dict, controller_from_dict):
+    """``[controller]`` attitude part: ``attitude_law`` (or the older ``law``) and its gains."""
+    if "attitude_law" not in ctrl:
+        return controller_from_dict(ctrl) if ctrl else _default_attitude_controller()
+    law = AttitudeLaw.parse(ctrl["attitude_law"])
+    if "law" in ctrl and ctrl["law"] != law.value:
+        raise ToolboxInputError("controller.law", f"conflicts with attitude_law = {law.value!r}; give one of them")
+    if law is not AttitudeLaw.HYBRID_FORMATION:
+        rest = {k: v for k, v in ctrl.items() if k != "attitude_law"}
+        rest["law"] = law.value
+        return controller_from_dict(rest)
+    _keys("controller", ctrl, _HYBRID_KEYS)
+    vals = {}
+    for k, d in (("kq", 5.0), ("kw", 10.0), ("gamma", 1.0), ("sigma", 0.1)):
+        vals[k] = finite_float(ctrl.get(k, d), f"controller.{k}")
+    for k in ("kq", "kw", "gamma"):
+        positive(vals[k], f"controller.{k}")
+    if not 0.0 < vals["sigma"] < 1.0:
+        raise ToolboxInputError("controller.sigma", f"hysteresis margin must lie in (0, 1), got {vals['sigma']}")
+    g = HybridSyncGains(vals["kq"], vals["kw"], vals["gamma"], vals["sigma"])
+    lim = ctrl.get("torque_limit", math.inf)
+    return HybridFormationLaw(g, g, math.inf if lim == math.inf else positive(lim, "controller.torque_limit"),
+                              ctrl.get("leader_torque_feedforward", False), ctrl.get("equilibrium", "shortest"))
 
 
 def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
@@ -682,7 +960,7 @@ def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
     if not isinstance(ctrl, dict):
         raise ToolboxInputError("controller", "must be a table")
     trans = {k: ctrl.pop(k) for k in list(ctrl) if k in _TRANSLATION_KEYS}
-    att = controller_from_dict(ctrl) if ctrl else _default_attitude_controller()
+    att = _attitude_from_dict(ctrl, controller_from_dict)
     tg = TranslationalGains(
         trans.get("kp_translation", 0.003), trans.get("kd_translation", 2.0),
         trans.get("gamma_translation", 0.0), trans.get("force_limit", math.inf),
@@ -724,6 +1002,8 @@ def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
         "rtol": positive(sim.get("rtol", 1e-11), "simulation.rtol"),
         "sample": positive(sim.get("sample", 10.0), "simulation.sample"),
     }
+    if "max_step" in sim:
+        opts["max_step"] = positive(sim["max_step"], "simulation.max_step")
     return case, opts
 
 
