@@ -1,20 +1,65 @@
-r"""Simulation check of a theorem's prediction (Chapter 3 laws simulable by toolbox.sim.simulate).
+r"""Simulation check of a theorem's prediction: seeded Monte Carlo runs in the theorem's region.
 
-For ``runs`` seeded random initial states in the theorem's region, each with a random reference
-(``|w_d| <= beta_w``, ``|w_d_dot| <= beta_w_dot``) and disturbance (constant plus sinusoid,
-``|tau_d| <= beta_d``), simulate (compiled RK4) and check along the trajectory:
+For ``runs`` seeded random initial states, each with a random reference (``|w_d| <= beta_w``,
+``|w_d_dot| <= beta_w_dot``) and disturbance (constant plus sinusoid, ``|tau_d| <= beta_d``;
+Theorem 6.4: a force ``|F_d| <= bounds.force``), simulate (compiled fixed-step RK4) and check
+along the trajectory what the proof promises:
 
-* the proof's Lyapunov function (sliding: V of (B.31) with x = [e_q; s]; PD family:
-  ``Y = V + lambda W`` of (B.83)/(B.101) with the lambda chosen by :func:`check`) is
-  nonincreasing wherever ``|x| > delta`` (its derivative is taken along the exact closed-loop
-  vector field by a central difference, including the disturbance);
-* the trajectory enters ``B_delta`` and stays in the ultimate ball ``B_R`` afterwards; and it
-  ends inside ``B_delta``.
+* **flows**: the proof's Lyapunov function is nonincreasing wherever ``|x| > delta`` (its
+  derivative is taken along the exact closed-loop vector field by a central difference,
+  including the disturbance; samples that are followed by a jump are not flow samples);
+* **jumps** (Chapter 4): each jump decreases the Lyapunov function by at least the proven
+  amount; every hybrid run passes :func:`toolbox.sim.hybrid.check_solution`;
+* the trajectory enters ``B_delta``, stays in the ultimate ball ``B_R`` afterwards
+  (``R = sqrt(c_M/c_m) delta``), and ends inside ``B_delta``.
 
-Hybrid (4.x), output-feedback (3.11/3.12/C3.2) and Chapter 6/8 laws are not simulable with the
-single-run simulator yet: ``verify`` raises for them (left for the hybrid/observer engines).
+Per theorem (state ``x``, Lyapunov function, jump amount):
+
+=========  ==============================================  =========================================
+theorem    simulated law, x                                 Lyapunov function checked
+=========  ==============================================  =========================================
+3.5        sliding (3.17), [e_q; s]                         V (B.31)
+3.9, C3.1  PD+ family, [e_q; e_w]                           Y = V + lambda W (B.83)/(B.101)
+3.10       nonlinear-gain PD+, [e_q; e_w]                   Y (B.101)
+3.11       output-feedback-exp (3.27)-(3.29),              V + lambda W of (B.125) (exponential
+           [e_q; e_w; e_eq; e_ew]                           potentials), lambda of :func:`check`
+C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2 = k3 = 0
+3.12       as 3.11 on the restricted domain R               (B.159); runs start in R (eta, eta_e >=
+                                                            delta_q, |e_w| < Delta)
+4.1        hybrid PD+ (4.14), [e_hq; e_w]                   flows: V (B.173) (no disturbance) or
+                                                            Y = V + lambda W (Corollary 4.2, flow
+                                                            conditions of Theorem 3.9); jumps: V,
+                                                            ``V(G) - V <= -2 sigma k_p`` (B.177)
+4.2        hybrid sliding (4.19), [e_hq; s_h]               V (B.191); jumps ``<= -2 sigma`` (B.199)
+4.3        hybrid controller-observer (4.29)-(4.38),       V + lambda W (B.204), lambda of
+           [e_hq; e_w; e_eq; e_ew]                          :func:`check` (also used in D1 (4.32));
+                                                            h jumps ``<= -2 sigma k_p`` (B.231),
+                                                            observer resets ``< 0`` (B.230)
+6.4        translational sliding (6.19), [p~; s]            V_t (B.277), ``delta = sigma/p_m`` (B.281)
+=========  ==============================================  =========================================
+
+Sampling.  Chapter 3 state feedback: ``eta0 in [eta_min, 1]``, fixed sign +1 (Assumption 3.1),
+``|e_w(0)| <= Delta/2 sqrt(j_m/j_M)``.  Output feedback 3.11/C3.2/3.12: random directions and
+magnitudes of (e_q, e_w, e_eq, e_ew), scaled onto a random level ``Y(x0) = u level``,
+``u ~ U(0.1, 1)``, of the sublevel set ``level = c_m min{Delta^2, 2 (1 - delta_q)}``: since
+``Y >= c_m |x|^2``, a nonincreasing Y keeps ``|e_w| <= Delta``, ``eta, eta_eb >= delta_q``
+(Assumptions 3.1, 3.5 and the domain R of Theorem 3.12), so ``region_exits == 0`` is part of what
+the theorem predicts there (3.12 is the 3.11 check plus the domain check ``eta >= delta_q``).
+Chapter 4 laws are global: q0 uniform on S^3, h0 = +-1 at random (states in D jump at t0),
+``|e_w(0)| <= Delta/2 sqrt(j_m/j_M)``; 4.3: q_eb(0) uniform on S^3 (states in D2 reset at t0) and
+``|z0| <= A_z`` (the bound (B.235) uses).  These starts can lie outside the sublevel set that
+keeps ``|e_w| <= Delta``; region exits are then reported, not counted against the prediction.
+Theorem 6.4: ``|p~(0)| <= pos_err``, ``|p~_dot(0)| <= vel_err`` on the default orbit.  Without a
+disturbance there is no residual: ``ball`` (default 0.05) is the radius used for "enters and
+stays", and V_dot <= 0 is checked everywhere.  With no finite residual (infeasible gains,
+``q_m <= 0``) V_dot <= 0 is checked outside ``ball``: the behaviour the theorem would predict.
+
+Readings (see the module docstrings of :mod:`toolbox.control.hybrid` and
+:mod:`toolbox.control.observer`): the output-feedback law cannot evaluate the true ``e_w`` of
+the flow/jump sets (4.32)-(4.34); the simulator uses ``omega_hat - omega_d``.  The jump decrease
+of (B.231) is then proven only for ``lambda = 0``; for ``lambda > 0`` the check reports what the
+simulation shows (``details["jump_decrease_margin"]``).
 """
-
 from __future__ import annotations
 
 import math
@@ -24,11 +69,28 @@ import numpy as np
 
 from ..errors import ToolboxInputError
 
-__all__ = ["verify", "VerifyReport"]
+__all__ = ["verify", "VerifyReport", "VERIFIABLE"]
+
+#: theorems :func:`verify` simulates
+VERIFIABLE = ("3.5", "C3.1", "3.9", "3.10", "3.11", "C3.2", "3.12", "4.1", "4.2", "4.3", "6.4")
 
 
 @dataclass(frozen=True)
 class VerifyReport:
+    """Outcome of :func:`verify`.
+
+    Flow check: ``v_increase_violations`` flow samples outside ``B_delta`` where the Lyapunov
+    function increased (in ``runs_with_violation`` runs).  Jump check (Chapter 4): ``jumps`` in
+    total, ``jump_violations`` of them decreased V by less than the proven amount (in
+    ``runs_with_jump_violation`` runs); ``solution_check_failures`` runs failed
+    :func:`~toolbox.sim.hybrid.check_solution`.  ``entered``/``stayed``/``ended_inside``: runs
+    that entered ``B_delta``, stayed in ``B_R`` afterwards, ended in ``B_delta``.
+    ``assumption_3_1_violations``: runs where the fixed-sign laws saw ``eta <= 0``;
+    ``region_exits``: runs that left the region the bounds were derived on (``|e_w| <= Delta``;
+    Assumption 3.5 ``eta_eb >= delta_q``; the domain R of Theorem 3.12; breakdown in
+    ``details["region"]``) -- reported, not part of :attr:`prediction_holds`.
+    """
+
     theorem: str
     feasible: bool
     failed_conditions: tuple
@@ -44,10 +106,16 @@ class VerifyReport:
     max_final_norm: float
     assumption_3_1_violations: int
     details: dict = field(default_factory=dict)
+    jumps: int = 0
+    jump_violations: int = 0
+    runs_with_jump_violation: int = 0
+    solution_check_failures: int = 0
+    region_exits: int = 0
 
     @property
     def prediction_holds(self) -> bool:
-        return self.runs_with_violation == 0 and self.entered == self.runs and self.stayed == self.runs
+        return (self.runs_with_violation == 0 and self.entered == self.runs and self.stayed == self.runs
+                and self.jump_violations == 0 and self.solution_check_failures == 0)
 
     def to_dict(self):
         from dataclasses import asdict
@@ -70,8 +138,47 @@ def _rotT(q, v):
     return v - 2 * e * c + 2 * np.cross(x, c)
 
 
-def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final: float = 60.0, dt: float = 0.02,
-           record_every: int = 5, eta_min: float = 0.2) -> VerifyReport:
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=None, dt=None, record_every=None,
+           eta_min: float = 0.2, ball: float = 0.05) -> VerifyReport:
+    """Seeded Monte Carlo check of a theorem's prediction (module docstring).
+
+    ``theorem`` one of :data:`VERIFIABLE`; ``gains``/``bounds`` as for :func:`check` (the
+    verdict's ``feasible``/``failed`` are reported next to what the simulation shows).
+    ``t_final``/``dt``/``record_every``: horizon [s], RK4 step [s] and recording decimation
+    (defaults per theorem: Chapter 3 state feedback 60/0.02/5, output feedback and Chapter 4
+    40/0.02/5, Theorem 6.4 200/0.1/10).  ``eta_min``: smallest initial eta~ of the fixed-sign
+    laws.  ``ball``: radius used when the theorem has no residual (no disturbance).
+    """
+    from .api import _theorem
+
+    t = _theorem(theorem)
+    if t not in VERIFIABLE:
+        raise ToolboxInputError("theorem", f"verify simulates {', '.join(VERIFIABLE)}; got {t}")
+    if isinstance(runs, bool) or int(runs) != runs or runs < 1:
+        raise ToolboxInputError("runs", f"must be a positive integer, got {runs!r}")
+    runs = int(runs)
+    if t in ("3.5", "C3.1", "3.9", "3.10"):
+        d = (60.0, 0.02, 5)
+    elif t == "6.4":
+        d = (200.0, 0.1, 10)
+    else:
+        d = (40.0, 0.02, 5)
+    t_final = d[0] if t_final is None else float(t_final)
+    dt = d[1] if dt is None else float(dt)
+    record_every = d[2] if record_every is None else int(record_every)
+    if t in ("3.5", "C3.1", "3.9", "3.10"):
+        return _verify_chapter3(t, gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt,
+                                record_every=record_every, eta_min=eta_min)
+    if t == "6.4":
+        return _verify_6_4(gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt, record_every=record_every)
+    return _verify_attitude_hybrid(t, gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt,
+                                   record_every=record_every, eta_min=eta_min, ball=ball)
+
+
+def _verify_chapter3(t, gains, bounds, *, runs, seed, t_final, dt, record_every, eta_min) -> VerifyReport:
     """Monte Carlo check of Theorem 3.5 / 3.9 / C3.1 / 3.10 (see module docstring)."""
     from ..attitude.dynamics import RigidBody
     from ..control._kernels import _reference_rate
@@ -81,13 +188,10 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final: f
     from ..sim.disturbance import Disturbance
     from ..sim.reference import Reference
     from ..sim.simulate import ClosedLoop, simulate
-    from .api import _theorem, check
+    from .api import check
     from .chapter3 import pd_lyapunov_bounds
 
-    t = _theorem(theorem)
     laws = {"3.5": Law.SLIDING, "3.9": Law.PD_EXP, "C3.1": Law.PD_PLUS, "3.10": Law.PD_NONLINEAR}
-    if t not in laws:
-        raise ToolboxInputError("theorem", f"verify simulates 3.5, 3.9, C3.1, 3.10 (Chapter 3 laws); got {t}")
     v = check(t, gains, bounds)
     b = bounds
     body = RigidBody(b.inertia)
@@ -184,3 +288,359 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final: f
     return VerifyReport(t, v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
                         entered, stayed, ended, max_final, a31, {"max_Vdot_outside": worst, "lambda": lam,
                                                                   "t_final": t_final, "dt": dt})
+
+
+# ---------------------------------------------------------------------------
+# shared sampling
+# ---------------------------------------------------------------------------
+def _random_reference_disturbance(rng, b):
+    """A reference with |w_d| <= beta_w, |w_d_dot| <= beta_w_dot and a disturbance with |tau_d| <= beta_d."""
+    from ..sim.disturbance import Disturbance
+    from ..sim.reference import Reference
+
+    A = rng.normal(size=3)
+    A *= b.w_d * rng.random() / max(np.linalg.norm(A), 1e-300)
+    nA = np.linalg.norm(A)
+    f = (b.w_d_dot / nA) * rng.random() * np.ones(3) if nA > 0 else np.zeros(3)
+    ref = Reference(amplitude=A, frequency=f, phase=rng.uniform(0, 2 * np.pi, 3))
+    c = rng.normal(size=3)
+    c *= 0.5 * b.disturbance / np.linalg.norm(c)
+    B = rng.normal(size=3)
+    B *= 0.5 * b.disturbance / np.linalg.norm(B)
+    dist = Disturbance(constant=c, amplitude=B, frequency=rng.uniform(0.01, 0.5, 3), phase=rng.uniform(0, 6.3, 3))
+    return ref, dist
+
+
+def _unit(rng, n=3):
+    d = rng.normal(size=n)
+    return d / np.linalg.norm(d)
+
+
+def _qmul1(a, b):
+    return _qmul_v(np.asarray(a, float)[None], np.asarray(b, float)[None])[0]
+
+
+# ---------------------------------------------------------------------------
+# Chapter 4 hybrid laws and the Section 3.4 output-feedback laws (hybrid engine, compiled RK4)
+# ---------------------------------------------------------------------------
+def _of_exp_gains(kp, kd, lp, ld, k1, k2, k3):
+    """control.observer.ExpOutputFeedbackGains, admitting k1, k2, k3 >= 0 (Theorem 3.11 allows k = 0)."""
+    from ..control.observer import ExpOutputFeedbackGains
+
+    if min(k1, k2, k3) > 0:
+        return ExpOutputFeedbackGains(kp, kd, lp, ld, k1, k2, k3)
+
+    class _NonnegExpGains(ExpOutputFeedbackGains):
+        def __post_init__(self):  # validated by conditions.OutputFeedbackGains (kp..ld > 0, k >= 0)
+            pass
+
+    return _NonnegExpGains(kp, kd, lp, ld, k1, k2, k3)
+
+
+def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_every, eta_min, ball):
+    from ..attitude.dynamics import RigidBody
+    from ..control import hybrid as hc
+    from ..control._kernels import _reference_rate
+    from ..sim.hybrid import Termination, check_solution, simulate_hybrid_attitude
+    from .api import check
+    from .chapter3 import pd_lyapunov_bounds
+
+    v = check(t, gains, b)  # raises on a wrong gains type
+    body = RigidBody(b.inertia)
+    J = np.asarray(body.J_B, float)
+    Ji = np.linalg.inv(J)
+    lam = float(v.lam) if (v.lam is not None and math.isfinite(v.lam) and v.lam > 0) else 0.0
+    has_res = v.delta is not None and math.isfinite(v.delta) and v.delta > 0
+    # V_dot <= 0 is checked for |x| > delta_flow: the theorem's residual; none (no disturbance): everywhere;
+    # no finite residual (q_m <= 0, infeasible gains): outside ``ball``, the behaviour the theorem would predict
+    if v.delta is None or v.delta == 0:
+        delta_flow = 0.0
+    elif not math.isfinite(v.delta):
+        delta_flow = float(ball)
+    else:
+        delta_flow = float(v.delta)
+    delta = float(v.delta) if has_res else float(ball)
+    g = gains
+    hybrid = t in ("4.1", "4.2", "4.3")
+    observer = t in ("4.3", "3.11", "C3.2", "3.12")
+    k1 = k3 = 0.0
+    if t == "4.1":
+        spec = hc.law_spec("hybrid-pd+", {"kp": g.kp, "kd": g.kd, "sigma": g.sigma})
+        lam_flow = lam if b.disturbance > 0 else 0.0  # Corollary 4.2: Y = V + lambda W (Theorem 3.9 flows)
+        lam_jump, jump_h = 0.0, 2 * g.sigma * g.kp  # (B.177) on V of (B.173)
+        cm, cM = pd_lyapunov_bounds(g.kp, g.kp, lam_flow, b)
+        dq = None
+    elif t == "4.2":
+        spec = hc.law_spec("hybrid-sliding", {"kq": g.kq, "kw": g.kw, "gamma": g.gamma, "sigma": g.sigma})
+        lam_flow = lam_jump = 0.0
+        jump_h = 2 * g.sigma  # (B.199)
+        cm, cM = 0.5 * min(g.kq, b.j_m), 0.5 * max(g.kq, b.j_M)
+        dq = None
+    elif t == "4.3":
+        spec = hc.law_spec("hybrid-output-feedback", {"kp": g.kp, "kd": g.kd, "lp": g.lp, "ld": g.ld,
+                                                      "sigma": g.sigma, "delta": g.delta_q, "lam": lam})
+        lam_flow = lam_jump = lam
+        jump_h = 2 * g.sigma * g.kp  # (B.231)
+        c1 = pd_lyapunov_bounds(g.kp, g.kp, lam, b)
+        c2 = pd_lyapunov_bounds(g.lp, g.lp, lam, b)
+        cm, cM = min(c1[0], c2[0]), max(c1[1], c2[1])
+        dq = g.delta_q
+    else:  # 3.11, C3.2, 3.12: continuous output feedback, fixed sign +1
+        kk = (0.0, 0.0, 0.0) if t == "C3.2" else (g.k1, g.k2, g.k3)
+        if max(kk) == 0.0:
+            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK,
+                                    gains=hc.OutputFeedbackGains(g.kp, g.kd, g.lp, g.ld))
+        else:
+            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK_EXP,
+                                    gains=_of_exp_gains(g.kp, g.kd, g.lp, g.ld, *kk))
+        k1, k3 = kk[0], kk[2]
+        lam_flow = lam_jump = lam
+        jump_h = 0.0
+        c1 = pd_lyapunov_bounds(g.kp, g.kp * math.exp(2 * k1), lam, b)
+        c2 = pd_lyapunov_bounds(g.lp, g.lp * math.exp(2 * kk[2]), lam, b)
+        cm, cM = min(c1[0], c2[0]), max(c1[1], c2[1])
+        dq = b.eta_e_min
+    R = math.sqrt(cM / cm) * delta
+    ld = float(getattr(g, "ld", 0.0))
+
+    def lyap(T, X, refp):
+        WD = np.array([_reference_rate(float(s), refp)[0] for s in T])
+        q = X[:, 0:4] / np.linalg.norm(X[:, 0:4], axis=1, keepdims=True)
+        qd = X[:, 7:11] / np.linalg.norm(X[:, 7:11], axis=1, keepdims=True)
+        qe = _qmul_v(qd * _CONJ, q)
+        ew = X[:, 4:7] - _rotT(qe, WD)
+        h = X[:, 14]
+        eta, eps = qe[:, 0], qe[:, 1:]
+        r = 2.0 * (1.0 - h * eta)  # |e_hq|^2 (4.1)
+        Jew = ew @ J.T
+        ewJew = np.sum(ew * Jew, 1)
+        out = {"eta": h * eta, "ew": np.linalg.norm(ew, axis=1)}
+        if t == "4.2":
+            s = ew + 0.5 * g.gamma * h[:, None] * eps
+            V0 = 0.5 * np.einsum("ij,jk,ik->i", s, J, s) + 0.5 * g.kq * r  # (B.191)
+            W = np.zeros_like(V0)
+            xn2 = r + np.sum(s * s, 1)
+        elif not observer:
+            V0 = 0.5 * g.kp * r + 0.5 * ewJew  # (B.173)
+            W = 0.5 * h * np.sum(eps * Jew, 1)  # e_hq^T T_h J e_w
+            xn2 = r + np.sum(ew * ew, 1)
+        else:
+            qh = X[:, 16:20] / np.linalg.norm(X[:, 16:20], axis=1, keepdims=True)
+            qeb = _qmul_v(qh * _CONJ, q)
+            r_e = 2.0 * (1.0 - qeb[:, 0])
+            w_hat = X[:, 20:23] + ld * (qeb[:, 1:] @ Ji.T)  # (3.29)/(4.31)
+            eew = X[:, 4:7] - w_hat
+            pot_q = g.kp / k1 * np.expm1(k1 * r) if k1 > 0 else g.kp * r
+            pot_e = g.lp / k3 * np.expm1(k3 * r_e) if k3 > 0 else g.lp * r_e
+            V0 = 0.5 * (pot_q + ewJew + pot_e + np.einsum("ij,jk,ik->i", eew, J, eew))  # (B.125)/(B.204)
+            W = 0.5 * h * np.sum(eps * Jew, 1) + 0.5 * np.sum(qeb[:, 1:] * (eew @ J.T), 1)
+            xn2 = r + np.sum(ew * ew, 1) + r_e + np.sum(eew * eew, 1)
+            out["eta_eb"] = qeb[:, 0]
+        return V0, W, np.sqrt(xn2), out
+
+    # fixed-sign output feedback: start in the sublevel set {Y <= level}, level = c_m rho^2 with
+    # rho^2 = min{Delta^2, 2 (1 - delta_q)}: Y >= c_m |x|^2 keeps |e_w| <= Delta, eta, eta_eb >= delta_q
+    # (Assumptions 3.1, 3.5; the domain R of 3.12) as long as Y does not increase outside B_delta.
+    level = 0.999 * cm * min(b.delta_w ** 2, 2.0 * (1.0 - dq)) if not hybrid else math.inf
+
+    def _invariant_start(rng, refp, wd0, target):
+        th_q = rng.uniform(0.0, 2.0 * math.acos(max(eta_min, 0.0)))
+        a_q, a_e = _unit(rng), _unit(rng)
+        th_e = rng.uniform(0.0, 2.0 * math.acos(dq))
+        ew_r, eew_r = _unit(rng) * rng.uniform(0.0, b.delta_w), _unit(rng) * rng.uniform(0.0, b.delta_w)
+        sc = np.linspace(0.0, 1.0, 257)[1:]
+        n = len(sc)
+        q0 = np.column_stack((np.cos(sc * th_q / 2), np.outer(np.sin(sc * th_q / 2), a_q)))
+        q_eb = np.column_stack((np.cos(sc * th_e / 2), np.outer(np.sin(sc * th_e / 2), a_e)))
+        Xs = np.zeros((n, 24))
+        Xs[:, 0:4] = q0
+        Xs[:, 4:7] = sc[:, None] * ew_r + _rotT(q0, np.tile(wd0, (n, 1)))
+        Xs[:, 7] = 1.0
+        Xs[:, 14] = 1.0
+        Xs[:, 16:20] = _qmul_v(q0, q_eb * _CONJ)
+        Xs[:, 20:23] = Xs[:, 4:7] - sc[:, None] * eew_r - ld * (q_eb[:, 1:] @ Ji.T)
+        Y0 = lyap(np.zeros(n), Xs, refp)
+        Y0 = Y0[0] + lam_flow * Y0[1]
+        above = np.flatnonzero(Y0 > target)
+        k = (above[0] - 1) if above.size else n - 1
+        if k < 0:  # even the smallest scale is above the level: shrink further
+            Xs[0, 0:4], Xs[0, 16:20] = (1.0, 0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
+            Xs[0, 4:7] = wd0
+            Xs[0, 20:23] = wd0
+            k = 0
+        x = Xs[k]
+        return x[0:4].copy(), x[4:7].copy(), x[16:20].copy(), x[20:23].copy()
+
+    rng = np.random.default_rng(seed)
+    rate_max = 0.5 * b.delta_w * math.sqrt(b.j_m / b.j_M)
+    n_viol = n_runs_viol = entered = stayed = ended = a31 = 0
+    n_jumps = n_jviol = n_runs_jviol = n_fail = n_region = 0
+    max_final, worst, jmargin = 0.0, -math.inf, -math.inf
+    region = {"e_w above Delta": 0, "eta_eb below delta_q (Assumption 3.5)": 0, "eta below delta_q (domain R)": 0}
+    fail_msgs, kinds_count = [], {}
+    hpos = 0
+    for _k in range(runs):
+        ref, dist = _random_reference_disturbance(rng, b)
+        wd0 = np.asarray(ref.rate(0.0)[0], float)
+        kw = {}
+        if hybrid:
+            q0 = _unit(rng, 4)
+            h0 = int(rng.choice((-1, 1)))
+            e_w0 = _unit(rng) * rng.random() * rate_max
+            w0 = e_w0 + _rotT(q0[None], wd0[None])[0]  # q_d(0) = identity: q~(0) = q0
+            if observer:  # 4.3: any estimate (q_eb0 in D2 resets at t0), |z0| <= A_z as in (B.235)
+                q_eb0 = _unit(rng, 4)
+                kw = {"q_e0": _qmul1(q0, q_eb0 * _CONJ),  # conj(q_e0) (x) q0 = q_eb0
+                      "z0": _unit(rng) * rng.random() * b.A_z}
+        else:
+            h0 = 1
+            q0, w0, q_e0, z0 = _invariant_start(rng, ref.packed(), wd0, level * rng.uniform(0.1, 1.0))
+            kw = {"q_e0": q_e0, "z0": z0}
+        traj = simulate_hybrid_attitude(body, spec, q0, w0, t_final, reference=ref, disturbance=dist, h0=h0,
+                                        solver="RK4", dt=dt, record_every=record_every, **kw)
+        sol = traj.solution
+        T, X, jj = sol.t, sol.x, sol.j
+        chk = check_solution(traj.system, sol)
+        ok_run = chk.ok and sol.termination is Termination.TSPAN
+        if not ok_run:
+            n_fail += 1
+            if len(fail_msgs) < 5:
+                fail_msgs.append((sol.termination.value, sol.message) + tuple(chk.violations[:3]))
+        refp = traj.system.ref
+        V0, W, xn, ex = lyap(T, X, refp)
+        # flow samples: every sample not followed by a jump at the same t
+        nxt_jump = np.zeros(len(T), bool)
+        nxt_jump[:-1] = (jj[1:] > jj[:-1])
+        fi = np.flatnonzero(~nxt_jump)
+        F = np.array([traj.system.flow_map(T[i], X[i]) for i in fi])
+        hstep = 1e-5
+        Vp0, Wp, _, _ = lyap(T[fi] + hstep, X[fi] + hstep * F, refp)
+        Vm0, Wm, _, _ = lyap(T[fi] - hstep, X[fi] - hstep * F, refp)
+        Y = V0 + lam_flow * W
+        Ydot = ((Vp0 + lam_flow * Wp) - (Vm0 + lam_flow * Wm)) / (2 * hstep)
+        outside = xn[fi] > delta_flow * (1 + 1e-9)
+        bad = outside & (Ydot > 1e-7 * (1.0 + np.abs(Y[fi])))
+        n_viol += int(bad.sum())
+        n_runs_viol += int(bad.any())
+        if np.any(outside):
+            worst = max(worst, float(np.max(Ydot[outside])))
+        # jumps
+        ji = sol.jump_index
+        if len(ji):
+            Vj = V0 + lam_jump * W
+            dV = Vj[ji] - Vj[ji - 1]
+            kinds = np.array(traj.jump_kinds)
+            need = np.where(kinds == "h", -jump_h, 0.0)  # resets (B.230): V(G2) - V < 0
+            marg = dV - need
+            jbad = marg > 1e-9 * (1.0 + np.abs(Vj[ji - 1]))
+            n_jumps += len(ji)
+            n_jviol += int(jbad.sum())
+            n_runs_jviol += int(jbad.any())
+            jmargin = max(jmargin, float(np.max(marg)))
+            for kd_ in kinds:
+                kinds_count[str(kd_)] = kinds_count.get(str(kd_), 0) + 1
+        # region the bounds were derived on (flow samples)
+        left = False
+        if t != "4.2" and (observer or b.disturbance > 0):
+            if np.any(ex["ew"][fi] > b.delta_w):
+                region["e_w above Delta"] += 1
+                left = True
+        if observer and t != "4.3" and np.any(ex["eta_eb"][fi] < dq):
+            region["eta_eb below delta_q (Assumption 3.5)"] += 1
+            left = True
+        if t == "3.12" and np.any(ex["eta"][fi] < dq):
+            region["eta below delta_q (domain R)"] += 1
+            left = True
+        n_region += int(left)
+        if not hybrid:
+            a31 += int(np.any(ex["eta"] <= 0))
+        hpos += int(X[-1, 14] * 1.0 > 0)
+        inside_idx = np.flatnonzero(xn <= delta)
+        if inside_idx.size:
+            entered += 1
+            if np.all(xn[inside_idx[0]:] <= R * (1 + 1e-9)):
+                stayed += 1
+        ended += int(xn[-1] <= delta and ok_run)
+        max_final = max(max_final, float(xn[-1]))
+    details = {"max_Vdot_outside": worst, "lambda": lam, "t_final": t_final, "dt": dt, "solver": "RK4",
+               "record_every": record_every, "jump_kinds": kinds_count, "jump_decrease_margin": jmargin,
+               "region": region, "solution_failures": fail_msgs, "delta_flow": delta_flow,
+               "lyapunov": {"4.1": "B.173 (jumps), Y = V + lambda W (flows, Corollary 4.2)", "4.2": "B.191",
+                            "4.3": "B.204", "3.11": "B.125", "C3.2": "B.125 (k = 0)", "3.12": "B.159"}[t]}
+    if hybrid:
+        details["runs_ending_h_positive"] = hpos
+    if not hybrid:
+        details["start_level"] = level
+    if not has_res:
+        details["ball"] = float(ball)
+    return VerifyReport(t, v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
+                        entered, stayed, ended, max_final, a31, details, n_jumps, n_jviol, n_runs_jviol, n_fail,
+                        n_region)
+
+
+# ---------------------------------------------------------------------------
+# Theorem 6.4: translational sliding law (6.19) on the leader-orbit model (2.62)
+# ---------------------------------------------------------------------------
+def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
+    from ..formation.translational import (TranslationalCase, TranslationalGains, _trans_rhs, simulate_translational,
+                                           theorem_6_4_bound)
+    from .api import check
+
+    v = check("6.4", gains, b)
+    g = gains
+    tg = TranslationalGains(law="sliding", K_p=g.kpt, K_d=g.kdt, gamma=g.gamma_t)
+    bd = theorem_6_4_bound(g.m_f, g.kpt, g.kdt, g.gamma_t, b.force)
+    has_res = b.force > 0
+    delta_flow = float(v.delta)
+    delta = delta_flow if has_res else 0.05 * b.pos_err
+    R = math.sqrt(bd["sandwich_ratio"]) * delta
+    Kp = np.asarray(tg.K_p)
+    P = tg.packed()
+    z3, z12 = np.zeros(3), np.zeros(12)
+
+    def lyap(Xs, p_d):
+        pt = Xs[:, 0:3] - p_d
+        s = Xs[:, 3:6] + g.gamma_t * pt
+        V = 0.5 * g.m_f * np.sum(s * s, 1) + 0.5 * np.einsum("ij,jk,ik->i", pt, Kp, pt)  # (B.277)
+        return V, np.sqrt(np.sum(pt * pt, 1) + np.sum(s * s, 1))
+
+    rng = np.random.default_rng(seed)
+    n_viol = n_runs_viol = entered = stayed = ended = 0
+    max_final, worst, lyap_err = 0.0, -math.inf, 0.0
+    for _k in range(runs):
+        c = _unit(rng) * 0.5 * b.force
+        Bv = _unit(rng) * 0.5 * b.force
+        dist = np.concatenate((c, Bv, rng.uniform(1e-3, 0.1, 3), rng.uniform(0, 2 * np.pi, 3)))
+        p_d = np.array([0.0, -1000.0, 500.0])
+        pt0 = _unit(rng) * b.pos_err * rng.uniform(0.05, 1.0)
+        pdot0 = _unit(rng) * b.vel_err * rng.random()
+        case = TranslationalCase(rho0=p_d + pt0, rho_dot0=pdot0, rho_d=p_d, m_f=g.m_f, disturbance=dist)
+        traj = simulate_translational(case, tg, t_final, solver="RK4", dt=dt, record_every=record_every)
+        el = case.orbit
+        T, X = traj.t, traj.x
+        args = (P, case.m_f, el.mu, el.a, el.e, case.M0, p_d, dist, z3, z12)
+        F = np.array([_trans_rhs(float(tt), xx, *args) for tt, xx in zip(T, X)])
+        V, xn = lyap(X, p_d)
+        lyap_err = max(lyap_err, float(np.max(np.abs(V - traj.lyapunov()) / (1.0 + np.abs(V)))))
+        hstep = 1e-4
+        Vdot = (lyap(X + hstep * F, p_d)[0] - lyap(X - hstep * F, p_d)[0]) / (2 * hstep)
+        outside = xn > delta_flow * (1 + 1e-9)
+        bad = outside & (Vdot > 1e-7 * (1.0 + np.abs(V)))
+        n_viol += int(bad.sum())
+        n_runs_viol += int(bad.any())
+        if np.any(outside):
+            worst = max(worst, float(np.max(Vdot[outside])))
+        inside_idx = np.flatnonzero(xn <= delta)
+        if inside_idx.size:
+            entered += 1
+            if np.all(xn[inside_idx[0]:] <= R * (1 + 1e-9)):
+                stayed += 1
+        ended += int(xn[-1] <= delta)
+        max_final = max(max_final, float(xn[-1]))
+    details = {"max_Vdot_outside": worst, "t_final": t_final, "dt": dt, "solver": "RK4", "record_every": record_every,
+               "p_m": bd["p_m"], "sandwich_ratio": bd["sandwich_ratio"], "lyapunov": "B.277",
+               "lyapunov_vs_trajectory": lyap_err, "delta_formation_module": bd["delta"]}
+    if not has_res:
+        details["ball"] = delta
+    return VerifyReport("6.4", v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
+                        entered, stayed, ended, max_final, 0, details)
