@@ -13,6 +13,11 @@ k_fd R^fb_lb e_lw, as printed and as proved in (B.239)).  Both variants are repo
 Table 6.2 initial conditions are not stated (its J_q values are below Table 6.1's), so the
 absolute Table 6.2 numbers are not reproduced; the conclusion (tracking J_q keeps growing over an
 orbit, synchronizing J_q does not) is.
+
+Future work 9.2.2 (:mod:`toolbox.formation.output_feedback`, no proof claimed): the Table 6.1 run
+without rate gyros (both bodies Corollary 3.2 (3.30)-(3.32), kp = 1, kd = 2, l_p = 40, l_d = 25,
+z(0) = 0) beside the state-feedback (6.6) pair, noise-free and with the Section 2.8.1 attitude
+noise only (RK4 0.01 s).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolbox.control.gains import SlidingGains
+from toolbox.formation.output_feedback import OutputFeedbackSyncLoop, simulate_output_feedback_sync, state_feedback_pair
 from toolbox.formation.sync import SyncLoop, chapter6_reference, simulate_sync
 from toolbox.sim.disturbance import Disturbance
 from toolbox.sim.noise import MeasurementNoise
@@ -70,6 +76,35 @@ def table_6_2(quick: bool = False) -> tuple[list[dict], dict]:
     rows.append(row("Table 6.2 J_q(track)/J_q(sync), 1 orbit", 8.448 / 4.529, margin,
                     "tracking follower does not synchronize (Fig. 6.3)"))
     return rows, runs
+
+
+def output_feedback_rows(quick: bool = False) -> list[dict]:
+    """Future work 9.2.2: J_q, J_p without gyros vs the state-feedback (6.6) pair (Table 6.1 states, 100 s)."""
+    T = 100.0
+    rows = []
+    loop = OutputFeedbackSyncLoop()
+    sf = simulate_sync(state_feedback_pair(loop), QL0, WL0, QF0, WF0, T, n_samples=201).functionals()
+    of = simulate_output_feedback_sync(loop, QL0, WL0, QF0, WF0, T, n_samples=201)
+    f = of.functionals()
+    rows.append(row("9.2.2 output-feedback sync J_q (state-feedback pair = reference)", sf["J_q"], f["J_q"],
+                    "no gyros; kp = 1, kd = 2, l_p = 40, l_d = 25"))
+    rows.append(row("9.2.2 output-feedback sync J_p (state-feedback pair = reference)", sf["J_p"], f["J_p"], ""))
+    rows.append(row("9.2.2 follower observer int |w - w^|^2", None, f["J_eq_follower"], "z(0) = 0"))
+    if not quick:
+        noise = MeasurementNoise(sigma_q=0.05, sigma_w=0.0)
+        nsf = simulate_sync(state_feedback_pair(OutputFeedbackSyncLoop(noise=MeasurementNoise())), QL0, WL0, QF0, WF0, T,
+                            solver="RK4", record_every=10).functionals()
+        nof = simulate_output_feedback_sync(OutputFeedbackSyncLoop(noise=noise), QL0, WL0, QF0, WF0, T, record_every=10)
+        g = nof.functionals()
+        qe, we = nof.sync_error()
+        late = nof.t > 50.0
+        rows.append(row("9.2.2 noisy (q only) output-feedback J_q (noisy state-feedback pair = reference)", nsf["J_q"],
+                        g["J_q"], "state-feedback pair sees q and omega noise"))
+        rows.append(row("9.2.2 noisy output-feedback J_p (noisy state-feedback pair = reference)", nsf["J_p"], g["J_p"],
+                        "observer gains l_p, l_d pass the attitude noise to the torque"))
+        rows.append(row("9.2.2 noisy output-feedback max |eps| after 50 s", None, np.abs(qe[late, 1:4]).max(),
+                        "bounded, not zero"))
+    return rows
 
 
 def figure_runs(quick: bool = False) -> dict:
@@ -123,4 +158,5 @@ def run(quick: bool = False) -> dict:
     rows = table_6_1()
     r2, runs = table_6_2(quick)
     rows += r2
+    rows += output_feedback_rows(quick)
     return {"rows": rows, "runs": runs, "provenance": provenance(quick=quick)}

@@ -2,9 +2,18 @@
 
 Rotation: q_l(t0) = 0.5[1, 1, 1, 1], relative q(t0) = [-0.866, 0.5, 0, 0] (normalised),
 w_l(t0) = [0.8, -0.2, 0.05], relative w(t0) = [0.8, -0.2, 1], the Chapter 6 reference for both,
-k_q = 1, k_w = 2, gamma = 1, sigma = 0.1 (sigma not stated).  Noise-free (the HyEQ engine is
-event-located; noise is not applied here).  Translation: p(t0) = [0, -100, 0], p_d =
-[0, -1000, 500], K_p = 0.1 I, K_d = 2 I, gamma = 0.01 (not stated), Section 6.5.2 noise, RK4 0.1 s.
+k_q = 1, k_w = 2, gamma = 1, sigma = 0.1 (sigma not stated).  Figure 6.4's caption says "including
+measurement noise": the rotation is run twice, noise-free on the event-located RK45 engine and with
+the Section 2.8.1 noise on both bodies (q: 0.05 B^4, omega: 0.01 B^3; leader seed s, follower s + 1)
+on the fixed-step (t, j) path (RK4 at 0.01 s, jumps decided at the sampling instants on the
+measured state).  The follower's switches are reported for the noisy run and over ``n_seeds``
+noise seeds.  Translation: p(t0) = [0, -100, 0], p_d = [0, -1000, 500], K_p = 0.1 I, K_d = 2 I,
+gamma = 0.01 (not stated), Section 6.5.2 noise, RK4 0.1 s.
+
+Finding: the leader switches once (h_l: +1 -> -1); the follower does not switch (h_f stays at
+-1, set by eta~_f(t0) = -0.866), with or without noise, while the thesis shows h_f switching
+-1 -> +1 at eta~_f ~ -0.6.  The hysteresis sigma and the exact reference are not stated, so this
+difference is reported, not tuned away.
 """
 
 from __future__ import annotations
@@ -15,15 +24,31 @@ from toolbox.attitude.dynamics import RigidBody
 from toolbox.formation.rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
 from toolbox.formation.sync import chapter6_reference
 from toolbox.formation.translational import TranslationalCase, TranslationalGains, simulate_translational
+from toolbox.sim.noise import MeasurementNoise
 
 from ._common import provenance, row, thesis_q
 
 
-def rotation(T: float = 60.0):
+def rotation(T: float = 60.0, noise: bool = False, seed: int = 0, record_every: int = 5):
+    """Figure 6.4: noise-free (RK45, event-located) or with the Section 2.8.1 noise (RK4 at 0.01 s)."""
     b = RigidBody()
     s = FormationAttitudeSystem(b, b, HybridSyncGains(), HybridSyncGains(), chapter6_reference(), chapter6_reference())
-    return simulate_formation_attitude(s, 0.5 * np.ones(4), [0.8, -0.2, 0.05], thesis_q([-0.866, 0.5, 0.0, 0.0]),
-                                       [0.8, -0.2, 1.0], T, n_samples=3001)
+    args = (s, 0.5 * np.ones(4), [0.8, -0.2, 0.05], thesis_q([-0.866, 0.5, 0.0, 0.0]), [0.8, -0.2, 1.0], T)
+    if noise:
+        return simulate_formation_attitude(*args, noise=MeasurementNoise(seed=seed), record_every=record_every)
+    return simulate_formation_attitude(*args, n_samples=3001)
+
+
+def follower_switch_census(T: float = 60.0, n_seeds: int = 10) -> dict:
+    """Leader/follower switch counts of the noisy Figure 6.4 run over noise seeds 0, 2, 4, ... (follower seed + 1)."""
+    out = {"seeds": [], "jumps_leader": [], "jumps_follower": [], "final_relative_attitude_error": []}
+    for k in range(n_seeds):
+        sm = rotation(T, noise=True, seed=2 * k, record_every=50).summary()
+        out["seeds"].append(2 * k)
+        out["jumps_leader"].append(sm["jumps_leader"])
+        out["jumps_follower"].append(sm["jumps_follower"])
+        out["final_relative_attitude_error"].append(sm["final_relative_attitude_error"])
+    return out
 
 
 def translation(T: float = 6000.0):
@@ -33,14 +58,28 @@ def translation(T: float = 6000.0):
 
 
 def run(quick: bool = False) -> dict:
-    rot = rotation(30.0 if quick else 60.0)
+    T = 30.0 if quick else 60.0
+    rot = rotation(T)
+    rot_noise = rotation(T, noise=True)
+    census = follower_switch_census(T, 3 if quick else 10)
     tr = translation(2000.0 if quick else 6000.0)
     s = rot.summary()
-    rows = [row("Fig 6.4 leader jumps", None, s["jumps_leader"], "high initial rates provoke switching"),
-            row("Fig 6.4 follower jumps", None, s["jumps_follower"], "thesis shows h_f switching -1 -> +1; sigma not stated"),
-            row("Fig 6.4 final relative attitude error", None, s["final_relative_attitude_error"], ""),
+    sn = rot_noise.summary()
+    nf = census["jumps_follower"]
+    rows = [row("Fig 6.4 leader jumps (noise-free)", None, s["jumps_leader"], "high initial rates provoke switching"),
+            row("Fig 6.4 follower jumps (noise-free)", 1, s["jumps_follower"],
+                "thesis shows h_f switching -1 -> +1; sigma not stated"),
+            row("Fig 6.4 final relative attitude error (noise-free)", None, s["final_relative_attitude_error"], ""),
+            row("Fig 6.4 leader jumps (noise, seed 0)", None, sn["jumps_leader"], "RK4 0.01 s, Section 2.8.1 noise"),
+            row("Fig 6.4 follower jumps (noise, seed 0)", 1, sn["jumps_follower"],
+                "follower jump times: " + (", ".join(f"{v:.2f} s" for v in sn["jump_times_follower"]) or "none")),
+            row("Fig 6.4 final relative attitude error (noise)", None, sn["final_relative_attitude_error"],
+                "bounded by the noise, not zero"),
+            row(f"Fig 6.4 follower switches, {len(nf)} noise seeds (mean)", 1, float(np.mean(nf)),
+                f"per seed: {nf}"),
             row("Fig 6.5 final |p~| [m] (noise)", None, tr.summary()["final_position_error"], "settles close to the origin")]
-    return {"rows": rows, "rotation": rot, "translation": tr, "provenance": provenance(quick=quick)}
+    return {"rows": rows, "rotation": rot, "rotation_noise": rot_noise, "census": census, "translation": tr,
+            "provenance": provenance(quick=quick)}
 
 
 def plot_figure_6_4(rot):

@@ -2,9 +2,23 @@
 
 Protocol: no disturbance, no noise; p(t0) ~ N(0, 50^2 I) m, p_dot(t0) ~ N(0, 5^2 I) m/s, p_d =
 [10, 20, -30] m (Section 6.5.3); k_p = 0.1, k_d = 10, gamma = 1e-3 for (6.19); plus k1 = 1e-4,
-k2 = 1e-2 for (6.31); plus k_i = k_xi = 0 for (6.23).  Horizon (not stated) 1000 s, RK4 at 0.5 s
-(compiled, parallel batch).  The thesis's claim: per-axis gains (6.23) cut J_pow by > 30% versus
-(6.31) with a marginal change of J_pos.  We measure and report it.
+k2 = 1e-2 for (6.31); plus k_i = k_xi = 0 for (6.23).  The thesis's claim: per-axis gains (6.23)
+cut J_pow by > 30% versus (6.31) with a marginal change of J_pos.  We measure and report it.
+
+Horizon: Section 6.5.3 does not state the simulation time (the only stated horizons in the text are
+one orbit, 5896 s, in Sections 3.5/4.4, and those of Chapter 8).  We use 1000 s: the slow pole of
+the (6.19) loop, m l^2 + (k_d + m gamma) l + (k_d gamma + k_p) = 0, is -0.0124 1/s (80 s), so the
+functionals are settled long before (all three change by < 1e-6 relative between 1000 s and 2000 s,
+see :func:`horizon_check`).  Integration: compiled, parallel RK4 with step doubling (maximum step
+0.5 s, local tolerance 1e-8); the runs with a large initial |s| make the exponential gains stiff
+and get small steps automatically -- a plain 0.5 s RK4 diverged in 6 (6.23) and 30 (6.31) of the
+10,000 runs.  ``refined_runs`` counts the runs that took any step below 0.5 s (at this tolerance
+most do, during the initial transient: 9860 / 8103 / 9955 of 10,000).  Full run: ~150-170 s on
+2 shared cores (was ~570 s and diverged with the allocating fixed-step kernel).
+
+Measured (10,000 runs, seed 0): J_pow cut (6.23) vs (6.31) = 38.2% (thesis 31.4%: 3.76 vs 5.48),
+J_pos change +38% (thesis +3.2%, "marginal").  The absolute means differ from the thesis
+(its initial-state distribution and horizon are not fully stated).
 """
 
 from __future__ import annotations
@@ -29,14 +43,23 @@ def run(quick: bool = False, n_runs: int = 10_000, t_final: float = 1000.0, seed
     rng = np.random.default_rng(seed)
     p0 = rng.normal(0.0, 50.0, size=(n, 3))
     v0 = rng.normal(0.0, 5.0, size=(n, 3))
-    means, rows = {}, []
+    means, rows, refined = {}, [], {}
     for name, g in laws().items():
         b = batch_translational(g, p0, v0, t_final=t_final, dt=0.5)
         means[name] = {k: float(np.mean(b[k])) for k in ("J_pos", "J_vel", "J_pow")}
+        refined[name] = b["refined_runs"]
         for i, k in enumerate(("J_pos", "J_vel", "J_pow")):
             rows.append(row(f"Table 6.4 {name} mean {k}", THESIS[name][i], means[name][k], f"{n} runs, {t_final:g} s"))
     cut = 1.0 - means["(6.23)"]["J_pow"] / means["(6.31)"]["J_pow"]
     dpos = means["(6.23)"]["J_pos"] / means["(6.31)"]["J_pos"] - 1.0
     rows.append(row("J_pow reduction (6.23) vs (6.31)", 1.0 - 3.76 / 5.48, cut, "thesis claims > 30%"))
     rows.append(row("J_pos change (6.23) vs (6.31)", 1.29 / 1.25 - 1.0, dpos, "thesis: marginal increase"))
-    return {"rows": rows, "means": means, "provenance": provenance(quick=quick, n_runs=n)}
+    return {"rows": rows, "means": means, "refined_runs": refined,
+            "provenance": provenance(quick=quick, n_runs=n, t_final=t_final, integrator="RK4 step doubling, h <= 0.5 s")}
+
+
+def horizon_check(n_runs: int = 500, seed: int = 0) -> dict:
+    """Relative change of the mean functionals between 1000 s and 2000 s (settled horizon)."""
+    a = run(n_runs=n_runs, t_final=1000.0, seed=seed, quick=False)["means"]
+    b = run(n_runs=n_runs, t_final=2000.0, seed=seed, quick=False)["means"]
+    return {law: {k: b[law][k] / a[law][k] - 1.0 for k in a[law]} for law in a}

@@ -107,3 +107,68 @@ def test_dispatch_through_lead_scenario():
 
     out = simulate_any({**TRANS, "simulation": {"t_final": 500.0}})
     assert out["kind"] == "formation"
+
+
+OF_SYNC = {
+    "kind": "synchronization",
+    "controller": {"law": "pd+"},
+    "leader": {"q": [-0.3772, -0.4329, 0.6645, 0.4783], "normalize": True, "w": [0.1, -0.3, 0.2]},
+    "follower": {"q": [0.5, 0.5, 0.5, 0.5], "w": [0.2, -0.3, 0.1], "feedback": "output", "lp": 40.0, "ld": 25.0},
+    "simulation": {"t_final": 100.0},
+}
+
+
+def test_output_feedback_synchronization_through_simulate_any():
+    """[follower] feedback = "output" (future work 9.2.2): no gyros; J_q measured 9.839 (state feedback 9.675)."""
+    from toolbox.scenario import simulate_any
+
+    out = simulate_any(OF_SYNC)
+    json.dumps(out)
+    assert out["kind"] == "synchronization" and out["feedback"] == "output" and out["leader_feedback"] == "output"
+    assert out["J_q"] == pytest.approx(9.839, rel=2e-3)
+    assert out["final_sync_attitude_error"] < 1e-4 and out["final_follower_estimation_error"] < 1e-5
+    noisy = simulate_any({**OF_SYNC, "noise": {"sigma_q": 0.05, "sigma_w": 0.0, "seed": 1},
+                          "simulation": {"t_final": 40.0}})
+    assert noisy["solver"] == "RK4" and noisy["final_sync_attitude_error"] < 0.05
+
+
+@pytest.mark.parametrize("mutate,field", [
+    (lambda d: d["controller"].update(law="sliding"), "controller.law"),
+    (lambda d: d["leader"].update(feedback="gyro"), "leader.feedback"),
+    (lambda d: d["follower"].update(ld=-1.0), "follower.ld"),
+    (lambda d: d["follower"].update(rotate_coupling=False), "follower.rotate_coupling"),
+    (lambda d: d["follower"].update(feedback="gyro", lp=None) or d["follower"].pop("lp") or d["follower"].pop("ld"),
+     "follower.feedback"),
+])
+def test_output_feedback_bad_input(mutate, field):
+    import copy
+
+    d = copy.deepcopy(OF_SYNC)
+    if field == "controller.law":
+        d["follower"] = {"feedback": "output"}
+    mutate(d)
+    with pytest.raises(ToolboxInputError) as exc:
+        simulate_synchronization(d)
+    assert exc.value.field == field
+
+
+def test_lp_needs_output_feedback():
+    d = {**SYNC, "follower": {**SYNC["follower"], "lp": 40.0}}
+    with pytest.raises(ToolboxInputError) as exc:
+        simulate_synchronization(d)
+    assert exc.value.field == "follower.lp"
+
+
+def test_formation_rotation_with_noise():
+    d = {"kind": "formation", "mode": "rotation",
+         "leader": {"q": [0.5, 0.5, 0.5, 0.5], "w": [0.8, -0.2, 0.05]},
+         "follower": {"q": [-0.866, 0.5, 0.0, 0.0], "normalize": True, "w": [0.8, -0.2, 1.0]},
+         "reference": {"type": "chapter6"}, "relative_reference": {"type": "chapter6"},
+         "noise": {"enabled": True, "seed": 2}, "simulation": {"t_final": 20.0}}
+    out = simulate_formation(d)
+    json.dumps(out)
+    assert out["noise"] and out["solver"] == "RK4" and out["jumps_leader"] >= 1
+    d["simulation"]["solver"] = "RK45"
+    with pytest.raises(ToolboxInputError) as exc:
+        simulate_formation(d)
+    assert exc.value.field == "simulation.solver"

@@ -92,3 +92,16 @@ def test_follower_at_earth_centre_rejected():
 def test_nonpositive_mass_rejected():
     with pytest.raises(ToolboxInputError, match="follower.mass"):
         TranslationalCase(m_f=0.0)
+
+
+def test_batch_refines_stiff_exponential_runs():
+    """Large initial |s| makes exp(k2 |s|^2) stiff: a plain 0.5 s RK4 diverged in 30 of the 10,000 Table 6.4
+    runs of (6.31); step doubling refines those runs and matches the adaptive single run."""
+    g = TranslationalGains("scalar-exp", K_p=0.1, K_d=10.0, gamma=1e-3, k1=1e-4, k2=1e-2)
+    p0, v0 = np.array([[150.0, -100.0, 80.0]]), np.array([[15.0, -12.0, 10.0]])
+    b = batch_translational(g, p0, v0, t_final=300.0, dt=0.5)
+    assert b["refined_runs"] == 1 and np.isfinite(b["J_pow"]).all()
+    tr = simulate_translational(TranslationalCase(rho0=p0[0], rho_dot0=v0[0], rho_d=[10.0, 20.0, -30.0]), g, 300.0,
+                                n_samples=11)
+    assert b["J_pos"][0] == pytest.approx(tr.functionals()["J_pos"], rel=1e-6)
+    assert b["J_pow"][0] == pytest.approx(tr.functionals()["J_pow"], rel=1e-5)

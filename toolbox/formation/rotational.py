@@ -32,6 +32,15 @@ interconnection and may rise while the leader works (measured in the tests, not 
 
 The simulation uses the HyEQ engine :func:`toolbox.sim.hybrid.simulate_hybrid` (event-located
 jumps, (t, j) hybrid time, :func:`toolbox.sim.hybrid.check_solution`).
+
+Measurement noise (Figure 6.4's caption: "including measurement noise"): with a
+:class:`toolbox.sim.noise.MeasurementNoise` the run takes the fixed-step path with the semantics
+of the engine's RK4 solver for the single-body laws (the compiled loop :func:`_formation_rk4`):
+both controllers see ``q_m = (q + 0.05 b4)/|.|`` and ``omega_m = omega + 0.01 b3`` per body
+(leader seed s, follower s + 1), the noise sample k is held over [t_k, t_k + dt), the jump sets
+(4.17)/(6.14) are evaluated at t_k on the measured state and jumps happen at t_k.  The system keeps
+the samples, so :func:`check_solution` sees exactly what the controllers saw (C and D sampled at
+the step starts, x+ = G(x) at each jump).
 """
 
 from __future__ import annotations
@@ -48,9 +57,10 @@ from ..attitude.dynamics import RigidBody
 from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix, _skew
 from ..control._kernels import LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s, _reference_rate
 from ..control.gains import SlidingGains
-from ..errors import ToolboxInputError
+from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
-from ..sim.hybrid import HybridSystem, check_solution, simulate_hybrid
+from ..sim.hybrid import HybridSolution, HybridSystem, Priority, Termination, check_solution, simulate_hybrid
+from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 
 __all__ = ["HybridSyncGains", "FormationAttitudeSystem", "FormationAttitudeRun", "simulate_formation_attitude", "NXR"]
@@ -88,7 +98,21 @@ def _rel(x):
 
 
 @njit(cache=True)
+def _measured(x, nl, nf):
+    """The state as the controllers see it: Section 2.8.1 noise on q_l, w_l (nl) and q_f, w_f (nf)."""
+    xm = x.copy()
+    ql = x[0:4] + nl[0:4]
+    qf = x[7:11] + nf[0:4]
+    xm[0:4] = ql / np.sqrt(ql @ ql)
+    xm[4:7] = x[4:7] + nl[4:7]
+    xm[7:11] = qf / np.sqrt(qf @ qf)
+    xm[11:14] = x[11:14] + nf[4:7]
+    return xm
+
+
+@njit(cache=True)
 def _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
+    """(tau_l, tau_f) of (4.15) and (6.13) evaluated at x (pass the *measured* state)."""
     hl, hf = x[22], x[23]
     ql, wl, q_d = x[0:4], x[4:7], x[14:18]
     wd, wdd = _reference_rate(t, ref)
@@ -112,10 +136,10 @@ def _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
 
 
 @njit(cache=True)
-def _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff):
+def _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf):
     tdl = _disturbance(t, dl)
     tdf = _disturbance(t, df)
-    tau_l, tau_f = _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tdl * known, ff)
+    tau_l, tau_f = _torques(t, _measured(x, nl, nf), pl, pf, Jl, Jl_inv, Jf, ref, rref, tdl * known, ff)
     wd, _ = _reference_rate(t, ref)
     wr, _ = _reference_rate(t, rref)
     dx = np.zeros(30)
@@ -154,13 +178,79 @@ def _errors(t, x, ref, rref):
 
 
 @njit(cache=True)
-def _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf):
-    """Jump distances: (4.17) for the leader, (6.14) for the follower (x in D_i iff d_i <= 0)."""
-    qtl, e_lw, qtf, e_fw = _errors(t, x, ref, rref)
+def _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
+    """Jump distances: (4.17) for the leader, (6.14) for the follower (x in D_i iff d_i <= 0), measured state."""
+    qtl, e_lw, qtf, e_fw = _errors(t, _measured(x, nl, nf), ref, rref)
     out = np.empty(2)
     out[0] = x[22] * (pl[0] * qtl[0] - 0.5 * pl[8] * (qtl[1:4] @ (Jl @ e_lw))) + sl
     out[1] = x[23] * (pf[0] * qtf[0] - 0.5 * pf[8] * (qtf[1:4] @ (Jf @ e_fw))) + sf
     return out
+
+
+@njit(cache=True)
+def _formation_rk4(x0, dt, n, rec, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, sl, sf, noise, tol,
+                   jcap, zeno):
+    """Fixed-step RK4 (ODE4) with (t, j) semantics, as the engine's RK4 path for the attitude laws.
+
+    At each step start t_k the jump distances are evaluated on the state measured with noise
+    sample k; h_l / h_f flip where d <= tol (jumps at t_k, pre- and post-jump states recorded);
+    the step then flows with sample k held.  Returns (T, J, X, nrec, cause, kend); cause 0 tspan,
+    1 jump-record capacity, 3 non-finite, 4 Zeno (``zeno`` jumps at one t).
+    """
+    m = n // rec + 2 + 2 * jcap
+    T = np.empty(m)
+    JJ = np.empty(m, dtype=np.int64)
+    X = np.empty((m, 30))
+    x = x0.copy()
+    j = 0
+    T[0], JJ[0], X[0] = 0.0, 0, x
+    r = 1
+    last_is_x = True  # the current (t, j, x) is the last record
+    has_noise = noise.shape[0] > 0
+    z = np.zeros(7)
+    njumps = 0
+    for k in range(n + 1):
+        t = k * dt
+        nl = noise[k, 0:7] if has_noise else z
+        nf = noise[k, 7:14] if has_noise else z
+        if not np.all(np.isfinite(x)):
+            return T[:r], JJ[:r], X[:r], r, 3, k
+        at_t = 0
+        while True:
+            d = _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf)
+            if d[0] > tol and d[1] > tol:
+                break
+            if njumps >= jcap:
+                return T[:r], JJ[:r], X[:r], r, 1, k
+            if at_t >= zeno:
+                return T[:r], JJ[:r], X[:r], r, 4, k
+            if not last_is_x:
+                T[r], JJ[r], X[r] = t, j, x
+                r += 1
+            x = x.copy()
+            if d[0] <= tol:
+                x[22] = -x[22]
+            if d[1] <= tol:
+                x[23] = -x[23]
+            j += 1
+            njumps += 1
+            at_t += 1
+            T[r], JJ[r], X[r] = t, j, x
+            r += 1
+            last_is_x = True
+        if k == n:
+            break
+        k1 = _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
+        k2 = _flow(t + dt / 2, x + dt / 2 * k1, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
+        k3 = _flow(t + dt / 2, x + dt / 2 * k2, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
+        k4 = _flow(t + dt, x + dt * k3, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
+        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        last_is_x = False
+        if (k + 1) % rec == 0 or k + 1 == n:
+            T[r], JJ[r], X[r] = (k + 1) * dt, j, x
+            r += 1
+            last_is_x = True
+    return T[:r], JJ[:r], X[:r], r, 0, n
 
 
 class FormationAttitudeSystem(HybridSystem):
@@ -170,7 +260,7 @@ class FormationAttitudeSystem(HybridSystem):
                  follower_gains: HybridSyncGains, reference: Reference, relative_reference: Reference,
                  leader_disturbance: Optional[Disturbance] = None, follower_disturbance: Optional[Disturbance] = None,
                  disturbance_known: bool = False, leader_torque_feedforward: bool = False,
-                 max_step: float = 0.05, event_tol: float = 1e-10):
+                 max_step: float = 0.05, event_tol: float = 1e-10, noise_samples=None, dt: float = 0.01):
         for name, v, cls in (("leader", leader, RigidBody), ("follower", follower, RigidBody),
                              ("leader_gains", leader_gains, HybridSyncGains), ("follower_gains", follower_gains, HybridSyncGains),
                              ("reference", reference, Reference), ("relative_reference", relative_reference, Reference)):
@@ -191,14 +281,42 @@ class FormationAttitudeSystem(HybridSystem):
         self.ff = 1.0 if leader_torque_feedforward else 0.0
         self.max_step = float(max_step)
         self.event_tol = float(event_tol)
+        self.dt = positive(dt, "dt")
+        self.noise = None
+        if noise_samples is not None:
+            ns = np.ascontiguousarray(noise_samples, dtype=float)
+            if ns.ndim != 2 or ns.shape[1] != 14:
+                raise ToolboxInputError("noise_samples", "must have shape (n, 14): leader (q 4, w 3), follower (q 4, w 3)")
+            self.noise = ns
+        self._z7 = np.zeros(7)
+
+    def with_noise(self, noise_samples, dt: float) -> "FormationAttitudeSystem":
+        """A copy that measures with ``noise_samples[k]`` on [t_k, t_k + dt) (t_k = k dt), for the RK4 path."""
+        import copy
+
+        new = copy.copy(self)
+        ns = np.ascontiguousarray(noise_samples, dtype=float)
+        if ns.ndim != 2 or ns.shape[1] != 14:
+            raise ToolboxInputError("noise_samples", "must have shape (n, 14): leader (q 4, w 3), follower (q 4, w 3)")
+        new.noise, new.dt = ns, positive(dt, "dt")
+        return new
+
+    def _noise_at(self, t):
+        """Noise samples (leader, follower) held at t: sample k = round(t / dt) (exact at the step starts)."""
+        if self.noise is None:
+            return self._z7, self._z7
+        k = min(max(int(round(float(t) / self.dt)), 0), len(self.noise) - 1)
+        return self.noise[k, 0:7], self.noise[k, 7:14]
 
     def flow_map(self, t, x):
+        nl, nf = self._noise_at(t)
         return _flow(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jl_inv, self.Jf, self.Jf_inv,
-                     self.ref, self.rref, self.dl, self.df, self.known, self.ff)
+                     self.ref, self.rref, self.dl, self.df, self.known, self.ff, nl, nf)
 
     def jump_distance(self, t, x):
+        nl, nf = self._noise_at(t)
         return _dist(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jf, self.ref, self.rref,
-                     self.gl.sigma, self.gf.sigma)
+                     self.gl.sigma, self.gf.sigma, nl, nf)
 
     def flow_distance(self, t, x):
         return self.jump_distance(t, x)
@@ -213,8 +331,10 @@ class FormationAttitudeSystem(HybridSystem):
         return xp
 
     def torques(self, t, x):
-        return _torques(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jl_inv, self.Jf,
-                        self.ref, self.rref, _disturbance(float(t), self.dl) * self.known, self.ff)
+        """(tau_l, tau_f) applied at (t, x) (from the state measured with the noise held at t)."""
+        nl, nf = self._noise_at(t)
+        return _torques(float(t), _measured(np.asarray(x, float), nl, nf), self.pl, self.pf, self.Jl, self.Jl_inv,
+                        self.Jf, self.ref, self.rref, _disturbance(float(t), self.dl) * self.known, self.ff)
 
     def lyapunov(self, t, x) -> tuple[float, float]:
         """(V_l (B.191), V_f (B.270)) at one state."""
@@ -257,7 +377,10 @@ class FormationAttitudeRun:
         x = self.x[-1]
         qtl, e_lw, qtf, e_fw = _errors(float(self.t[-1]), x, self.system.ref, self.system.rref)
         return {"equations": "leader (4.15)-(4.17), follower (6.13)-(6.15)", "t_final": float(self.t[-1]),
-                "termination": self.solution.termination.value,
+                "termination": self.solution.termination.value, "solver": self.solution.solver.get("solver"),
+                "noise": self.system.noise is not None and bool(np.any(self.system.noise)),
+                "jump_times_follower": [float(self.t[i]) for i in self.solution.jump_index
+                                        if self.x[i, 23] != self.x[i - 1, 23]],
                 "jumps_leader": self.jumps_of(22), "jumps_follower": self.jumps_of(23),
                 "h_leader": int(x[22]), "h_follower": int(x[23]),
                 "J_q_leader": float(x[24]), "J_p_leader": float(x[25]), "J_q_follower": float(x[26]),
@@ -268,15 +391,57 @@ class FormationAttitudeRun:
                 "final_relative_rate_error": float(np.linalg.norm(e_fw))}
 
 
+def _run_rk4(system, x0, T, dt, noise, record_every):
+    dt = positive(dt, "dt")
+    n = int(round(T / dt))
+    if n < 1 or abs(n * dt - T) > 1e-9 * max(1.0, T):
+        raise ToolboxInputError("simulation.dt", f"t_final = {T} is not a whole number of steps dt = {dt}")
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+        raise ToolboxInputError("record_every", f"must be a positive integer, got {record_every!r}")
+    if noise is not None:
+        a = noise.samples(n + 1)
+        b = MeasurementNoise(noise.sigma_q, noise.sigma_w, noise.seed + 1).samples(n + 1)
+        ns = np.ascontiguousarray(np.hstack((a, b)))
+        system = system.with_noise(ns, dt)
+    else:
+        ns = np.zeros((0, 14))
+        system = system.with_noise(np.zeros((n + 1, 14)), dt)
+    jcap = 50000
+    T_, J_, X_, _, cause, kend = _formation_rk4(
+        x0, dt, n, int(record_every), system.pl, system.pf, system.Jl, system.Jl_inv, system.Jf, system.Jf_inv,
+        system.ref, system.rref, system.dl, system.df, system.known, system.ff, system.gl.sigma, system.gf.sigma,
+        ns, system.event_tol, jcap, 100)
+    causes = {0: Termination.TSPAN, 1: Termination.JSPAN, 3: Termination.NONFINITE, 4: Termination.ZENO}
+    term = causes[int(cause)]
+    msgs = {Termination.TSPAN: f"reached tf = {T}", Termination.JSPAN: f"jump record capacity {jcap} reached",
+            Termination.NONFINITE: f"non-finite state near t = {kend * dt:.6g}; reduce dt",
+            Termination.ZENO: f"Zeno: 100 jumps at one sample time t = {T_[-1]:.6g}"}
+    sol = HybridSolution(t=T_, j=J_, x=X_, termination=term, message=msgs[term], priority=Priority.JUMPS,
+                         solver={"solver": "RK4", "dt": dt, "steps": n, "record_every": int(record_every),
+                                 "noise_seed": None if noise is None else noise.seed})
+    if term is Termination.NONFINITE:
+        raise SimulationError(f"simulate_formation_attitude: {msgs[term]}")
+    return sol, system
+
+
 def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_rel0, w_rel0, t_final: float, *,
                                 h_l0=None, h_f0=None, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
-                                check: bool = True) -> FormationAttitudeRun:
+                                check: bool = True, noise: Optional[MeasurementNoise] = None, solver: str = "auto",
+                                dt: float = 0.01, record_every: int = 1) -> FormationAttitudeRun:
     """Simulate the cascade from the leader's inertial state and the follower's *relative* state.
 
     ``q_rel0 = q_l^* (x) q_f`` and ``w_rel0 = omega_f - R^fb_lb omega_l`` at t0 (Section 6.5.2 gives
     the follower's initial attitude and rate in these relative coordinates).  ``h_l0``/``h_f0``:
     initial h (default: sign of eta~(t0), +1 at 0).  With ``check`` the solution is verified by
     :func:`check_solution` (flows in C, jumps from D with x+ = G(x)); a failure raises.
+
+    ``noise``: Section 2.8.1 measurement noise on both bodies' q and omega (leader seed, follower
+    seed + 1), as in :func:`toolbox.formation.sync.simulate_sync`; it needs the fixed-step path.
+    ``solver``: ``"auto"`` (event-located RK45 without noise, compiled RK4 at ``dt`` with),
+    ``"RK45"`` or ``"RK4"``.  On the RK4 path jumps are decided at the step starts t_k on the state
+    measured with noise sample k (held over the step), the engine's RK4 semantics of
+    :mod:`toolbox.sim.hybrid`; ``record_every`` decimates flow samples (jumps always recorded).
+    The initial h uses the noise-free eta~(t0).
     """
     ql0 = unit_quaternion(q_l0, "leader.q")
     qr0 = unit_quaternion(q_rel0, "follower.q")
@@ -302,8 +467,19 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
 
     x0[22] = h(h_l0, eta_l, "leader.h0")
     x0[23] = h(h_f0, eta_f, "follower.h0")
-    sol = simulate_hybrid(system, x0, (0.0, T), solver="RK45", rtol=rtol, atol=atol,
-                          t_eval=np.linspace(0.0, T, int(n_samples)))
+    if noise is not None and not isinstance(noise, MeasurementNoise):
+        raise ToolboxInputError("noise", "must be a MeasurementNoise or None")
+    if solver == "auto":
+        solver = "RK4" if noise is not None else "RK45"
+    if solver not in ("RK45", "RK4"):
+        raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45 or RK4")
+    if noise is not None and solver != "RK4":
+        raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    if solver == "RK4":
+        sol, system = _run_rk4(system, x0, T, dt, noise, record_every)
+    else:
+        sol = simulate_hybrid(system, x0, (0.0, T), solver="RK45", rtol=rtol, atol=atol,
+                              t_eval=np.linspace(0.0, T, int(n_samples)))
     if check:
         check_solution(system, sol, jump_tol=1e-12, raise_on_fail=True)
     return FormationAttitudeRun(system, sol)

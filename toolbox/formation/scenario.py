@@ -22,6 +22,10 @@ returns the JSON-able summary that ``toolbox simulate --json`` prints.
     q = [0.5, 0.5, 0.5, 0.5]     # same keys as [leader], plus:
     mode = "sync"                # "sync" (6.6)/(6.7) or "track" (the leader's law, Section 6.5.1)
     rotate_coupling = true       # false: k_fd e_lw unrotated (reproduces Table 6.1)
+    feedback = "state"           # "output": no rate gyros (future work 9.2.2, toolbox.formation.output_feedback):
+                                 #   both bodies run (3.30)-(3.32), the follower with the (6.6) coupling from
+                                 #   estimates; law must be "pd+"; extra keys lp = 40, ld = 25 per body;
+                                 #   [leader] feedback = "output" (default) or "state" (gyro on the leader only)
     [reference]
     type = "regulation"          # or "chapter6": the Section 6.5.1 profile; c0_power = 1, orbit_period = 5928
     q_d = [1.0, 0.0, 0.0, 0.0]
@@ -41,7 +45,8 @@ returns the JSON-able summary that ``toolbox simulate --json`` prints.
     dt = 0.01
 
 Summary: ``J_q`` (6.29), ``J_p`` (6.30) of the follower, the leader's ``J_p_leader``, the final
-synchronization errors and the equilibria used.
+synchronization errors and the equilibria used; with output feedback also ``J_eq_leader`` /
+``J_eq_follower`` (integrated |omega - omega^|^2), the final estimation errors and min eta_eb.
 
 ``kind = "formation"`` with ``mode = "translation"`` (6.19)/(6.23)/(6.31) on (2.62)::
 
@@ -83,7 +88,9 @@ synchronization errors and the equilibria used.
 kq, kw, gamma, sigma, h0; ``[follower]`` the same with q, w *relative* to the leader
 (``q_l^* (x) q_f``, ``omega_f - R^fb_lb omega_l``) and ``torque_feedforward`` (bool);
 ``[reference]`` (type/q_d/c0_power/orbit_period as above) and ``[relative_reference]``.
-``mode = "6dof"`` takes both sets of keys.  The summary adds jump counts and final h of leader
+``[noise]`` (enabled, seed) adds the Section 2.8.1 attitude/rate noise to both bodies and runs
+the compiled fixed-step (t, j) path (RK4 at ``simulation.dt``, default 0.01 s; the summary adds the
+follower's jump times).  ``mode = "6dof"`` takes both sets of keys.  The summary adds jump counts and final h of leader
 and follower (rotation), J_pos, J_vel, J_pow (2.125), the final errors and the Theorem 6.4
 ultimate bound (translation with the sliding law).
 """
@@ -212,9 +219,20 @@ def simulate_synchronization(raw: dict) -> dict:
     if law not in ("pd+", "sliding"):
         raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected 'pd+' or 'sliding'")
     gain_keys = {"kp", "kd"} if law == "pd+" else {"kq", "kw", "gamma"}
-    common = {"inertia", "mass", "q", "w", "normalize", "equilibrium"}
+    common = {"inertia", "mass", "q", "w", "normalize", "equilibrium", "feedback"}
+    F0 = raw.get("follower", {}) if isinstance(raw.get("follower", {}), dict) else {}
+    output = F0.get("feedback", "state") == "output"
+    if output:
+        gain_keys = gain_keys | {"lp", "ld"}
     L = _check("leader", raw.get("leader", {}), common | gain_keys)
     F = _check("follower", raw.get("follower", {}), common | gain_keys | {"mode", "rotate_coupling"})
+    if output:
+        return _output_feedback_sync(raw, c, law, L, F)
+    for sec, t in (("leader", L), ("follower", F)):
+        if t.get("feedback", "state") != "state":
+            v = t["feedback"]
+            raise ToolboxInputError(f"{sec}.feedback", f"must be 'state' or 'output', got {v!r}" if v not in ("state", "output")
+                                    else "output feedback of the leader needs [follower] feedback = 'output'")
 
     def gains(section, t):
         if law == "pd+":
@@ -253,6 +271,57 @@ def simulate_synchronization(raw: dict) -> dict:
                        T, solver=solver, dt=dt, rtol=rtol, atol=atol)
     out = {"kind": "synchronization", "law": law, **tr.summary()}
     return out
+
+
+def _output_feedback_sync(raw, c, law, L, F):
+    """``[follower] feedback = "output"``: future work 9.2.2 (:mod:`toolbox.formation.output_feedback`)."""
+    from ..control.observer import OutputFeedbackGains
+    from .output_feedback import OutputFeedbackSyncLoop, simulate_output_feedback_sync
+
+    if law != "pd+":
+        raise ToolboxInputError("controller.law", "output feedback uses the Corollary 3.2 law (3.30)-(3.32): law = 'pd+'")
+    if "disturbance_known" in c:
+        raise ToolboxInputError("controller.disturbance_known", "the output-feedback laws never cancel the disturbance")
+    if "rotate_coupling" in F:
+        raise ToolboxInputError("follower.rotate_coupling", "the output-feedback follower uses (6.6) as printed")
+    lf = L.get("feedback", "output")
+    if lf not in ("output", "state"):
+        raise ToolboxInputError("leader.feedback", f"must be 'output' or 'state', got {lf!r}")
+
+    def gains(section, t):
+        return _relabel(section, lambda: OutputFeedbackGains(_num(section, t, "kp", 1.0), _num(section, t, "kd", 2.0),
+                                                             _num(section, t, "lp", 40.0), _num(section, t, "ld", 25.0)))
+
+    def eq(section, t):
+        v = t.get("equilibrium", "shortest")
+        if v not in ("+", "-", "shortest"):
+            raise ToolboxInputError(f"{section}.equilibrium", f"must be '+', '-' or 'shortest', got {v!r}")
+        return v
+
+    mode = F.get("mode", "sync")
+    if mode not in ("sync", "track"):
+        raise ToolboxInputError("follower.mode", f"must be 'sync' or 'track', got {mode!r}")
+    dist = _check("disturbance", raw.get("disturbance", {}), {"leader", "follower"})
+    noise = None
+    if "noise" in raw:
+        n = _check("noise", raw["noise"], {"sigma_q", "sigma_w", "seed"})
+        noise = _relabel("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0)))
+    T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 100.0, 0.01)
+    if noise is not None and solver not in ("auto", "RK4"):
+        raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
+    loop = OutputFeedbackSyncLoop(
+        leader=_body("leader", L), follower=_body("follower", F), leader_gains=gains("leader", L),
+        follower_gains=gains("follower", F), leader_feedback=lf, follower_mode=mode,
+        reference=_reference("reference", raw.get("reference", {})),
+        relative_reference=_reference("relative_reference", raw.get("relative_reference", {}), allow_type=False),
+        leader_disturbance=_disturbance("disturbance.leader", dist.get("leader")),
+        follower_disturbance=_disturbance("disturbance.follower", dist.get("follower")), noise=noise,
+        leader_sign=eq("leader", L), follower_sign=eq("follower", F))
+    tr = simulate_output_feedback_sync(
+        loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
+        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
+        T, solver=solver, dt=dt, rtol=rtol, atol=atol)
+    return {"kind": "synchronization", "law": law, **tr.summary()}
 
 
 # ---------------------------------------------------------------------------
@@ -316,13 +385,20 @@ def _rotation(raw):
         _disturbance("disturbance_torque.follower", d.get("follower")),
         leader_torque_feedforward=_bool("follower", F, "torque_feedforward", False))
     T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 60.0, 0.01)
-    if solver not in ("auto", "RK45"):
-        raise ToolboxInputError("simulation.solver", "the hybrid formation loop uses the event-located RK45 engine")
+    nz = _check("noise", raw.get("noise", {}), {"enabled", "seed"})
+    noise = None
+    if _bool("noise", nz, "enabled", False):
+        noise = _relabel("noise", lambda: MeasurementNoise(seed=nz.get("seed", 0)))
+    if solver == "DOP853":
+        raise ToolboxInputError("simulation.solver", "the hybrid formation loop uses RK45 (event-located) or RK4")
+    if noise is not None and solver not in ("auto", "RK4"):
+        raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     run = simulate_formation_attitude(
         sysm, _quat("leader", L, default=(0.5, 0.5, 0.5, 0.5)),
         _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
-        h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol)
+        h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
+        record_every=10 if noise is not None or solver == "RK4" else 1)
     return run.summary(), keys
 
 
@@ -342,7 +418,7 @@ def simulate_formation(raw: dict) -> dict:
         lk |= {"mass"}
         fk |= tr_f
     if mode in ("rotation", "6dof"):
-        sections |= {"reference", "relative_reference", "disturbance_torque"}
+        sections |= {"reference", "relative_reference", "disturbance_torque", "noise"}
         lk |= rot_keys
         fk |= rot_keys | {"torque_feedforward"}
     _top(raw, sections, "formation")
