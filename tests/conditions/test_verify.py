@@ -30,11 +30,11 @@ def test_verify_infeasible_reports_failed_condition():
     assert d["prediction_holds"] is True
 
 
-def test_verify_rejects_unsimulable():
+def test_verify_rejects_unknown_theorem():
     from toolbox.errors import ToolboxInputError
 
     with pytest.raises(ToolboxInputError):
-        verify("6.1", CascadeGains(), B, runs=1)
+        verify("6.3", CascadeGains(), B, runs=1)
 
 
 # ---------------------------------------------------------------------------
@@ -132,3 +132,103 @@ def test_verify_rejects_bad_runs_and_keywords():
         verify("4.2", HybridSlidingGains(), B, runs=0)
     with pytest.raises(TypeError):
         verify("4.2", HybridSlidingGains(), B, runs=1, solver="RK45")
+
+
+# ---------------------------------------------------------------------------
+# Chapter 6 cascades (6.1, 6.2), the I^2 translational law (6.5), NSB (Theorem 8)
+# ---------------------------------------------------------------------------
+from toolbox.conditions import NSBGains  # noqa: E402
+
+G6 = CascadeGains()  # thesis gains: kq = 1, kw = 2, gamma = 1 for leader and follower
+G65 = CascadeGains(kpt=10.0, kdt=50.0, gamma_t=0.5, m_f=100.0)
+B65 = Bounds(force=0.01, pos_err=1.0, vel_err=0.1)  # a_d = 0.01 N: delta = a_d / min{gamma kp, kd} = 0.002
+G8 = NSBGains(lam_o=5.0)  # lambda_o* = 2.3 (8.60) at the default bounds: delta_L = 2.7
+
+
+def test_verify_6_1_cascade_200_runs():
+    r = verify("6.1", G6, B, runs=200, seed=2024)
+    assert r.feasible and r.delta == 0.05
+    # leader (B.10) V_dot = -kd |e_lw|^2 <= 0 everywhere; |g(x) x2| <= zeta |x2| (B.248) at every sample
+    assert r.v_increase_violations == 0 and r.runs_with_violation == 0, r.details["violations"]
+    assert r.details["max_growth_margin"] <= 0.0 and r.details["zeta"] == pytest.approx(0.87627, rel=1e-4)
+    assert r.entered == r.stayed == r.ended_inside == r.runs and r.assumption_3_1_violations == 0
+    assert r.details["max_final_sync_error"] < 1e-2  # (6.1)-(6.2) converge (UGAS)
+    assert r.prediction_holds
+
+
+def test_verify_6_2_cascade_200_runs():
+    r = verify("6.2", G6, B, runs=200, seed=2024)
+    assert r.feasible
+    # chapter6: delta_f = (beta_d + zeta_V R_l)/q_fm, zeta_V = sqrt(17)/2, q_fm = 1/8, R_l = sqrt(2.175/0.5) 0.008
+    assert r.delta == pytest.approx((0.001 + 0.5 * 17 ** 0.5 * (2.175 / 0.5) ** 0.5 * 0.008) / 0.125, rel=1e-9)
+    assert r.details["b254"]["c"] == 1.0 and r.details["b254"]["delta"] < r.delta  # (B.254) as printed
+    assert r.v_increase_violations == 0 and r.runs_with_violation == 0, r.details["violations"]
+    assert r.details["max_Vdot_outside"] < 0.0
+    assert r.entered == r.stayed == r.ended_inside == r.runs and r.assumption_3_1_violations == 0
+    assert r.prediction_holds
+
+
+def test_verify_6_5_i2_200_runs():
+    r = verify("6.5", G65, B65, runs=200, seed=2024)
+    assert r.feasible and r.delta == pytest.approx(0.002, rel=1e-12) and r.R == r.delta
+    assert r.details["lyapunov_vs_trajectory"] < 1e-12  # (B.285) here == TranslationalTrajectory.lyapunov
+    assert r.v_increase_violations == 0 and r.details["max_Vdot_outside"] < 0.0
+    assert r.entered == r.stayed == r.ended_inside == r.runs and r.max_final_norm <= r.delta
+    assert r.prediction_holds
+
+
+def test_verify_8_nsb_200_runs():
+    r = verify("8", G8, Bounds(), runs=200, seed=2024)
+    assert r.feasible and r.details["lambda_o_margin_delta_L"] == pytest.approx(2.7, rel=1e-12)
+    rv = r.details["rate_violations"]
+    assert rv["formation (8.31)-(8.33)"] == 0 and rv["avoidance (8.46)"] == 0 and r.v_increase_violations == 0
+    assert r.details["min_formation_rate"] >= 0.1  # Euler: -ln(1 - L dt)/dt >= L
+    assert r.details["runs_with_activation"] == r.runs and r.jumps > 0  # avoidance exercised in every run
+    assert r.jump_violations == 0 and r.details["min_8_59_margin"] > 0.0  # (8.59) at every active sample
+    assert r.solution_check_failures == 0 and r.details["min_distance"] >= r.details["min_distance_allowance"]
+    assert r.entered == r.stayed == r.ended_inside == r.runs
+    assert r.prediction_holds
+
+
+INFEASIBLE_CH6_8 = [
+    # (theorem, gains, bounds, failed condition, prediction breaks?)
+    ("6.2", G6, Bounds(w_d=0.01, w_d_dot=0.001, disturbance=0.005), "follower ultimate bound keeps eta sign", False),
+    ("6.5", G65, Bounds(force=0.01, residual=0.001), "residual below target", False),
+    # lambda_o < lambda_o*: (8.59) fails at every activation; the kinematic loop still avoids and converges
+    ("8", NSBGains(lam_o=0.5), Bounds(), "task gain above lambda_o*", True),
+]
+
+
+@pytest.mark.parametrize("theorem,gains,bounds,failed,breaks", INFEASIBLE_CH6_8, ids=[c[0] for c in INFEASIBLE_CH6_8])
+def test_verify_ch6_8_infeasible(theorem, gains, bounds, failed, breaks):
+    r = verify(theorem, gains, bounds, runs=10, seed=3)
+    assert not r.feasible and failed in r.failed_conditions, r.failed_conditions
+    assert r.v_increase_violations == 0 and r.entered == r.stayed == r.runs
+    if breaks:
+        assert r.jump_violations == r.jumps > 0 and r.details["min_8_59_margin"] < 0 and not r.prediction_holds
+        assert r.solution_check_failures == 0  # no distance below d (minus one CLIK step)
+    else:  # closed form conservative: the simulated behaviour keeps the prediction
+        assert r.prediction_holds
+
+
+def test_verify_6_1_infeasible_gains_are_rejected_at_input():
+    # Theorem 6.1's conditions are kp, kd, kfp, kfd > 0, which CascadeGains enforces
+    from toolbox.errors import ToolboxInputError
+
+    with pytest.raises(ToolboxInputError):
+        CascadeGains(kfd=0.0)
+
+
+def test_verify_8_overlapping_spheres_can_collide():
+    # outside the theorem's setting (one sphere covers the follower at a time): nearest-obstacle
+    # selection ignores a second overlapping sphere, and distances fall below d by more than a step
+    r = verify("8", G8, Bounds(), runs=50, seed=3, nsb={"separated": False})
+    assert r.details["overlapping_spheres_runs"] > 0 and r.solution_check_failures > 0
+    assert r.jump_violations == 0 and r.v_increase_violations == 0
+
+
+def test_verify_options_belong_to_their_theorem():
+    with pytest.raises(TypeError):
+        verify("6.4", G65, B65, runs=1, i2={"k1": 0.1})
+    with pytest.raises(TypeError):
+        verify("8", G8, Bounds(), runs=1, nsb={"radius": 3.0})

@@ -7,7 +7,7 @@ r"""Gain-feasibility conditions of the thesis theorems (Appendix B), two levels 
 * :func:`linearized_certificate` - local decay rate and quadratic Lyapunov function of the
   CasADi linearization (python-control ``lyap``/``lqr``), compared with the proof's V.
 * :func:`design` - smallest gains meeting the closed-form conditions.
-* :func:`verify` - seeded Monte Carlo simulation of the prediction (Chapters 3, 4 and Theorem 6.4).
+* :func:`verify` - seeded Monte Carlo simulation of the prediction (Chapters 3, 4, 6 and 8).
 * :func:`check_from_scenario` - the CLI entry (``toolbox check FILE [--tight] [--json]``).
 
 Modules: :mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter6`, :mod:`.chapter8` (one function

@@ -38,7 +38,7 @@ from .chapter3 import _gd, _residual_target, theorem_3_5
 from .params import Bounds, CascadeGains
 from .verdict import Condition, Verdict
 
-__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5", "growth_bound_B248"]
+__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5", "growth_bound_B248", "b254_ball"]
 
 SQRT2 = math.sqrt(2.0)
 
@@ -47,6 +47,40 @@ def growth_bound_B248(kfp, kfd, inertia) -> float:
     """zeta of (B.248): ``1/2 [||J^-1||_F^2 (k_fp^2 + 4 k_fd^2)]^{1/2}`` (``||J^-1||_F^2 = sum 1/J_i^2``)."""
     Ji = np.linalg.inv(np.asarray(inertia, float))
     return 0.5 * math.sqrt(float(np.sum(Ji * Ji)) * (kfp * kfp + 4.0 * kfd * kfd))
+
+
+def b254_ball(gains: CascadeGains, bounds: Bounds, c=None) -> dict:
+    r"""A residual for the cascade function (B.254), ``V = V_f + c V_l`` (our derivation; the proof of
+    Assumption A.7 only states that differentiating (B.254) gives (A.82)).
+
+    Along Theorem 6.2's loop (eta~_l, eta~_f >= 0, so ``|T^T e_q|^2 >= |e_q|^2/8`` and
+    ``|T^T e_q| <= |e_q|/2``): ``V_dot <= -y^T M y + beta_d (|s_f| + c |s_l|)`` with
+    ``y = (|e_fq|, |s_f|, |e_lq|, |s_l|)``,
+    ``M = [[gamma_f k_fq/8, 0, 0, 0], [0, k_fw, -k_fq/4, -k_fw/2], [0, -k_fq/4, c gamma k_q/8, 0],
+    [0, -k_fw/2, 0, c k_w]]``.  With ``mu = lambda_min(M) > 0``: ``V_dot <= 0`` for
+    ``|x| >= delta = beta_d sqrt(1 + c^2)/mu``; the sandwich of (B.255)-(B.256) with the weight gives
+    ``R = sqrt(c_M/c_m) delta``.  ``c=None``: c = 1 ((B.254) as printed) if M(1) > 0, else the c
+    on a grid maximising ``mu / sqrt(1 + c^2)``.
+    """
+    g, b = gains, bounds
+
+    def mu_of(cc):
+        M = np.array([[g.gamma_f * g.kfp / 8.0, 0, 0, 0], [0, g.kfd, -g.kfp / 4.0, -g.kfd / 2.0],
+                      [0, -g.kfp / 4.0, cc * g.gamma * g.kp / 8.0, 0], [0, -g.kfd / 2.0, 0, cc * g.kd]])
+        return float(np.linalg.eigvalsh(M)[0])
+
+    if c is None:
+        c = 1.0
+        if mu_of(1.0) <= 0:
+            grid = np.geomspace(1e-2, 1e4, 600)
+            score = [mu_of(x) / math.sqrt(1 + x * x) for x in grid]
+            c = float(grid[int(np.argmax(score))])
+    c = float(c)
+    mu = mu_of(c)
+    delta = b.disturbance * math.sqrt(1 + c * c) / mu if mu > 0 else math.inf
+    cm = 0.5 * min(b.j_m, g.kfp, c * b.j_m, c * g.kp)
+    cM = 0.5 * max(b.j_M, g.kfp, c * b.j_M, c * g.kp)
+    return {"c": c, "mu": mu, "delta": delta, "R": math.sqrt(cM / cm) * delta, "c_m": cm, "c_M": cM}
 
 
 def _translational(g: CascadeGains, b: Bounds, eq="B.281"):
