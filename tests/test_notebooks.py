@@ -15,6 +15,7 @@ EXPECT = {
     "01_attitude_control": (["largest increase of V"], 4),
     "02_orbital_models": (["max |psi - e sin psi - M|"], 6),
     "04_gain_feasibility": (["tight feasible"], 1),
+    "05_equilibrium_selection": (["hit rate"], 3),
 }
 
 
