@@ -42,9 +42,15 @@ THESIS = {  # Table 4.1: J_q, J_w, J_p
 }
 
 
-def rule_4_39(eta0: float, etadot0: float, k_eta: float = 1.0, k_etadot: float = 1.0) -> int:
-    """(4.39): +1 (e_q+) if k_eta eta~(t0) + k_etadot etadot~(t0) > 0, else -1."""
-    return 1 if k_eta * eta0 + k_etadot * etadot0 > 0 else -1
+def rule_4_39(q0, w0, k_eta: float = 1.0, k_etadot: float = 1.0) -> int:
+    """(4.39): e_q+ if k_eta eta~(t0) + k_etadot etadot~(t0) >= 0, else e_q-.
+
+    It is the Chapter 5 statistical rule in its Case 1 form (5.13), so it goes
+    through the one selection interface with that case forced.
+    """
+    from toolbox.selection import select_equilibrium
+
+    return select_equilibrium(q0, w0, method="statistical", k_eta=k_eta, k_eta_dot=k_etadot, case=1).choice
 
 
 def simulate_case(a, kw, *, t_final=60.0, sigma=0.1, body=None):
@@ -71,8 +77,7 @@ def run(t_final: float = 60.0, sigma: float = 0.1) -> dict:
         for tr in (hyb, *cont.values()):
             assert check_solution(tr.system, tr.solution).ok
         runs[fig] = {"hybrid": hyb, "continuous": cont}
-        eta0, etadot0 = 1.0, 0.0  # eps~(t0) = 0
-        s_rule = rule_4_39(eta0, etadot0)
+        s_rule = rule_4_39([1.0, 0.0, 0.0, 0.0], a * V_DIR)  # eps~(t0) = 0, so etadot~(t0) = 0
         for name, tr in (("hybrid", hyb), ("continuous", cont[s_text])):
             th = THESIS[(name, fig)]
             extra = "" if name == "hybrid" else f"equilibrium {'+' if s_text > 0 else '-'} (text); (4.39) picks {'+' if s_rule > 0 else '-'}"

@@ -32,7 +32,11 @@ def test_section_4_4_1_claims():
     assert rows["Fig. 4.2 hybrid jumps (thesis: none)"]["measured"] == 0
     assert rows["Fig. 4.4 final h (thesis: negative equilibrium)"]["measured"] == -1
     assert rows["Fig. 4.3 min criterion (4.40), w0 = 1.5 v"]["measured"] > -0.1
-    assert section_4_4_1.rule_4_39(1.0, 0.0) == 1 and section_4_4_1.rule_4_39(-0.2, 0.1) == -1
+    # (4.39) through the statistical rule's Case 1: k_eta eta + k_etadot etadot, etadot = -eps.w/2
+    assert section_4_4_1.rule_4_39([1.0, 0.0, 0.0, 0.0], [0.3, -0.4, 0.5]) == 1
+    q = [-0.2, 0.96 ** 0.5, 0.0, 0.0]
+    assert section_4_4_1.rule_4_39(q, [-0.2, 0.0, 0.0]) == -1  # -0.2 + 0.098 < 0
+    assert section_4_4_1.rule_4_39(q, [-0.5, 0.0, 0.0]) == 1  # -0.2 + 0.245 > 0
 
 
 def test_table_4_2_short():
