@@ -71,7 +71,6 @@ from typing import Optional
 
 import numpy as np
 from numba import njit
-from scipy.integrate import solve_ivp
 
 from .._validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
@@ -79,11 +78,11 @@ from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
 from ..control._kernels import LAW_PD, _disturbance, _law_torque_s, _reference_rate
 from ..control.gains import PDPlusGains
 from ..control.observer import OutputFeedbackGains, _of_law
-from ..errors import SimulationError, ToolboxInputError
+from ..errors import ToolboxInputError
 from ..sim.disturbance import Disturbance
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
-from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign
+from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, integrate_pair
 
 __all__ = [
     "LeaderFeedback",
@@ -422,33 +421,7 @@ def simulate_output_feedback_sync(loop: OutputFeedbackSyncLoop, q_l0, w_l0, q_f0
     x0[26:29] = 0.0 if z_l0 is None else vector(z_l0, "leader.z0", 3)
     x0[29:33] = qf0 if q_fe0 is None else unit_quaternion(q_fe0, "follower.q_e0")
     x0[33:36] = 0.0 if z_f0 is None else vector(z_f0, "follower.z0", 3)
-    args = loop._args(sl, sf)
-    if solver == "auto":
-        solver = "RK4" if loop.noise is not None else "DOP853"
-    if loop.noise is not None and solver != "RK4":
-        raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
-    if solver == "RK4":
-        dt = positive(dt, "dt")
-        n = int(round(T / dt))
-        if n < 1:
-            raise ToolboxInputError("simulation.dt", "must be smaller than t_final")
-        if loop.noise is not None:
-            a = loop.noise.samples(n)
-            b = MeasurementNoise(loop.noise.sigma_q, loop.noise.sigma_w, loop.noise.seed + 1).samples(n)
-            noise = np.ascontiguousarray(np.hstack((a, b)))
-        else:
-            noise = np.zeros((0, 14))
-        t, X = _of_sync_rk4(x0, dt, n, max(1, int(record_every)), *args, noise)
-        if not np.all(np.isfinite(X)):
-            raise SimulationError("simulate_output_feedback_sync: non-finite state; reduce dt")
-        return OutputFeedbackSyncTrajectory(loop, t, X, sl, sf, "RK4")
-    if solver not in ("RK45", "DOP853"):
-        raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45, DOP853, RK4")
-    z = np.zeros(7)
-    sol = solve_ivp(lambda t, x: _of_sync_rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
-                    t_eval=np.linspace(0.0, T, int(n_samples)))
-    if not sol.success:
-        raise SimulationError(f"simulate_output_feedback_sync: integrator failed: {sol.message}")
-    if not np.all(np.isfinite(sol.y)):
-        raise SimulationError("simulate_output_feedback_sync: non-finite state")
-    return OutputFeedbackSyncTrajectory(loop, sol.t, sol.y.T.copy(), sl, sf, solver)
+    t, X, used = integrate_pair(loop, x0, loop._args(sl, sf), T, _of_sync_rk4, _of_sync_rhs, solver=solver, dt=dt,
+                                rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every,
+                                who="simulate_output_feedback_sync")
+    return OutputFeedbackSyncTrajectory(loop, t, X, sl, sf, used)

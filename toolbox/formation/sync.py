@@ -491,7 +491,19 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     sf = _sign(loop.follower_sign, "follower.equilibrium", _qmul(_qconj(_qmul(q_d0, qr0)), qf0)[0])
     x0 = np.zeros(NX_SYNC)
     x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
-    args = loop._args(sl, sf)
+    t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, _sync_rhs, solver=solver, dt=dt,
+                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="simulate_sync")
+    return SyncTrajectory(loop, t, X, sl, sf)
+
+
+def integrate_pair(loop, x0, args, T, rk4, rhs, *, solver, dt, rtol, atol, n_samples, record_every, who):
+    """Solver dispatch shared by the leader-follower simulators: (t, X, solver name).
+
+    ``solver="auto"`` is RK4 at ``dt`` with noise, else DOP853.  With noise, the
+    leader's samples come from ``loop.noise`` and the follower's from the same
+    model seeded ``seed + 1``, each held over a step.  ``rk4(x0, dt, n, rec, *args,
+    noise)`` and ``rhs(t, x, *args, n_l, n_f)`` are the compiled kernels.
+    """
     if solver == "auto":
         solver = "RK4" if loop.noise is not None else "DOP853"
     if loop.noise is not None and solver != "RK4":
@@ -507,15 +519,17 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
             noise = np.ascontiguousarray(np.hstack((a, b)))
         else:
             noise = np.zeros((0, 14))
-        t, X = _sync_rk4(x0, dt, n, max(1, int(record_every)), *args, noise)
+        t, X = rk4(x0, dt, n, max(1, int(record_every)), *args, noise)
         if not np.all(np.isfinite(X)):
-            raise SimulationError("simulate_sync: non-finite state")
-        return SyncTrajectory(loop, t, X, sl, sf)
+            raise SimulationError(f"{who}: non-finite state; reduce dt")
+        return t, X, "RK4"
     if solver not in ("RK45", "DOP853"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45, DOP853, RK4")
     z = np.zeros(7)
-    sol = solve_ivp(lambda t, x: _sync_rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
+    sol = solve_ivp(lambda t, x: rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
                     t_eval=np.linspace(0.0, T, int(n_samples)))
     if not sol.success:
-        raise SimulationError(f"simulate_sync: integrator failed: {sol.message}")
-    return SyncTrajectory(loop, sol.t, sol.y.T.copy(), sl, sf)
+        raise SimulationError(f"{who}: integrator failed: {sol.message}")
+    if not np.all(np.isfinite(sol.y)):
+        raise SimulationError(f"{who}: non-finite state")
+    return sol.t, sol.y.T.copy(), solver
