@@ -32,7 +32,7 @@ import numpy as np
 from .._validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 from .energy import EnergyVariant
-from .optimal import ErrorReading, OptimalModel, _enum, _weights, h_matrix
+from .optimal import ErrorReading, OptimalModel, rule_options
 
 __all__ = [
     "shortest_choices",
@@ -137,17 +137,8 @@ def optimal_choices(q, w, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: f
     (+1 at 0), otherwise the smaller ``|e_f|`` wins.
     """
     q, w = _states(q, w)
-    J = _inertia(inertia, "inertia")
-    kp = positive(kp, "kp")
-    kd = positive(kd, "kd")
-    tf = positive(t_final, "t_final")
-    reading = _enum(ErrorReading, error_reading, "error_reading")
-    mdl = _enum(OptimalModel, model, "model")
-    th = finite_float(theta, "theta")
-    if not 0.0 <= th <= 1.0:
-        raise ToolboxInputError("theta", f"must satisfy 0 <= theta <= 1, got {th}")
-    Qt, Rm = _weights(Q, R)
-    H = h_matrix(J, tf, Qt, Rm)
+    J, kp, kd, tf, reading, mdl, th, Qt, Rm, H = rule_options(inertia, kp, kd, t_final, error_reading, model, theta,
+                                                               Q, R)
     eta = q[:, 0]
     if reading is ErrorReading.EPS:
         e0p = q[:, 1:].copy()

@@ -375,6 +375,24 @@ def closed_loop_prediction(e0, w0, inertia, kp, kd, t_final) -> tuple[float, flo
     return out[0], out[1]
 
 
+def rule_options(inertia, kp, kd, t_final, error_reading, model, theta, Q, R):
+    """Validated options of the optimal rule, shared by the scalar and batched forms.
+
+    Returns (J, kp, kd, tf, reading, model, theta, Q~, R, H) with H of (5.34).
+    """
+    J = _inertia(inertia, "inertia")
+    kp = positive(kp, "kp")
+    kd = positive(kd, "kd")
+    tf = positive(t_final, "t_final")
+    reading = _enum(ErrorReading, error_reading, "error_reading")
+    mdl = _enum(OptimalModel, model, "model")
+    th = finite_float(theta, "theta")
+    if not 0.0 <= th <= 1.0:
+        raise ToolboxInputError("theta", f"must satisfy 0 <= theta <= 1, got {th}")
+    Qt, Rm = _weights(Q, R)
+    return J, kp, kd, tf, reading, mdl, th, Qt, Rm, h_matrix(J, tf, Qt, Rm)
+
+
 def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: float = 2.0,
                  t_final: float = 30.0, Q=None, R=None, error_reading: ErrorReading | str = "angle",
                  model: OptimalModel | str = "lq", theta: float = 1.0, q_d=None) -> SelectionResult:
@@ -398,17 +416,8 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
     ``P_plus``/``P_minus`` and ``Jeps_plus``/``Jeps_minus``.
     """
     q, w = error_state(q0, w0, q_d)
-    J = _inertia(inertia, "inertia")
-    kp = positive(kp, "kp")
-    kd = positive(kd, "kd")
-    tf = positive(t_final, "t_final")
-    reading = _enum(ErrorReading, error_reading, "error_reading")
-    mdl = _enum(OptimalModel, model, "model")
-    th = finite_float(theta, "theta")
-    if not 0.0 <= th <= 1.0:
-        raise ToolboxInputError("theta", f"must satisfy 0 <= theta <= 1, got {th}")
-    Qt, Rm = _weights(Q, R)
-    H = h_matrix(J, tf, Qt, Rm)
+    J, kp, kd, tf, reading, mdl, th, Qt, Rm, H = rule_options(inertia, kp, kd, t_final, error_reading, model, theta,
+                                                               Q, R)
     e0p, e0m = initial_errors(q, w, reading)
     efp, efm = terminal_errors(e0p, e0m, w, H, tf)
     # optimal LQ costs (5.25) from the Gramian form: 1/2 e^T Q e + 1/2 nu^T W_ee nu
