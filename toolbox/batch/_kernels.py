@@ -5,20 +5,15 @@ Layout
 The runs are cut into *kernel blocks* of ``B`` runs (``B`` a compile-time
 constant, :data:`BLOCK`).  A block's state is a C-contiguous array of shape
 ``(NS, B)`` -- state index first, run index second -- so that the innermost
-loop runs over runs with unit stride and LLVM can vectorise it.  A campaign
-holds ``(n_blocks, NS, B)`` arrays; ``prange`` hands whole blocks to threads,
-and inside a block the *time loop is outside* and the loop over the block's
-runs inside.  Each inner iteration performs one complete classical RK4 step
-(the thesis's ODE4) for one run in registers; memory is ``O(block)`` per
-thread.  Float division by zero must not raise inside that loop (it would
-stop vectorisation), hence ``error_model="numpy"``; the measured-attitude
-normalisation uses one division (``q * (1/|q|)``, within an ulp of the single-run
-``q / |q|``), which doubled the throughput.  Measured alternatives (2 cores,
-AVX2 ymm; see benchmarks/campaign.py): FMA contraction and full fast-math gave
-no gain, AVX-512 zmm was slower, and hand-interleaving two runs per iteration
-defeated LLVM's vectoriser.
+loop runs over runs with unit stride and LLVM vectorises it (AVX2/AVX-512VL ymm,
+4 runs per instruction).  A campaign holds ``(n_blocks, NS, B)`` arrays;
+``prange`` hands whole blocks to threads, and inside a block the *time loop is
+outside* and the loop over the block's runs inside.  Each inner iteration performs
+one complete classical RK4 step (the thesis's ODE4) for one run in registers;
+memory is ``O(block)`` per thread.  Float division by zero must not raise inside
+that loop (it would stop vectorisation), hence ``error_model="numpy"``.
 
-Batched state ``NS = 10`` (the single-run layout of :mod:`toolbox.sim._engine`
+Batched state ``NS = 11`` (the single-run layout of :mod:`toolbox.sim._engine`
 without q_d, which is the same for every run and is integrated once per step
 and block, outside the run loop):
 
@@ -28,37 +23,69 @@ and block, outside the run loop):
 7        J_q = int eps~^T eps~ dt      (2.124)
 8        J_w = int e_w^T e_w dt        (2.124)
 9        J_p = int tau^T tau dt        (2.124)
+10       number of jumps (hybrid laws)
 =======  ===========================================
+
+The per-run sign array ``S`` (B,) is the fixed equilibrium sign s of the Chapter 3
+laws, or the hybrid variable h of the Chapter 4 laws (updated in place at jumps).
 
 One source of truth
 -------------------
 The law is :func:`toolbox.control._kernels._law_torque_s`, the error
 quaternion and rates :func:`~toolbox.control._kernels._tracking_errors_s`, the
 reference :func:`~toolbox.control._kernels._reference_rate_s` and disturbance
-:func:`~toolbox.control._kernels._disturbance_s`; all are ``inline="always"``
+:func:`~toolbox.control._kernels._disturbance_s`; the hybrid jump sets (4.10)/(4.17)
+are :func:`toolbox.control.hybrid._jump_distance_s` and
+:func:`~toolbox.control.hybrid._sliding_criterion_s`.  All are ``inline="always"``
 and get specialised here.  The plant (2.82)-(2.83) and the functionals (2.124)
-are written in :func:`_closed_loop_rhs_s` with exactly the operation order of
-:func:`toolbox.sim._engine._rhs_tau` (noise-free: the law sees ``q/|q|``, as
-there), so a batched run reproduces ``simulate(..., solver="RK4")`` to rounding
-(tested to 1e-12 relative).
+are written in :func:`_closed_loop_rhs_s` with the operation order of
+:func:`toolbox.sim._engine._rhs_tau` (the law sees ``(q + n_q)/|q + n_q|``, as there),
+so a batched run reproduces ``simulate(..., solver="RK4")`` and the hybrid runs
+``simulate_hybrid_attitude(..., solver="RK4")`` to rounding (tested to 1e-12
+relative; jump counts exactly).
 
-Specialisation
---------------
+Specialisation and speed (measured on the 2-core shared machine, 20,000 PD+ runs of
+3000 steps, best of 3 interleaved, same process; see benchmarks/campaign.py)
+-------------------------------------------------------------------------------------
 :func:`get_kernels` builds (and memoises; Numba caches to disk) one kernel per
-``(law family, Table 3.1 function codes, tracking?, diagonal inertia?, record?)``.
-These are closure constants, so the law's branches and, for regulation
-(q_d = [1, 0], omega_d = 0, no disturbance), every term multiplied by the zero
-reference fold away at compile time.  The folding uses only the fast-math
-flags ``nnan, ninf, nsz`` (:data:`FASTMATH`), which never change a finite
-result (x * 0 -> 0, x + 0 -> x); reassociation and FMA contraction are not
-enabled, so the arithmetic is the single-run kernel's.
+``(law family, Table 3.1 function codes, tracking?, diagonal inertia?, record?,
+saturation?, hybrid kind, noise mode, inertia)``.  These are closure constants, so
+the law's branches and, for regulation (q_d = [1, 0], omega_d = 0, no disturbance),
+every term multiplied by the zero reference fold away at compile time
+(``nnan, nsz``: x * 0 -> 0, x + 0 -> x never change a finite result).
+
+* FMA contraction (``contract``): 1.23x (19.6k -> 24.6k runs/s on one thread).  Each
+  fused a*b + c rounds once instead of twice, so results move by ~1 ulp per
+  operation: measured <= 2e-15 relative on the functionals against the unfused
+  single-run kernel (the tests hold 1e-12).  The earlier note that "FMA gave no
+  gain" was an artefact: the ``fastmath`` option is *not* part of Numba's cache
+  key, so every fastmath variant loaded the first one's cached machine code; the
+  flags are now encoded in the closure (``FMCODE``) and hence in the key.
+* no torque limit -> ``min(max(tau, -inf), inf)`` folded at compile time: 1.12x more
+  (bit-identical results).
+* the 1/2 of the quaternion kinematics folded into the step constants (exact in
+  binary, bit-identical).
+* the inertia as a compile-time constant: the sliding laws' loads of J inside the
+  run loop (J might alias X for LLVM) had kept that loop scalar (7.4k -> 32k runs/s
+  on 2 threads for hybrid sliding).
+* Tried and dropped: a polynomial 1/sqrt (no divider) gave no gain (the loop is
+  bound by FMA-port throughput, ~70 vector arithmetic instructions per run-step,
+  near the ~290 scalar operations of one RK4 step); two runs per iteration
+  (i, i + B/2) defeated the vectoriser; zmm (AVX-512, only through a global
+  NUMBA_CPU_FEATURES override) was within noise; block sizes 128/256/512 equal.
+* Result: PD+ ~28k runs/s on one thread, ~47-55k on two (load-dependent).
+
+Measurement noise
+-----------------
+``NOISE_ARRAY``: given samples (n_samples, 7, B) per block (sample min(k, n_samples - 1)
+at step k).  ``NOISE_STREAM``: Section 2.8.1 noise drawn in the kernel from a
+counter-based stream (splitmix64 of (run key, 12 k + j)), so a run's noise depends on
+(seed, global run index) only: :func:`run_keys`, :func:`noise_stream`.
 
 Extension point
 ---------------
-A new family of batched models (the hybrid laws of Chapter 4 with the
-hysteresis variable h as an extra state and jumps checked at every step, the
-translational laws of Chapter 6 with rho, rho_dot) registers a builder with
-:func:`toolbox.batch.register_model`; see :mod:`toolbox.batch.models`.
+Other model families register with :func:`toolbox.batch.register_model`; the
+translational laws of Chapter 6 run through :mod:`toolbox.batch.translational`.
 """
 
 from __future__ import annotations
@@ -66,54 +93,65 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, uint64
 
 from ..control._kernels import _disturbance_s, _law_torque_s, _reference_rate_s, _tracking_errors_s
+from ..control.hybrid import _jump_distance_s, _sliding_criterion_s
 
-NS = 10
-IQ, IW, IJQ, IJW, IJP = 0, 4, 7, 8, 9
+#: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws)
+NS = 11
+IQ, IW, IJQ, IJW, IJP, IJUMPS = 0, 4, 7, 8, 9, 10
 #: runs per kernel block (a multiple of the SIMD width; every run, including the
 #: padding of the last block, goes through the same vectorised code path)
 BLOCK = 256
-#: fast-math flags that allow constant folding but never change a finite result
-FASTMATH = frozenset({"nnan", "ninf", "nsz"})
-#: rows of a recorded trajectory: the NS states and the applied torque (3)
-NREC = NS + 3
+#: fast-math flags: nnan/ninf/nsz let the zero reference fold away (never change a finite
+#: result); contract lets LLVM fuse a*b + c into one FMA (one rounding instead of two:
+#: results move by ~1 ulp per operation, ~1e-14 relative on the functionals, see the tests)
+FASTMATH = frozenset({"nnan", "nsz", "contract"})
+#: rows of a recorded trajectory: q, omega, J_q, J_w, J_p and the applied torque (3)
+NREC = 13
+#: hybrid kinds of the batched kernels (0: continuous Chapter 3 law with fixed sign)
+HYB_NONE, HYB_PD, HYB_SLIDING = 0, 1, 2
+#: noise modes: none, samples given per run (n_blocks, n_samples, 7, B), in-kernel stream
+NOISE_NONE, NOISE_ARRAY, NOISE_STREAM = 0, 1, 2
+_FM_BITS = {"nnan": 1, "ninf": 2, "nsz": 4, "contract": 8, "arcp": 16, "afn": 32, "reassoc": 64, "fast": 128}
 
 
 @njit(inline="always")
 def _closed_loop_rhs_s(
-    law, c, diag, p, s, J, Jt, Jit, q0, q1, q2, q3, w0, w1, w2, D, R, U, known,
+    law, c, diag, p, s, J, Jt, Jit, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known,
 ):
-    """Closed-loop derivative of one run (scalar form of ``_engine._rhs_tau``, noise-free).
+    """Closed-loop derivative of one run (scalar form of ``_engine._rhs_tau``).
 
-    ``Jt``/``Jit``: the 9 entries of J and J^-1 (row major); ``D`` = q_d (4),
-    ``R`` = (omega_d^D (3), d/dt omega_d^D (3)), ``U`` = tau_d(t) (3); the law
-    cancels ``known * U``.  Returns (dq (4), dw (3), dJ_q, dJ_w, dJ_p, tau (3)).
+    ``Jt``/``Jit``: the 9 entries of J and J^-1 (row major); ``N`` = measurement noise
+    (n_q (4), n_w (3)), held over the step; ``D`` = q_d (4), ``R`` = (omega_d^D (3),
+    d/dt omega_d^D (3)), ``U`` = tau_d(t) (3); the law cancels ``known * U``.
+    Returns (2 dq (4), dw (3), dJ_q, dJ_w, dJ_p, tau (3)).
     (Grouped into tuples: CPython passes calls with more than 30 arguments as
     ``*args``, which Numba cannot inline.)
     """
     j00, j01, j02, j10, j11, j12, j20, j21, j22 = Jt
     i00, i01, i02, i10, i11, i12, i20, i21, i22 = Jit
+    n0, n1, n2, n3, nw0, nw1, nw2 = N
     d0, d1, d2, d3 = D
     r0, r1, r2, a0, a1, a2 = R
     u0, u1, u2 = U
-    # measured attitude as in _rhs_tau: q / |q|
-    # (one division instead of four: within 1 ulp of q / |q|)
-    rq = 1.0 / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-    m0 = q0 * rq
-    m1 = q1 * rq
-    m2 = q2 * rq
-    m3 = q3 * rq
+    # measurement as in _rhs_tau: q_m = (q + n_q) / |q + n_q|, w_m = w + n_w
+    m0 = q0 + n0
+    m1 = q1 + n1
+    m2 = q2 + n2
+    m3 = q3 + n3
+    rq = 1.0 / math.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
     tau0, tau1, tau2 = _law_torque_s(
-        law, p, c, s, J, m0, m1, m2, m3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2,
-        u0 * known, u1 * known, u2 * known,
+        law, p, c, s, J, m0 * rq, m1 * rq, m2 * rq, m3 * rq, w0 + nw0, w1 + nw1, w2 + nw2,
+        d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, u0 * known, u1 * known, u2 * known,
     )
-    # kinematics (2.82), as quaternion._kinematics
-    dq0 = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
-    dq1 = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
-    dq2 = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
-    dq3 = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
+    # kinematics (2.82), as quaternion._kinematics but *without* its factor 1/2: the caller
+    # folds 1/2 into its step constants (exact in binary, so the same roundings)
+    dq0 = -(q1 * w0 + q2 * w1 + q3 * w2)
+    dq1 = q0 * w0 + (q2 * w2 - q3 * w1)
+    dq2 = q0 * w1 + (q3 * w0 - q1 * w2)
+    dq3 = q0 * w2 + (q1 * w1 - q2 * w0)
     # dynamics (2.83): J_inv (tau + tau_d - w x J w)
     if diag:
         jw0 = j00 * w0
@@ -155,22 +193,112 @@ def _qd_kin(d0, d1, d2, d3, r0, r1, r2):
     )
 
 
-def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath):
+# ---------------------------------------------------------------------------
+# batched measurement noise: a counter-based stream (splitmix64 finaliser)
+# ---------------------------------------------------------------------------
+_GOLDEN = 0x9E3779B97F4A7C15
+
+
+@njit(inline="always")
+def _mix64(z):
+    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    return z ^ (z >> uint64(31))
+
+
+@njit(inline="always")
+def _u01(key, counter):
+    """Uniform in (0, 1) from (run key, counter): splitmix64 of key + (counter + 1) * golden."""
+    z = _mix64(key + (counter + uint64(1)) * uint64(_GOLDEN))
+    return (float(z >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def run_keys(seed, runs):
+    """Per-run stream keys from the campaign seed and the global run indices (uint64)."""
+    out = np.empty(runs.shape[0], dtype=np.uint64)
+    s = _mix64(uint64(seed) * uint64(_GOLDEN) + uint64(0x632BE59BD9B4E019))
+    for i in range(runs.shape[0]):
+        out[i] = _mix64(s ^ _mix64(uint64(runs[i]) + uint64(_GOLDEN)))
+    return out
+
+
+@njit(inline="always")
+def _noise_sample(key, k, sq, sw):
+    """Section 2.8.1 noise of step k: n_q uniform in sq B^4, n_w uniform in sw B^3.
+
+    Exact constructions without logarithms or powers: the direction on S^3 is
+    Shoemake's uniform quaternion (sqrt(1-u) sin 2 pi v, sqrt(1-u) cos 2 pi v,
+    sqrt(u) sin 2 pi w, sqrt(u) cos 2 pi w); on S^2 it is (rho cos 2 pi v, rho sin 2 pi v, z)
+    with z = 2u - 1, rho = sqrt(1 - z^2) (Archimedes); the radius is sigma times the
+    maximum of dim uniforms (CDF r^dim, as uniform in the ball needs).  Counters
+    12 k .. 12 k + 11 of the run's stream.  (Same distribution as
+    :func:`toolbox.sim.noise.uniform_ball`, a different stream.)
+    """
+    c = uint64(k) * uint64(12)
+    tp = 2.0 * math.pi
+    u = _u01(key, c)
+    a = tp * _u01(key, c + uint64(1))
+    b = tp * _u01(key, c + uint64(2))
+    rq = sq * max(max(_u01(key, c + uint64(3)), _u01(key, c + uint64(4))),
+                  max(_u01(key, c + uint64(5)), _u01(key, c + uint64(6))))
+    s1 = rq * math.sqrt(1.0 - u)
+    s2 = rq * math.sqrt(u)
+    z = 2.0 * _u01(key, c + uint64(7)) - 1.0
+    ph = tp * _u01(key, c + uint64(8))
+    rw = sw * max(max(_u01(key, c + uint64(9)), _u01(key, c + uint64(10))), _u01(key, c + uint64(11)))
+    rho = rw * math.sqrt(max(1.0 - z * z, 0.0))
+    return (s1 * math.sin(a), s1 * math.cos(a), s2 * math.sin(b), s2 * math.cos(b),
+            rho * math.cos(ph), rho * math.sin(ph), rw * z)
+
+
+@njit(cache=True)
+def noise_stream(keys, n, sq, sw):
+    """The batched noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
+    out = np.empty((keys.shape[0], n, 7))
+    for i in range(keys.shape[0]):
+        for k in range(n):
+            s = _noise_sample(keys[i], k, sq, sw)
+            for m in range(7):
+                out[i, k, m] = s[m]
+    return out
+
+
+def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
+           sat: bool, hyb: int, noise: int, inertia: tuple):
     LAW = int(law)
     C = (int(codes[0]), int(codes[1]), int(codes[2]))
     TRACK = bool(track)
     DIAG = bool(diag)
     RECORD = bool(record)
     B = int(block)
+    SAT = bool(sat)
+    # the inertia is a compile-time constant: loads of J inside the run loop (J might alias X
+    # for LLVM) kept the sliding law's loop from vectorising; as constants they fold
+    JC = np.array(inertia[:9], dtype=np.float64).reshape(3, 3)
+    JIC = np.array(inertia[9:], dtype=np.float64).reshape(3, 3)
+    HYB = int(hyb)
+    NOISE = int(noise)
+    # part of the closure, hence of Numba's cache key (the njit options are not)
+    FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
+    FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
     @njit(fastmath=fastmath, error_model="numpy", cache=True)
-    def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, rec, REC, QD):
+    def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
 
-        S (B,) equilibrium signs.  With RECORD, every rec-th step (and the end)
-        is written to REC (nrec, NREC, B) and the shared q_d to QD (nrec, 4).
+        S (B,): equilibrium signs, or the hybrid h (updated in place at the jumps;
+        H = [sigma, event tolerance]).  Z (n_samples, 7, B): given noise samples
+        (NOISE_ARRAY), KEY (B,): stream keys and sq, sw the radii (NOISE_STREAM).
+        With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
+        and the shared q_d to QD (nrec, 4).  Returns the number of records.
         """
-        pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+        if FMCODE < 0:  # never: keeps FMCODE in the closure
+            return -1
+        # without a torque limit the saturation min(max(tau, -inf), inf) folds away
+        pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9] if SAT else math.inf)
+        J = JC  # (the J, Ji arguments equal JC, JIC; get_kernels keys on them)
+        Ji = JIC
         j00 = J[0, 0]; j01 = J[0, 1]; j02 = J[0, 2]  # noqa: E702
         j10 = J[1, 0]; j11 = J[1, 1]; j12 = J[1, 2]  # noqa: E702
         j20 = J[2, 0]; j21 = J[2, 1]; j22 = J[2, 2]  # noqa: E702
@@ -179,8 +307,14 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         i20 = Ji[2, 0]; i21 = Ji[2, 1]; i22 = Ji[2, 2]  # noqa: E702
         Jt = (j00, j01, j02, j10, j11, j12, j20, j21, j22)
         Jit = (i00, i01, i02, i10, i11, i12, i20, i21, i22)
+        sigma = H[0]
+        tol = H[1]
+        nz = Z.shape[0]
         h2 = 0.5 * dt
         dt6 = dt / 6.0
+        hq = 0.5 * h2  # 1/2 of the kinematics folded in (exact)
+        dq = 0.5 * dt
+        dt6q = 0.5 * dt6
         # shared desired attitude (integrated once per step, outside the run loop)
         D0 = qd0[0]; D1 = qd0[1]; D2 = qd0[2]; D3 = qd0[3]  # noqa: E702
         # regulation constants (folded away unless TRACK)
@@ -197,9 +331,11 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         kd20 = 0.0; kd21 = 0.0; kd22 = 0.0; kd23 = 0.0  # noqa: E702
         kd30 = 0.0; kd31 = 0.0; kd32 = 0.0; kd33 = 0.0  # noqa: E702
         kd40 = 0.0; kd41 = 0.0; kd42 = 0.0; kd43 = 0.0  # noqa: E702
+        n0 = 0.0; n1 = 0.0; n2 = 0.0; n3 = 0.0; nw0 = 0.0; nw1 = 0.0; nw2 = 0.0  # noqa: E702
         ir = 0
         for k in range(n + 1):
             t = k * dt
+            kz = min(k, nz - 1)
             if TRACK:
                 # reference, disturbance and q_d at the four stages (3.1), as _rk4_run
                 ra0, ra1, ra2, aa0, aa1, aa2 = _reference_rate_s(t, ref)
@@ -220,16 +356,22 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 if k % rec == 0 or k == n:
                     QD[ir, 0] = Da0; QD[ir, 1] = Da1; QD[ir, 2] = Da2; QD[ir, 3] = Da3  # noqa: E702
                     for i in range(B):
+                        if NOISE == NOISE_ARRAY:
+                            n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
+                            nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
+                        elif NOISE == NOISE_STREAM:
+                            n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
                         f = _closed_loop_rhs_s(
                             LAW, C, DIAG, pt, S[i], J, Jt, Jit,
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
+                            (n0, n1, n2, n3, nw0, nw1, nw2),
                             (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                         )
-                        for r in range(NS):
+                        for r in range(10):
                             REC[ir, r, i] = X[r, i]
-                        REC[ir, NS, i] = f[10]
-                        REC[ir, NS + 1, i] = f[11]
-                        REC[ir, NS + 2, i] = f[12]
+                        REC[ir, 10, i] = f[10]
+                        REC[ir, 11, i] = f[11]
+                        REC[ir, 12, i] = f[12]
                     ir += 1
             if k == n:
                 break
@@ -237,33 +379,56 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 s = S[i]
                 q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                 w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
+                if NOISE == NOISE_ARRAY:
+                    n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
+                    nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
+                elif NOISE == NOISE_STREAM:
+                    n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                if HYB != HYB_NONE:
+                    # jump set at the step start, on the measured state (as _hyb_rk4_run)
+                    m0 = q0 + n0; m1 = q1 + n1; m2 = q2 + n2; m3 = q3 + n3  # noqa: E702
+                    rq = 1.0 / math.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
+                    e, x, y, z, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
+                        m0 * rq, m1 * rq, m2 * rq, m3 * rq, Da0, Da1, Da2, Da3, w0 + nw0, w1 + nw1, w2 + nw2,
+                        ra0, ra1, ra2, aa0, aa1, aa2,
+                    )
+                    if HYB == HYB_SLIDING:
+                        crit = _sliding_criterion_s(pt[0], pt[8], J, e, x, y, z, ew0, ew1, ew2)
+                    else:
+                        crit = e
+                    # branch-free (keeps the run loop vectorised): jump map h -> -h (4.11)/(4.16)
+                    jmp = 1.0 if _jump_distance_s(s, crit, sigma) <= tol else 0.0
+                    s = s - 2.0 * jmp * s
+                    X[10, i] = X[10, i] + jmp
+                    S[i] = s
+                N = (n0, n1, n2, n3, nw0, nw1, nw2)
                 a = _closed_loop_rhs_s(
                     LAW, C, DIAG, pt, s, J, Jt, Jit,
-                    q0, q1, q2, q3, w0, w1, w2,
+                    q0, q1, q2, q3, w0, w1, w2, N,
                     (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                 )
                 b = _closed_loop_rhs_s(
                     LAW, C, DIAG, pt, s, J, Jt, Jit,
-                    q0 + h2 * a[0], q1 + h2 * a[1], q2 + h2 * a[2], q3 + h2 * a[3],
-                    w0 + h2 * a[4], w1 + h2 * a[5], w2 + h2 * a[6],
+                    q0 + hq * a[0], q1 + hq * a[1], q2 + hq * a[2], q3 + hq * a[3],
+                    w0 + h2 * a[4], w1 + h2 * a[5], w2 + h2 * a[6], N,
                     (Db0, Db1, Db2, Db3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
                 c = _closed_loop_rhs_s(
                     LAW, C, DIAG, pt, s, J, Jt, Jit,
-                    q0 + h2 * b[0], q1 + h2 * b[1], q2 + h2 * b[2], q3 + h2 * b[3],
-                    w0 + h2 * b[4], w1 + h2 * b[5], w2 + h2 * b[6],
+                    q0 + hq * b[0], q1 + hq * b[1], q2 + hq * b[2], q3 + hq * b[3],
+                    w0 + h2 * b[4], w1 + h2 * b[5], w2 + h2 * b[6], N,
                     (Dc0, Dc1, Dc2, Dc3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
                 d = _closed_loop_rhs_s(
                     LAW, C, DIAG, pt, s, J, Jt, Jit,
-                    q0 + dt * c[0], q1 + dt * c[1], q2 + dt * c[2], q3 + dt * c[3],
-                    w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6],
+                    q0 + dq * c[0], q1 + dq * c[1], q2 + dq * c[2], q3 + dq * c[3],
+                    w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6], N,
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
                 )
-                X[0, i] = q0 + dt6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
-                X[1, i] = q1 + dt6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
-                X[2, i] = q2 + dt6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
-                X[3, i] = q3 + dt6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+                X[0, i] = q0 + dt6q * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+                X[1, i] = q1 + dt6q * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+                X[2, i] = q2 + dt6q * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+                X[3, i] = q3 + dt6q * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
                 X[4, i] = w0 + dt6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
                 X[5, i] = w1 + dt6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
                 X[6, i] = w2 + dt6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
@@ -278,12 +443,12 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         return ir
 
     @njit(parallel=True, error_model="numpy", cache=True)
-    def run_blocks(X, S, n, dt, p, J, Ji, ref, dist, known, qd0):
-        """All blocks X (n_blocks, NS, B) in place; prange over blocks."""
+    def run_blocks(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw):
+        """All blocks X (n_blocks, NS, B) in place; prange over blocks (Z (n_blocks, ns, 7, B), KEY (n_blocks, B))."""
         REC = np.empty((0, NREC, B))
         QD = np.empty((0, 4))
         for b in prange(X.shape[0]):
-            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, 1, REC, QD)
+            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, H, Z[b], KEY[b], sq, sw, 1, REC, QD)
 
     return run_block, run_blocks
 
@@ -292,10 +457,15 @@ _KERNELS: dict = {}
 
 
 def get_kernels(law: int, codes, *, track: bool, diag: bool, record: bool = False, block: int = BLOCK,
-                fastmath=FASTMATH):
-    """(run_block, run_blocks) compiled for this configuration (memoised)."""
+                fastmath=FASTMATH, sat: bool = True, hyb: int = HYB_NONE, noise: int = NOISE_NONE,
+                J=None, J_inv=None):
+    """(run_block, run_blocks) compiled for this configuration and inertia J, J^-1 (memoised)."""
+    J = np.diag([4.35, 4.33, 3.664]) if J is None else np.asarray(J, dtype=float)
+    J_inv = np.linalg.inv(J) if J_inv is None else np.asarray(J_inv, dtype=float)
+    inertia = tuple(float(v) for v in np.concatenate((J.ravel(), J_inv.ravel())))
     fm = fastmath if isinstance(fastmath, bool) else frozenset(fastmath)
-    key = (int(law), tuple(int(c) for c in codes), bool(track), bool(diag), bool(record), int(block), fm)
+    key = (int(law), tuple(int(c) for c in codes), bool(track), bool(diag), bool(record), int(block), fm,
+           bool(sat), int(hyb), int(noise), inertia)
     if key not in _KERNELS:
-        _KERNELS[key] = _build(*key[:6], set(fm) if not isinstance(fm, bool) else fm)
+        _KERNELS[key] = _build(*key[:6], set(fm) if not isinstance(fm, bool) else fm, *key[7:])
     return _KERNELS[key]

@@ -10,7 +10,7 @@ for any worker count, chunk size, retry, and local versus cluster execution:
   independent of the execution chunking;
 * a run's arithmetic does not depend on its neighbours or on which kernel block
   or thread it lands in (padded fixed-size blocks, no cross-run reductions,
-  no reassociating fast-math);
+  no reassociating fast-math; FMA contraction is the same for every run);
 * chunk results are placed by chunk index, so a chunk that a cluster re-runs
   after a lost worker replaces nothing and duplicates nothing.  Dask tasks
   carry unique keys (``pure=False`` semantics) so identical arguments are
@@ -67,13 +67,16 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
     for v in spec.variants:
         loop = spec.loop(v)
         sign = v.sign if v.sign is not None else None
-        r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads)
+        r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads,
+                           run_index=np.arange(start, stop))
         out[v.name] = {"J_p": r.J_p, "J_q": r.J_q, "J_w": r.J_w, "sign": r.sign.astype(np.int8),
                        "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1)}
+        if r.jumps is not None:
+            out[v.name]["jumps"] = r.jumps.astype(np.int32)
+            out[v.name]["h_f"] = r.h_f.astype(np.int8)
     if spec.compare == "equilibria":
         # the [controller] rule's choice, to score it against the exact rollouts
-        out["rule_sign"] = equilibrium_signs(spec.loop(spec.variants[0]).__class__(
-            body=spec.body, controller=spec.base, reference=spec.reference), st["q0"], st["w0"]).astype(np.int8)
+        out["rule_sign"] = equilibrium_signs(spec.rule_sign_loop(), st["q0"], st["w0"]).astype(np.int8)
     return out
 
 
@@ -144,6 +147,9 @@ class CampaignResult:
         for n, a in self.variants.items():
             out["variants"][n]["plus_fraction"] = float(np.mean(a["sign"] > 0))
             out["variants"][n]["eps_f_max"] = float(np.max(a["eps_f"]))
+            if "jumps" in a:  # hybrid laws: jumps per run and the fraction of runs that jumped
+                out["variants"][n]["jumps"] = _stats(a["jumps"])
+                out["variants"][n]["jumped_fraction"] = float(np.mean(a["jumps"] > 0))
         names = list(self.variants)
         wins = {}
         for i, a in enumerate(names):
@@ -366,9 +372,14 @@ def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-
     global error is O(dt^4), so at dt = 0.01 expect ~1e-8 and fail above
     ``tolerance`` (1e-6 by default reading of the thesis's ODE4 at 0.01 s).
     """
+    from ..sim.hybrid import simulate_hybrid_attitude
     from ..sim.simulate import simulate
+    from .engine import HybridLoop
 
     spec = result.spec
+    if spec.noise is not None:
+        raise ToolboxInputError("campaign.accuracy_sample", "the accuracy check re-runs noise-free; the batched noise "
+                                "is its own stream (compare with simulate_batch(..., noise_samples=...) instead)")
     n = result.runs
     if indices is None:
         sample = max(1, min(int(sample), n))
@@ -377,8 +388,15 @@ def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-
     for v in spec.variants:
         loop = spec.loop(v)
         for i in indices:
-            tr = simulate(loop, result.q0[i], result.w0[i], spec.t_final, solver=solver, rtol=rtol, atol=rtol,
-                          sign=int(result.variants[v.name]["sign"][i]))
+            sgn = int(result.variants[v.name]["sign"][i])
+            if isinstance(loop, HybridLoop):
+                # jumps at the step starts are part of the RK4 hybrid solution; compare with the
+                # single-run fixed-step hybrid simulator (same semantics) instead of an adaptive one
+                tr = simulate_hybrid_attitude(loop.body, loop.law, result.q0[i], result.w0[i], spec.t_final,
+                                              reference=loop.reference, h0=sgn, solver="RK4", dt=spec.dt)
+            else:
+                tr = simulate(loop, result.q0[i], result.w0[i], spec.t_final, solver=solver, rtol=rtol, atol=rtol,
+                              sign=sgn)
             for f in FUNCTIONALS:
                 ref = getattr(tr, f)
                 rel[f] = max(rel[f], abs(result.variants[v.name][f][i] - ref) / max(abs(ref), 1e-300))

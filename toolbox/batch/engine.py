@@ -9,24 +9,85 @@ compiled kernels of :mod:`toolbox.batch._kernels` (classical RK4 at ``dt``, the
 thesis's ODE4), which reproduce ``simulate(loop, q0, w0, t_final,
 solver="RK4", dt=dt)`` run by run to rounding.
 
-Not supported in batch (raises :class:`~toolbox.errors.ToolboxInputError`):
-measurement noise (it would need an in-kernel random stream) and a Python
-disturbance callable.
+Hybrid laws (Chapter 4): pass a :class:`HybridLoop` (``hybrid-pd+`` (4.9)-(4.11) or
+``hybrid-sliding`` (4.15)-(4.17)); every run carries its own h, the jump set is
+evaluated at every step start on the measured state and h -> -h applied there,
+exactly as the fixed-step path of :func:`toolbox.sim.hybrid.simulate_hybrid_attitude`
+(``solver="RK4"``), which the batched runs reproduce to rounding, jump counts included.
+
+Measurement noise (Section 2.8.1, uniform in the balls sigma_q B^4, sigma_w B^3,
+held over each step): with ``loop.noise`` the kernels draw it from a counter-based
+stream keyed by (noise seed, global run index) (:func:`toolbox.batch._kernels.noise_stream`),
+so a run's noise does not depend on chunking, workers or block placement;
+``noise_samples`` (N, n_samples, 7) feeds given samples instead (e.g.
+``MeasurementNoise.samples``, to reproduce the single-run simulator).
+
+Not supported in batch (raises :class:`~toolbox.errors.ToolboxInputError`): a
+Python disturbance callable.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
 import numba
 import numpy as np
 
+from ..attitude.dynamics import RigidBody
+from ..control.hybrid import HybridLaw, HybridLawSpec
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.disturbance import Disturbance
+from ..sim.noise import MeasurementNoise
+from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
-from ._kernels import BLOCK, IJP, IJQ, IJW, NREC, NS, get_kernels
+from ._kernels import (
+    BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, NOISE_ARRAY, NOISE_NONE, NOISE_STREAM, NREC, NS,
+    get_kernels, run_keys,
+)
 
-__all__ = ["BatchRun", "simulate_batch", "equilibrium_signs", "kernels_for"]
+__all__ = ["BatchRun", "HybridLoop", "simulate_batch", "equilibrium_signs", "kernels_for"]
+
+#: jump-set tolerance of the hybrid kernels (AttitudeHybridSystem.event_tol)
+EVENT_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class HybridLoop:
+    """A closed loop with a Chapter 4 hybrid law for :func:`simulate_batch`.
+
+    ``law``: a :class:`~toolbox.control.hybrid.HybridLawSpec` of ``hybrid-pd+`` or
+    ``hybrid-sliding`` (the other hybrid laws have observers or supervisors and run
+    through :func:`toolbox.sim.hybrid.simulate_hybrid_attitude`).
+    """
+
+    body: RigidBody = field(default_factory=RigidBody)
+    law: HybridLawSpec = field(default_factory=HybridLawSpec)
+    reference: Reference = field(default_factory=Reference)
+    disturbance: Optional[Disturbance] = None
+    noise: Optional[MeasurementNoise] = None
+
+    def __post_init__(self):
+        if not isinstance(self.body, RigidBody):
+            raise ToolboxInputError("body", "must be a RigidBody")
+        if not isinstance(self.law, HybridLawSpec):
+            raise ToolboxInputError("law", "must be a HybridLawSpec (toolbox.control.hybrid.law_spec)")
+        if self.law.law not in (HybridLaw.HYBRID_PD, HybridLaw.HYBRID_SLIDING):
+            raise ToolboxInputError("law", f"the batched kernels run 'hybrid-pd+' and 'hybrid-sliding', not {self.law.law.value!r}")
+        if not isinstance(self.reference, Reference):
+            raise ToolboxInputError("reference", "must be a Reference")
+        if self.disturbance is not None and not isinstance(self.disturbance, Disturbance):
+            raise ToolboxInputError("disturbance", "must be a Disturbance or None")
+        if self.noise is not None and not isinstance(self.noise, MeasurementNoise):
+            raise ToolboxInputError("noise", "must be a MeasurementNoise or None")
+
+    def packed(self):
+        """(law family, p, c, hyb kind, H = [sigma, tol], known)."""
+        kind, pA, _, c, H = self.law.packed()
+        from ..control._kernels import LAW_PD, LAW_SLIDING
+
+        fam, hyb = (LAW_PD, HYB_PD) if self.law.law is HybridLaw.HYBRID_PD else (LAW_SLIDING, HYB_SLIDING)
+        return fam, pA, c, hyb, np.array([H[0], EVENT_TOL]), 1.0 if self.law.disturbance_known else 0.0
 
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -37,7 +98,9 @@ class BatchRun:
 
     ``trajectories`` maps a run index to a dict with ``t`` (nrec,), ``x``
     (nrec, 14, the single-run layout of :mod:`toolbox.sim._engine`) and ``tau``
-    (nrec, 3), for the runs asked for in ``record``.
+    (nrec, 3), for the runs asked for in ``record`` (samples at the step grid; for a
+    hybrid loop the pre-jump state at each sample).  Hybrid loops: ``sign`` is h(0),
+    ``h_f`` h(t_f) and ``jumps`` the number of jumps per run.
     """
 
     J_q: np.ndarray
@@ -47,6 +110,8 @@ class BatchRun:
     w_f: np.ndarray
     sign: np.ndarray
     trajectories: dict
+    jumps: Optional[np.ndarray] = None
+    h_f: Optional[np.ndarray] = None
 
     @property
     def eps_f(self) -> np.ndarray:
@@ -65,29 +130,45 @@ def _steps(t_final: float, dt: float) -> int:
     return n
 
 
-def _is_regulation(loop: ClosedLoop) -> bool:
-    return not np.any(loop.reference.amplitude) and (loop.disturbance is None or not np.any(loop.disturbance.packed()))
+def _is_regulation(loop) -> bool:
+    """Regulation to the identity with no disturbance: the kernels fold the zero reference away."""
+    return (not np.any(loop.reference.amplitude) and np.array_equal(loop.reference.q_d0, _IDENTITY)
+            and (loop.disturbance is None or not np.any(loop.disturbance.packed())))
 
 
-def kernels_for(loop: ClosedLoop, record: bool = False):
-    """The compiled (run_block, run_blocks) pair for this loop's law and options."""
+def _packed(loop):
+    """(law family, p, c, hyb kind, H, known) of a ClosedLoop or HybridLoop."""
+    if isinstance(loop, HybridLoop):
+        return loop.packed()
     law, p, c = loop.controller.packed()
+    return law, p, c, HYB_NONE, np.array([0.0, EVENT_TOL]), 1.0 if loop.controller.disturbance_known else 0.0
+
+
+def kernels_for(loop, record: bool = False, noise: int = NOISE_NONE):
+    """The compiled (run_block, run_blocks) pair for this loop's law and options."""
+    law, p, c, hyb, _, _ = _packed(loop)
     J, Ji = loop.body.J_B, loop.body.J_inv
     diag = not (np.any(J - np.diag(np.diag(J))) or np.any(Ji - np.diag(np.diag(Ji))))
     track = not _is_regulation(loop)
-    return get_kernels(law, tuple(c), track=track, diag=diag, record=record)
+    sat = bool(np.isfinite(p[9]))
+    return get_kernels(law, tuple(c), track=track, diag=diag, record=record, sat=sat, hyb=hyb, noise=noise,
+                       J=J, J_inv=Ji)
 
 
-def equilibrium_signs(loop: ClosedLoop, q0: np.ndarray, w0: np.ndarray, equilibrium=None) -> np.ndarray:
-    """Per-run equilibrium sign (+1 / -1) for the initial states.
+def equilibrium_signs(loop, q0: np.ndarray, w0: np.ndarray, equilibrium=None) -> np.ndarray:
+    """Per-run equilibrium sign (+1 / -1) for the initial states (h(0) for a :class:`HybridLoop`).
 
     ``equilibrium``: ``"+"``, ``"-"``, ``"shortest"`` (sign of eta~(t0), +1 at 0;
     vectorised), an array of signs, or None for the controller's own selector
     (other registered selectors are evaluated run by run through
-    :meth:`ClosedLoop.choose_sign`).
+    :meth:`ClosedLoop.choose_sign`; a hybrid loop's default is ``"shortest"``, as
+    ``simulate_hybrid_attitude``'s h0).
     """
     n = len(q0)
-    spec = loop.controller.equilibrium if equilibrium is None else equilibrium
+    if isinstance(loop, HybridLoop):
+        spec = "shortest" if equilibrium is None else equilibrium
+    else:
+        spec = loop.controller.equilibrium if equilibrium is None else equilibrium
     if isinstance(spec, np.ndarray) or isinstance(spec, (list, tuple)):
         s = np.asarray(spec, dtype=float)
         if s.shape != (n,) or not np.all(np.abs(s) == 1.0):
@@ -103,6 +184,15 @@ def equilibrium_signs(loop: ClosedLoop, q0: np.ndarray, w0: np.ndarray, equilibr
     return np.array([float(loop.choose_sign(q0[i], w0[i])) for i in range(n)]) if n else np.ones(0)
 
 
+def _blocked(A, nb, fill):
+    """(N, k) per-run rows -> (nb, k, BLOCK) blocks, padded with ``fill`` rows."""
+    n, k = A.shape
+    P = np.empty((nb * BLOCK, k), dtype=A.dtype)
+    P[:] = fill
+    P[:n] = A
+    return np.ascontiguousarray(P.reshape(nb, BLOCK, k).transpose(0, 2, 1))
+
+
 def _pack(q0, w0, sign, nb):
     n = len(q0)
     X = np.zeros((nb * BLOCK, NS))
@@ -114,8 +204,16 @@ def _pack(q0, w0, sign, nb):
     return np.ascontiguousarray(X.reshape(nb, BLOCK, NS).transpose(0, 2, 1)), S.reshape(nb, BLOCK)
 
 
+def _noise_blocks(noise_samples, n, nb):
+    """Given samples (N, ns, 7) -> (nb, ns, 7, BLOCK), zero-padded."""
+    ns = noise_samples.shape[1]
+    Z = np.zeros((nb * BLOCK, ns, 7))
+    Z[:n] = noise_samples
+    return np.ascontiguousarray(Z.reshape(nb, BLOCK, ns, 7).transpose(0, 2, 3, 1))
+
+
 def simulate_batch(
-    loop: ClosedLoop,
+    loop,
     q0,
     w0,
     t_final: float,
@@ -125,18 +223,24 @@ def simulate_batch(
     threads: Optional[int] = None,
     record: Sequence[int] = (),
     record_every: int = 1,
+    noise_samples=None,
+    run_index=None,
 ) -> BatchRun:
     """Integrate N closed loops from q0 (N, 4), w0 (N, 3) over [0, t_final] with RK4 at dt.
 
-    ``sign``: see :func:`equilibrium_signs`.  ``threads``: Numba threads (default:
-    all).  ``record``: run indices whose trajectories are kept (every
-    ``record_every`` steps); the others keep only their final state, so memory
-    is O(N) for the results and O(block) for the integration.
+    ``loop``: a :class:`~toolbox.sim.simulate.ClosedLoop` (Chapter 3 laws) or a
+    :class:`HybridLoop` (hybrid PD+ / hybrid sliding).  ``sign``: see
+    :func:`equilibrium_signs` (h(0) for a hybrid loop; with noise the default uses the
+    true attitude).  ``threads``: Numba threads (default: all).  ``record``: run indices
+    whose trajectories are kept (every ``record_every`` steps); the others keep only
+    their final state, so memory is O(N) for the results and O(block) for the integration.
+    ``noise_samples``: (N, n_samples, 7) measurement noise held over each step (sample
+    min(k, n_samples - 1) at step k), instead of the stream of ``loop.noise``.
+    ``run_index``: global run indices (N,) that key the noise stream (default 0..N-1;
+    the campaign passes its run numbers, so chunking never changes a run's noise).
     """
-    if not isinstance(loop, ClosedLoop):
-        raise ToolboxInputError("loop", "must be a ClosedLoop")
-    if loop.noise is not None:
-        raise ToolboxInputError("noise", "the batched kernels are noise-free; use toolbox.sim.simulate for noisy runs")
+    if not isinstance(loop, (ClosedLoop, HybridLoop)):
+        raise ToolboxInputError("loop", "must be a ClosedLoop or a HybridLoop")
     if loop.disturbance is not None and loop.disturbance.torque is not None:
         raise ToolboxInputError("disturbance.torque", "a Python disturbance callable cannot run in the batched kernels")
     q0 = np.asarray(q0, dtype=float).reshape(-1, 4)
@@ -148,27 +252,54 @@ def simulate_batch(
     if len(q0) and np.max(np.abs(np.linalg.norm(q0, axis=1) - 1.0)) > 1e-6:
         raise ToolboxInputError("q0", "must be unit quaternions (|q| = 1 to 1e-6)")
     n_steps = _steps(float(t_final), float(dt))
-    s = equilibrium_signs(loop, q0, w0, sign)
     n = len(q0)
-    law, p, c = loop.controller.packed()
+    s = equilibrium_signs(loop, q0, w0, sign)
+    law, p, c, hyb, H, known = _packed(loop)
+    # noise: given samples, the loop's stream, or none
+    sq = sw = 0.0
+    mode = NOISE_NONE
+    if noise_samples is not None:
+        noise_samples = np.asarray(noise_samples, dtype=float)
+        if noise_samples.ndim != 3 or noise_samples.shape[0] != n or noise_samples.shape[2] != 7 \
+                or noise_samples.shape[1] < 1 or not np.all(np.isfinite(noise_samples)):
+            raise ToolboxInputError("noise_samples", f"must be finite, shape ({n}, n_samples >= 1, 7)")
+        mode = NOISE_ARRAY
+    elif loop.noise is not None:
+        mode = NOISE_STREAM
+        sq, sw = float(loop.noise.sigma_q), float(loop.noise.sigma_w)
+    if run_index is None:
+        run_index = np.arange(n, dtype=np.int64)
+    run_index = np.asarray(run_index, dtype=np.int64).reshape(-1)
+    if len(run_index) != n or (n and run_index.min() < 0):
+        raise ToolboxInputError("run_index", f"needs {n} non-negative run indices")
+    seed = int(loop.noise.seed) if loop.noise is not None else 0
     J, Ji = np.ascontiguousarray(loop.body.J_B), np.ascontiguousarray(loop.body.J_inv)
     ref = loop.reference.packed()
     dist = loop.disturbance.packed() if loop.disturbance is not None else np.zeros(12)
-    known = 1.0 if loop.controller.disturbance_known else 0.0
     qd0 = np.ascontiguousarray(loop.reference.q_d0, dtype=float)
+
+    def blocks(sel, nb):
+        X, S = _pack(q0[sel], w0[sel], s[sel], nb)
+        Z = _noise_blocks(noise_samples[sel], len(sel), nb) if mode == NOISE_ARRAY else np.zeros((nb, 0, 7, BLOCK))
+        keys = run_keys(seed, run_index[sel]) if mode == NOISE_STREAM else np.zeros(len(sel), dtype=np.uint64)
+        K = _blocked(keys[:, None], nb, np.uint64(0))[:, 0, :].copy()
+        return X, S, Z, K
+
     out_X = np.empty((n, NS))
+    out_S = np.empty(n)
     if n:
         nb = -(-n // BLOCK)
-        X, S = _pack(q0, w0, s, nb)
-        _, run_blocks = kernels_for(loop)
+        X, S, Z, K = blocks(np.arange(n), nb)
+        _, run_blocks = kernels_for(loop, noise=mode)
         old = numba.get_num_threads()
         try:
             if threads is not None:
                 numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-            run_blocks(X, S, n_steps, float(dt), p, J, Ji, ref, dist, known, qd0)
+            run_blocks(X, S, n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, H, Z, K, sq, sw)
         finally:
             numba.set_num_threads(old)
         out_X = X.transpose(0, 2, 1).reshape(nb * BLOCK, NS)[:n]
+        out_S = S.reshape(-1)[:n]
         if not np.all(np.isfinite(out_X)):
             bad = int(np.flatnonzero(~np.all(np.isfinite(out_X), axis=1))[0])
             raise SimulationError(f"RK4 produced a non-finite state (run {bad}); reduce dt")
@@ -179,23 +310,26 @@ def simulate_batch(
             raise ToolboxInputError("record", f"run indices must lie in [0, {n})")
         if int(record_every) != record_every or record_every < 1:
             raise ToolboxInputError("record_every", "must be a positive integer")
-        run_block, _ = kernels_for(loop, record=True)
+        run_block, _ = kernels_for(loop, record=True, noise=mode)
         idx = np.array(record)
         for k0 in range(0, len(idx), BLOCK):
             sel = idx[k0:k0 + BLOCK]
-            X, S = _pack(q0[sel], w0[sel], s[sel], 1)
+            X, S, Z, K = blocks(sel, 1)
             nrec = (n_steps + record_every - 1) // record_every + 1
             REC = np.empty((nrec, NREC, BLOCK))
             QD = np.empty((nrec, 4))
-            m = run_block(X[0], S[0], n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, int(record_every), REC, QD)
+            m = run_block(X[0], S[0], n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, H, Z[0], K[0], sq, sw,
+                          int(record_every), REC, QD)
             t = np.array([k * dt for k in range(0, n_steps, record_every)] + [n_steps * dt])[:m]
             for j, r in enumerate(sel):
                 x = np.empty((m, 14))
                 x[:, 0:7] = REC[:m, 0:7, j]
                 x[:, 7:11] = QD[:m]
                 x[:, 11:14] = REC[:m, 7:10, j]
-                trajectories[int(r)] = {"t": t, "x": x, "tau": REC[:m, NS:NS + 3, j].copy(), "sign": int(s[r])}
+                trajectories[int(r)] = {"t": t, "x": x, "tau": REC[:m, 10:13, j].copy(), "sign": int(s[r])}
+    hybrid = isinstance(loop, HybridLoop)
     return BatchRun(
         J_q=out_X[:, IJQ].copy(), J_w=out_X[:, IJW].copy(), J_p=out_X[:, IJP].copy(),
         q_f=out_X[:, 0:4].copy(), w_f=out_X[:, 4:7].copy(), sign=s, trajectories=trajectories,
+        jumps=out_X[:, IJUMPS].astype(np.int64) if hybrid else None, h_f=out_S.copy() if hybrid else None,
     )

@@ -10,20 +10,15 @@ results need no change:
 ``J_p``, ``J_q``, ``J_w`` or that family's functionals, e.g. ``J_pos``,
 ``J_vel``, ``J_pow`` of (2.125)), deterministic per run.
 
-How the two pending families fit the kernel design:
+Implemented families (no registration needed):
 
-* **Hybrid laws (Chapter 4)**: add the hysteresis variable h (+-1) as an 11th
-  state row per run; flow with ``_law_torque_s`` and ``s = h``; after each
-  RK4 step evaluate the jump set (h eta~ <= -delta) with a branch-free select
-  (``h = -h`` where in D), which keeps the run loop vectorisable.  Jump times
-  are then located at step resolution; runs that need exact jump location go
-  through the single-run hybrid solver.  The scalar jump map should live next
-  to the hybrid law (single source of truth) and be ``inline="always"``.
-* **Translational laws (Chapter 6)**: state rows rho (3), rho_dot (3) and the
-  (2.125) functionals; the initial states come from
-  :func:`toolbox.batch.distributions.initial_states` with ``rho_sd`` /
-  ``rho_dot_sd`` (Table 6.4: sd 50 m and 5 m/s), already part of the seeded
-  stream.
+* **Hybrid laws (Chapter 4)** ``hybrid-pd+`` and ``hybrid-sliding``: in the attitude
+  kernels themselves (:class:`toolbox.batch.HybridLoop`, ``[controller] law =
+  "hybrid-sliding"``): per-run h, jump set evaluated at every step start with a
+  branch-free select, jump counts returned.
+* **Translational laws (Chapter 6)** (6.19), (6.23), (6.31):
+  :func:`toolbox.batch.run_translational_campaign` with a ``[translational]`` section and
+  ``[campaign] rho_sd`` / ``rho_dot_sd``.
 """
 
 from __future__ import annotations

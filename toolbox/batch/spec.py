@@ -6,7 +6,7 @@ passes the parsed dict)::
     [spacecraft]
     inertia = [4.35, 4.33, 3.664]      # principal moments or a 3x3 matrix [kg m^2]
     [controller]
-    law = "pd+"                        # pd+ | pd+exp | pd+nonlinear | sliding
+    law = "pd+"                        # pd+ | pd+exp | pd+nonlinear | sliding | hybrid-pd+ | hybrid-sliding
     kp = 1.0                           # gains of that law (see below)
     kd = 2.0
     equilibrium = "shortest"           # "+", "-", "shortest", or a registered selector
@@ -21,11 +21,16 @@ passes the parsed dict)::
     w_sd = 0.1                         # or [a, b]: sd stepped evenly from a to b over the runs
     compare = "equilibria"             # optional, see below
     record = [0, 1]                    # optional: runs whose trajectories are kept
+    noise = {sigma_q = 0.05, sigma_w = 0.01}   # optional: Section 2.8.1 measurement noise (batched
+                                       # stream keyed by (noise seed, run index); seed defaults to the campaign's)
     accuracy_sample = 4                # optional: re-run 4 runs with DOP853 at 1e-12
 
 Gains by law: ``pd+``: kp, kd; ``pd+exp``: kp, kd, k1, k2; ``pd+nonlinear``:
 kp, kd and ``alpha``, ``beta``, ``nu`` tables ``{kind, k, a}`` (Table 3.1);
-``sliding``: kq, kw, gamma.  All laws also take ``disturbance_known`` and
+``sliding``: kq, kw, gamma; ``hybrid-pd+`` (4.9)-(4.11): kp, kd, sigma;
+``hybrid-sliding`` (4.15)-(4.17): kq, kw, gamma, sigma (the batched hybrid kernels:
+per-run h, jump set checked at every step start, h -> -h; ``equilibrium`` then sets
+h(0): "shortest" (sign of eta~(0)), "+" or "-").  All laws also take ``disturbance_known`` and
 ``torque_limit``.  An optional ``[reference]`` section (``kind = "regulation"``
 with ``q_d``, or ``kind = "sinusoid"`` with ``scale``) selects the reference;
 default regulation to the identity.  Optional ``rho_sd`` and ``rho_dot_sd``
@@ -73,11 +78,14 @@ from ..control.gains import (
     PDPlusGains,
     SlidingGains,
 )
+from ..control.hybrid import HybridLaw, HybridLawSpec, law_spec
 from ..control.law import Controller
 from ..errors import ToolboxInputError
+from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
 from .distributions import Q_DISTRIBUTIONS
+from .engine import HybridLoop
 
 __all__ = ["CampaignSpec", "Variant", "DEFAULT_CAMPAIGN", "controller_from_dict"]
 
@@ -90,7 +98,7 @@ DEFAULT_CAMPAIGN = {
     "campaign": {"runs": 100000, "seed": 1, "q": "uniform", "w_sd": 0.1},
 }
 
-SECTIONS = ("spacecraft", "controller", "simulation", "campaign", "reference")
+SECTIONS = ("spacecraft", "controller", "simulation", "campaign", "reference", "translational")
 _COMMON_CTRL = ("law", "equilibrium", "disturbance_known", "torque_limit")
 _GAIN_KEYS = {
     Law.PD_PLUS: ("kp", "kd"),
@@ -98,7 +106,12 @@ _GAIN_KEYS = {
     Law.PD_NONLINEAR: ("kp", "kd", "alpha", "beta", "nu"),
     Law.SLIDING: ("kq", "kw", "gamma"),
 }
-_CAMPAIGN_KEYS = ("runs", "seed", "q", "w_sd", "rho_sd", "rho_dot_sd", "compare", "record", "accuracy_sample")
+#: hybrid laws the batched kernels run, with their gain keys
+_HYBRID_KEYS = {
+    HybridLaw.HYBRID_PD: ("kp", "kd", "sigma"),
+    HybridLaw.HYBRID_SLIDING: ("kq", "kw", "gamma", "sigma"),
+}
+_CAMPAIGN_KEYS = ("runs", "seed", "q", "w_sd", "rho_sd", "rho_dot_sd", "compare", "record", "accuracy_sample", "noise")
 
 
 def _section(d, name) -> dict:
@@ -150,10 +163,35 @@ def _fn(d, cls, field_name):
         raise ToolboxInputError(f"{field_name}.{e.field.split('.')[-1]}", e.problem) from None
 
 
-def controller_from_dict(d: dict, where: str = "controller") -> Controller:
-    """A :class:`Controller` from a [controller]-style table."""
+def _law_key(name):
+    """Normalised law name (Chapter 3 Law or batched hybrid law), for comparisons."""
+    for h in _HYBRID_KEYS:
+        if name == h.value or name is h:
+            return h.value
+    return Law.parse(name).value
+
+
+def _hybrid_from_dict(d: dict, where: str) -> HybridLawSpec:
+    law = HybridLaw.parse(d["law"])
+    _unknown(d, _COMMON_CTRL + _HYBRID_KEYS[law] + ("name",), where)
+    eq = d.get("equilibrium", "shortest")
+    if eq not in ("shortest", "+", "-"):
+        raise ToolboxInputError(f"{where}.equilibrium", f"a hybrid law's h(0) rule is 'shortest', '+' or '-', got {eq!r}")
+    try:
+        return law_spec(law, {k: d[k] for k in _HYBRID_KEYS[law] if k in d},
+                        disturbance_known=d.get("disturbance_known", False),
+                        torque_limit=d.get("torque_limit", math.inf))
+    except ToolboxInputError as e:
+        f = e.field.split(".")[-1]
+        raise ToolboxInputError(f"{where}.{f}", e.problem) from None
+
+
+def controller_from_dict(d: dict, where: str = "controller"):
+    """A :class:`Controller` (or a batched hybrid :class:`HybridLawSpec`) from a [controller]-style table."""
     if not isinstance(d, dict):
         raise ToolboxInputError(where, "must be a table")
+    if d.get("law") in [h.value for h in _HYBRID_KEYS]:
+        return _hybrid_from_dict(d, where)
     try:
         law = Law.parse(d.get("law", "pd+"))
     except ToolboxInputError as e:
@@ -226,6 +264,8 @@ class CampaignSpec:
     rho_dot_sd: Optional[tuple] = None
     record: tuple = ()
     accuracy_sample: int = 0
+    translational: Optional[object] = None  # TranslationalSpec of a [translational] section
+    noise: Optional[MeasurementNoise] = None
     source: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -285,7 +325,23 @@ class CampaignSpec:
         record = tuple(sorted({_int(r, "campaign.record", 0) for r in record}))
         acc = _int(camp.get("accuracy_sample", 0), "campaign.accuracy_sample", 0)
         compare, variants = _variants(camp.get("compare"), ctrl_d, base)
-        return cls(
+        noise = None
+        if "noise" in camp and camp["noise"] not in (False, None):
+            nd = {} if camp["noise"] is True else camp["noise"]
+            if not isinstance(nd, dict):
+                raise ToolboxInputError("campaign.noise", "must be true or a table {sigma_q, sigma_w, seed}")
+            _unknown(nd, ("sigma_q", "sigma_w", "seed"), "campaign.noise")
+            try:
+                noise = MeasurementNoise(sigma_q=nd.get("sigma_q", 0.05), sigma_w=nd.get("sigma_w", 0.01),
+                                         seed=nd.get("seed", seed))
+            except ToolboxInputError as e:
+                raise ToolboxInputError(f"campaign.noise.{e.field.split('.')[-1]}", e.problem) from None
+        trans = None
+        if "translational" in d:
+            from .translational import translational_from_dict
+
+            trans = translational_from_dict(d["translational"])
+        return cls(translational=trans, noise=noise, 
             body=body, reference=_reference(_section(d, "reference")), variants=variants, compare=compare,
             base=base, t_final=t_final, dt=dt, solver=solver, runs=runs, seed=seed, q=q, w_sd=w_sd,
             rho_sd=rho_sd, rho_dot_sd=rho_dot_sd, record=record, accuracy_sample=acc, source=d,
@@ -299,8 +355,15 @@ class CampaignSpec:
             kw["seed"] = _int(seed, "campaign.seed", 0)
         return replace(self, **kw) if kw else self
 
-    def loop(self, variant: Variant) -> ClosedLoop:
-        return ClosedLoop(body=self.body, controller=variant.controller, reference=self.reference)
+    def loop(self, variant: Variant):
+        """The variant's closed loop: a ClosedLoop, or a batched HybridLoop for the hybrid laws."""
+        if isinstance(variant.controller, HybridLawSpec):
+            return HybridLoop(body=self.body, law=variant.controller, reference=self.reference, noise=self.noise)
+        return ClosedLoop(body=self.body, controller=variant.controller, reference=self.reference, noise=self.noise)
+
+    def rule_sign_loop(self):
+        """The loop whose equilibrium rule is scored (compare = "equilibria")."""
+        return self.loop(Variant("rule", self.base))
 
     @property
     def n_steps(self) -> int:
@@ -309,9 +372,13 @@ class CampaignSpec:
     def describe(self) -> dict:
         """Plain-dict provenance of the spec (law, gains, equilibrium, solver, ...)."""
 
-        def ctrl(c: Controller):
+        def ctrl(c):
             g = c.gains
             gd = {k: (v.__dict__ if hasattr(v, "__dict__") else v) for k, v in g.__dict__.items()}
+            if isinstance(c, HybridLawSpec):
+                eq = "(4.9)-(4.11)" if c.law is HybridLaw.HYBRID_PD else "(4.15)-(4.17)"
+                return {"law": c.law.value, "equation": eq, "gains": gd, "equilibrium": "h(0) = sign eta~(0)",
+                        "disturbance_known": c.disturbance_known, "torque_limit": c.torque_limit}
             return {"law": c.law.value, "equation": c.equation, "gains": gd, "equilibrium": c.equilibrium,
                     "disturbance_known": c.disturbance_known, "torque_limit": c.torque_limit}
 
@@ -323,13 +390,23 @@ class CampaignSpec:
             "rho_sd": None if self.rho_sd is None else list(self.rho_sd),
             "rho_dot_sd": None if self.rho_dot_sd is None else list(self.rho_dot_sd),
             "compare": self.compare,
+            "noise": None if self.noise is None else {"sigma_q": self.noise.sigma_q, "sigma_w": self.noise.sigma_w,
+                                                      "seed": self.noise.seed, "stream": "toolbox.batch._kernels.noise_stream"},
+            "translational": None if self.translational is None else self.translational.describe(),
             "variants": {v.name: {**ctrl(v.controller), "sign": v.sign} for v in self.variants},
         }
 
 
+def _h0(d: dict, c):
+    """A hybrid law's fixed h(0) ("+" / "-"), else None (the rule decides)."""
+    if isinstance(c, HybridLawSpec):
+        return {"+": 1, "-": -1}.get(d.get("equilibrium", "shortest"))
+    return None
+
+
 def _variants(compare, ctrl_d: dict, base: Controller):
     if compare is None or compare == "none":
-        return "none", (Variant("base", base),)
+        return "none", (Variant("base", base, _h0(ctrl_d, base)),)
     if compare == "equilibria":
         return "equilibria", (Variant("+", base, +1), Variant("-", base, -1))
     if isinstance(compare, (list, tuple)):
@@ -343,11 +420,12 @@ def _variants(compare, ctrl_d: dict, base: Controller):
             name = over.get("name", f"variant{i}")
             if not isinstance(name, str) or not name:
                 raise ToolboxInputError(f"{where}.name", "must be a non-empty string")
-            if "law" in over and Law.parse(over["law"]) is not Law.parse(ctrl_d.get("law", "pd+")):
+            if "law" in over and _law_key(over["law"]) != _law_key(ctrl_d.get("law", "pd+")):
                 merged = {k: ctrl_d[k] for k in _COMMON_CTRL if k in ctrl_d}
             else:
                 merged = dict(ctrl_d)
             merged.update({k: v for k, v in over.items() if k != "name"})
-            out.append(Variant(name, controller_from_dict(merged, where)))
+            c = controller_from_dict(merged, where)
+            out.append(Variant(name, c, _h0(merged, c)))
         return "list", tuple(out)
     raise ToolboxInputError("campaign.compare", f"must be 'equilibria' or a list of controller tables, got {compare!r}")

@@ -635,3 +635,29 @@ def sliding_switching_criterion(x, t, kq, gamma, J, ref_packed) -> float:
     """c of (4.40): h (k_q eta~ - 1/2 gamma eps~^T J e_w); the run jumps when c <= -sigma."""
     qt, e_w = _errors(x, t, ref_packed)
     return float(x[IX_H] * (kq * qt[0] - 0.5 * gamma * qt[1:4] @ np.asarray(J) @ e_w))
+
+
+# ===========================================================================
+# scalar forms (inline) for the batched kernels: the jump sets of (4.10) and (4.17)
+# ===========================================================================
+@njit(cache=True, inline="always")
+def _sliding_criterion_s(kq, gamma, J, e, x, y, z, ew0, ew1, ew2):
+    r"""Scalar form of the (4.40) criterion in :func:`_hyb_dist` (h-free part).
+
+    .. math:: c/h = k_q \tilde\eta - \tfrac{\gamma}{2} \tilde\epsilon^T J e_\omega
+
+    from eta~ = ``e``, eps~ = (x, y, z) and e_w (measured).  ``J`` is 3x3.
+    """
+    j0 = J[0, 0] * ew0 + J[0, 1] * ew1 + J[0, 2] * ew2
+    j1 = J[1, 0] * ew0 + J[1, 1] * ew1 + J[1, 2] * ew2
+    j2 = J[2, 0] * ew0 + J[2, 1] * ew1 + J[2, 2] * ew2
+    return kq * e - 0.5 * gamma * (x * j0 + y * j1 + z * j2)
+
+
+@njit(cache=True, inline="always")
+def _jump_distance_s(h, crit, sigma):
+    r"""Signed distance to D of hybrid PD+ (4.10) (``crit`` = eta~) and hybrid sliding (4.17)
+    (``crit`` = :func:`_sliding_criterion_s`): d = h crit + sigma; x in D iff d <= 0 (to the
+    event tolerance), and the jump map (4.11)/(4.16) is h -> -h.  As ``out[0]`` of :func:`_hyb_dist`.
+    """
+    return h * crit + sigma

@@ -1,0 +1,158 @@
+r"""Translational campaigns (Chapter 6): the laws (6.19), (6.23) and (6.31) over seeded initial states.
+
+The per-run integration is :func:`toolbox.formation.translational.batch_translational`
+(the compiled, parallel per-run RHS of :mod:`toolbox.formation.translational`, the one
+source of truth for (2.62) and the laws); this module adds what a campaign needs: initial
+relative states from the campaign's seeded, chunk-independent streams
+(:func:`toolbox.batch.distributions.initial_states` with ``rho_sd`` / ``rho_dot_sd``),
+execution in chunks (bounded memory; results do not depend on the chunk size, since every run
+is integrated independently), several laws on the same initial states (paired comparison),
+summary statistics and provenance.
+
+Scenario form (a ``[translational]`` section next to ``[campaign]``)::
+
+    [campaign]
+    runs = 10000
+    seed = 0
+    rho_sd = 50.0          # m      (Table 6.4)
+    rho_dot_sd = 5.0       # m/s
+    [translational]
+    t_final = 1000.0
+    dt = 0.5
+    rho_d = [10.0, 20.0, -30.0]
+    m_f = 100.0
+    laws = [{name = "(6.23)", law = "i2-exp", K_p = 0.1, K_d = 10.0, gamma = 1e-3, k1 = 1e-4, k2 = 1e-2},
+            {name = "(6.19)", law = "sliding", K_p = 0.1, K_d = 10.0, gamma = 1e-3}]
+
+Call :func:`run_translational_campaign` (``spec`` a :class:`~toolbox.batch.spec.CampaignSpec`
+or that dict).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .._validate import positive, vector
+from ..errors import ToolboxInputError
+
+__all__ = ["TranslationalSpec", "translational_from_dict", "run_translational_campaign", "TRANS_FUNCTIONALS"]
+
+TRANS_FUNCTIONALS = ("J_pos", "J_vel", "J_pow")  # (2.125)
+_LAW_KEYS = ("law", "K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi")
+_SECTION_KEYS = ("t_final", "dt", "rho_d", "m_f", "laws") + _LAW_KEYS
+
+
+@dataclass(frozen=True)
+class TranslationalSpec:
+    """The ``[translational]`` section: named laws (TranslationalGains), horizon, step, p_d, m_f."""
+
+    laws: tuple = ()  # ((name, TranslationalGains), ...)
+    t_final: float = 1000.0
+    dt: float = 0.5
+    rho_d: tuple = (10.0, 20.0, -30.0)
+    m_f: float = 100.0
+
+    def describe(self) -> dict:
+        return {"t_final": self.t_final, "dt": self.dt, "rho_d": list(self.rho_d), "m_f": self.m_f,
+                "laws": {n: {"law": g.law.value, "equation": g.equation, "K_p": g.K_p.tolist(), "K_d": g.K_d.tolist(),
+                             "gamma": g.gamma_eff, "k1": g.k1, "k2": g.k2, "k_i": g.k_i, "k_xi": g.k_xi}
+                         for n, g in self.laws}}
+
+
+def _gains(d: dict, where: str):
+    from ..formation.translational import TranslationalGains
+
+    if not isinstance(d, dict):
+        raise ToolboxInputError(where, "must be a table of translational gains")
+    extra = sorted(set(d) - set(_LAW_KEYS) - {"name"})
+    if extra:
+        raise ToolboxInputError(f"{where}.{extra[0]}", f"unknown key; expected one of {sorted(_LAW_KEYS)}")
+    try:
+        return TranslationalGains(**{k: v for k, v in d.items() if k != "name"})
+    except ToolboxInputError as e:
+        raise ToolboxInputError(f"{where}.{e.field.split('.')[-1]}", e.problem) from None
+    except TypeError as e:  # pragma: no cover - guarded by the key check
+        raise ToolboxInputError(where, str(e)) from None
+
+
+def translational_from_dict(d: dict) -> TranslationalSpec:
+    """Validate a ``[translational]`` table (errors name ``translational.<field>``)."""
+    if not isinstance(d, dict):
+        raise ToolboxInputError("translational", "must be a table")
+    extra = sorted(set(d) - set(_SECTION_KEYS))
+    if extra:
+        raise ToolboxInputError(f"translational.{extra[0]}", f"unknown key; expected one of {sorted(_SECTION_KEYS)}")
+    if "laws" in d:
+        if any(k in d for k in _LAW_KEYS):
+            raise ToolboxInputError("translational.laws", "give either one law's keys or a 'laws' list, not both")
+        if not isinstance(d["laws"], (list, tuple)) or not d["laws"]:
+            raise ToolboxInputError("translational.laws", "must be a non-empty list of law tables")
+        laws = []
+        for i, t in enumerate(d["laws"]):
+            g = _gains(t, f"translational.laws[{i}]")
+            laws.append((str(t.get("name", g.equation)), g))
+    else:
+        g = _gains({k: d[k] for k in _LAW_KEYS if k in d}, "translational")
+        laws = [(g.equation, g)]
+    names = [n for n, _ in laws]
+    if len(set(names)) != len(names):
+        raise ToolboxInputError("translational.laws", f"law names must be unique, got {names}")
+    t_final = positive(d.get("t_final", 1000.0), "translational.t_final")
+    dt = positive(d.get("dt", 0.5), "translational.dt")
+    rho_d = tuple(float(v) for v in vector(d.get("rho_d", (10.0, 20.0, -30.0)), "translational.rho_d", 3))
+    m_f = positive(d.get("m_f", 100.0), "translational.m_f")
+    return TranslationalSpec(laws=tuple(laws), t_final=t_final, dt=dt, rho_d=rho_d, m_f=m_f)
+
+
+def _stats(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
+            "p50": float(np.median(x)), "p95": float(np.percentile(x, 95)), "max": float(x.max())}
+
+
+def run_translational_campaign(spec, *, runs: Optional[int] = None, seed: Optional[int] = None,
+                               chunk_size: int = 4096, orbit=None) -> dict:
+    """Run every law of ``spec.translational`` on the campaign's seeded initial relative states.
+
+    ``spec``: a CampaignSpec (or its dict form) with ``[campaign] rho_sd`` and ``rho_dot_sd`` and a
+    ``[translational]`` section.  ``runs``/``seed`` override the spec; ``chunk_size`` bounds the
+    memory and never changes a result; ``orbit``: leader orbit (default Section 2.8.1).
+
+    Returns ``{"runs", "seed", "rho0" (runs, 3), "rho_dot0" (runs, 3), "laws": {name: {"J_pos",
+    "J_vel", "J_pow", "final_error" (per-run arrays), "summary": {functional: stats}}},
+    "wall_s", "runs_per_s", "provenance"}``.
+    """
+    from ..formation.translational import batch_translational
+    from .campaign import _as_spec
+    from .distributions import initial_states
+
+    spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
+    ts = spec.translational
+    if ts is None:
+        raise ToolboxInputError("translational", "the campaign has no [translational] section")
+    if spec.rho_sd is None or spec.rho_dot_sd is None:
+        raise ToolboxInputError("campaign.rho_sd", "a translational campaign needs rho_sd and rho_dot_sd")
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ToolboxInputError("chunk_size", f"must be >= 1, got {chunk_size}")
+    t0 = time.perf_counter()
+    st = initial_states(spec.seed, 0, spec.runs, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd)
+    out = {}
+    for name, g in ts.laws:
+        parts = []
+        for a in range(0, spec.runs, chunk_size):
+            b = min(a + chunk_size, spec.runs)
+            parts.append(batch_translational(g, st["rho0"][a:b], st["rho_dot0"][a:b], t_final=ts.t_final, dt=ts.dt,
+                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f))
+        res = {k: np.concatenate([p[k] for p in parts]) for k in TRANS_FUNCTIONALS + ("final_error",)}
+        res["summary"] = {k: _stats(res[k]) for k in TRANS_FUNCTIONALS}
+        out[name] = res
+    wall = time.perf_counter() - t0
+    return {"runs": spec.runs, "seed": spec.seed, "rho0": st["rho0"], "rho_dot0": st["rho_dot0"], "laws": out,
+            "wall_s": wall, "runs_per_s": spec.runs * len(ts.laws) / wall if wall > 0 else float("inf"),
+            "provenance": {"spec": spec.describe(), "translational": ts.describe(),
+                           "integrator": "toolbox.formation.translational.batch_translational"}}
