@@ -1,9 +1,11 @@
 """Campaign throughput: 100,000 PD+ runs of 30 s at RK4 dt = 0.01 s (J_p, J_q, J_w included).
 
 In one process: the batched compiled kernels on all cores (``run_campaign``),
-against a per-run ``solve_ivp`` loop (``toolbox.sim.simulate``, RK45 at
-rtol = atol = 1e-9, the thesis's ODE45) timed on a few hundred runs of the
-same campaign and extrapolated, both measured in this run.  Targets (issue 3):
+against two per-run ``solve_ivp`` loops timed on a few hundred runs of the same
+campaign and extrapolated, all measured in this run: the toolbox's own
+single-run simulator (compiled RHS, RK45 at rtol = atol = 1e-9, the thesis's
+ODE45), and the plain-NumPy RHS a user would otherwise write (the "Python loop
+over solve_ivp" of issue 3, which quotes about 43 runs/s).  Targets (issue 3):
 <= 2 s (>= 50,000 runs/s), >= 500x the baseline's rate, peak memory < 500 MB, and
 hybrid sliding-surface campaigns (4.15)-(4.17) at >= 20,000 runs/s.  Start-up/JIT
 time is reported separately and excluded from the rates.  The rates are the best
@@ -52,6 +54,14 @@ def run(runs: int = 100000, baseline_runs: int = 200, repeats: int = 3) -> list:
     t = time.perf_counter()
     jp = [simulate(loop, q, w, 30.0, solver="RK45").J_p for q, w in zip(st["q0"], st["w0"])]
     base_rate = baseline_runs / (time.perf_counter() - t)
+    from benchmarks.single_run import _numpy_baseline
+
+    n_plain = max(20, baseline_runs // 4)
+    t = time.perf_counter()
+    jp_plain = [_numpy_baseline(q, w, sign=1.0 if q[0] >= 0 else -1.0) for q, w in zip(st["q0"][:n_plain],
+                                                                                         st["w0"][:n_plain])]
+    plain_rate = n_plain / (time.perf_counter() - t)
+    assert np.allclose(jp_plain, jp[:n_plain], rtol=1e-6), "plain-NumPy baseline must be the same closed loop"
     # same runs, same answers (RK4 at 0.01 vs RK45 at 1e-9)
     agree = float(np.max(np.abs(res["base"]["J_p"][:baseline_runs] / np.array(jp) - 1.0)))
     return [
@@ -59,8 +69,10 @@ def run(runs: int = 100000, baseline_runs: int = 200, repeats: int = 3) -> list:
          "baseline": runs / base_rate},
         {"name": "campaign runs/s", "value": res.runs_per_s, "unit": "runs/s", "target": 50000.0,
          "baseline": base_rate},
-        {"name": "campaign speed-up vs solve_ivp loop", "value": res.runs_per_s / base_rate, "unit": "x",
-         "target": 500.0, "baseline": 1.0},
+        {"name": "campaign speed-up vs solve_ivp loop (compiled RHS)", "value": res.runs_per_s / base_rate,
+         "unit": "x", "target": 500.0, "baseline": 1.0},
+        {"name": "campaign speed-up vs solve_ivp loop (plain NumPy RHS)", "value": res.runs_per_s / plain_rate,
+         "unit": "x", "target": 500.0, "baseline": plain_rate},
         {"name": "campaign hybrid-sliding (4.15)-(4.17) runs/s", "value": hyb_rate, "unit": "runs/s",
          "target": 20000.0, "baseline": None},
         {"name": "campaign start-up (JIT cache load)", "value": res.startup_s, "unit": "s", "target": None,

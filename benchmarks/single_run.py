@@ -18,7 +18,8 @@ import numpy as np
 TARGET_S = 0.010
 
 
-def _numpy_baseline(q0, w0, t_final=30.0, kp=1.0, kd=2.0):
+def _numpy_baseline(q0, w0, t_final=30.0, kp=1.0, kd=2.0, sign=1.0):
+    """PD+ (3.15) regulation written as an ordinary NumPy RHS, integrated by solve_ivp RK45 at 1e-9; J_p."""
     from scipy.integrate import solve_ivp
 
     J = np.diag([4.35, 4.33, 3.664])
@@ -30,7 +31,7 @@ def _numpy_baseline(q0, w0, t_final=30.0, kp=1.0, kd=2.0):
     def f(t, x):
         q, w = x[0:4], x[4:7]
         eps = q[1:4]
-        tau = -kp * 0.5 * eps - kd * w
+        tau = -kp * sign * 0.5 * eps - kd * w
         T = 0.5 * np.vstack((-eps, q[0] * np.eye(3) + S(eps)))
         dx = np.empty(8)
         dx[0:4] = T @ w
