@@ -1,5 +1,8 @@
 """Table 6.4: 10,000 random translational manoeuvres, (6.23) vs (6.19) vs (6.31).
 
+Run on the campaign engine: the initial states come from its seeded rho_sd / rho_dot_sd streams
+(per 1,024-run block), so the result does not depend on chunking.
+
 Protocol: no disturbance, no noise; p(t0) ~ N(0, 50^2 I) m, p_dot(t0) ~ N(0, 5^2 I) m/s, p_d =
 [10, 20, -30] m (Section 6.5.3); k_p = 0.1, k_d = 10, gamma = 1e-3 for (6.19); plus k1 = 1e-4,
 k2 = 1e-2 for (6.31); plus k_i = k_xi = 0 for (6.23).  The thesis's claim: per-axis gains (6.23)
@@ -25,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolbox.formation.translational import TranslationalGains, batch_translational
+from toolbox.formation.translational import TranslationalGains
 
 from ._common import provenance, row
 
@@ -38,24 +41,39 @@ def laws():
             "(6.31)": TranslationalGains("scalar-exp", K_p=0.1, K_d=10.0, gamma=1e-3, k1=1e-4, k2=1e-2)}
 
 
+LAW_TABLES = [
+    {"name": "(6.23)", "law": "i2-exp", "K_p": 0.1, "K_d": 10.0, "gamma": 1e-3, "k1": 1e-4, "k2": 1e-2},
+    {"name": "(6.19)", "law": "sliding", "K_p": 0.1, "K_d": 10.0, "gamma": 1e-3},
+    {"name": "(6.31)", "law": "scalar-exp", "K_p": 0.1, "K_d": 10.0, "gamma": 1e-3, "k1": 1e-4, "k2": 1e-2},
+]
+
+
+def campaign_spec(n_runs: int, t_final: float, seed: int) -> dict:
+    """The Table 6.4 protocol as a campaign: seeded N(0, 50^2) m / N(0, 5^2) m/s relative states."""
+    return {"campaign": {"runs": n_runs, "seed": seed, "rho_sd": 50.0, "rho_dot_sd": 5.0},
+            "translational": {"laws": LAW_TABLES, "t_final": t_final, "dt": 0.5, "rho_d": [10.0, 20.0, -30.0],
+                              "m_f": 100.0}}
+
+
 def run(quick: bool = False, n_runs: int = 10_000, t_final: float = 1000.0, seed: int = 0) -> dict:
+    """Table 6.4 on the campaign engine (:func:`toolbox.batch.run_translational_campaign`)."""
+    from toolbox.batch import run_translational_campaign
+
     n = 200 if quick else n_runs
-    rng = np.random.default_rng(seed)
-    p0 = rng.normal(0.0, 50.0, size=(n, 3))
-    v0 = rng.normal(0.0, 5.0, size=(n, 3))
-    means, rows, refined = {}, [], {}
-    for name, g in laws().items():
-        b = batch_translational(g, p0, v0, t_final=t_final, dt=0.5)
+    res = run_translational_campaign(campaign_spec(n, t_final, seed))
+    means, rows = {}, []
+    for name in laws():
+        b = res["laws"][name]
         means[name] = {k: float(np.mean(b[k])) for k in ("J_pos", "J_vel", "J_pow")}
-        refined[name] = b["refined_runs"]
         for i, k in enumerate(("J_pos", "J_vel", "J_pow")):
             rows.append(row(f"Table 6.4 {name} mean {k}", THESIS[name][i], means[name][k], f"{n} runs, {t_final:g} s"))
     cut = 1.0 - means["(6.23)"]["J_pow"] / means["(6.31)"]["J_pow"]
     dpos = means["(6.23)"]["J_pos"] / means["(6.31)"]["J_pos"] - 1.0
     rows.append(row("J_pow reduction (6.23) vs (6.31)", 1.0 - 3.76 / 5.48, cut, "thesis claims > 30%"))
     rows.append(row("J_pos change (6.23) vs (6.31)", 1.29 / 1.25 - 1.0, dpos, "thesis: marginal increase"))
-    return {"rows": rows, "means": means, "refined_runs": refined,
-            "provenance": provenance(quick=quick, n_runs=n, t_final=t_final, integrator="RK4 step doubling, h <= 0.5 s")}
+    return {"rows": rows, "means": means,
+            "provenance": provenance(quick=quick, n_runs=n, t_final=t_final, seed=seed, wall_s=res["wall_s"],
+                                     integrator="RK4 step doubling, h <= 0.5 s", campaign=res["provenance"])}
 
 
 def horizon_check(n_runs: int = 500, seed: int = 0) -> dict:
