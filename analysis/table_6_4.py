@@ -19,8 +19,8 @@ and get small steps automatically -- a plain 0.5 s RK4 diverged in 6 (6.23) and 
 most do, during the initial transient: 9860 / 8103 / 9955 of 10,000).  Full run: ~150-170 s on
 2 shared cores (was ~570 s and diverged with the allocating fixed-step kernel).
 
-Measured (10,000 runs, seed 0): J_pow cut (6.23) vs (6.31) = 38.2% (thesis 31.4%: 3.76 vs 5.48),
-J_pos change +38% (thesis +3.2%, "marginal").  The absolute means differ from the thesis
+Measured (10,000 runs, campaign seed 0, 83 s): J_pow cut (6.23) vs (6.31) = 41.4% (thesis 31.4%:
+3.76 vs 5.48), J_pos change +38.2% (thesis +3.2%, "marginal").  The absolute means differ from the thesis
 (its initial-state distribution and horizon are not fully stated).
 """
 
