@@ -94,9 +94,9 @@ def figure_7_2(result):
     return fig
 
 
-def figure_7_3(result):
-    tr = result["trajectory"]
-    fig, ax = _axes(3, "Figure 7.3: relative position and velocity error, actuator force")
+def translational_figure(tr, title):
+    """Relative position error, velocity and actuator force of a pointing run (Figures 7.3 and 7.6)."""
+    fig, ax = _axes(3, title)
     ax[0].plot(tr.t, tr.position_error, label=["x", "y", "z"])
     ax[0].set_ylabel("p - p_d [m]")
     ax[1].plot(tr.t, tr.p_dot, label=["x", "y", "z"])
@@ -107,6 +107,10 @@ def figure_7_3(result):
     for a in ax:
         a.legend(loc="right", fontsize=7)
     return fig
+
+
+def figure_7_3(result):
+    return translational_figure(result["trajectory"], "Figure 7.3: relative position and velocity error, actuator force")
 
 
 def figure_7_4(result, t_max: float = 100.0):

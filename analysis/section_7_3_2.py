@@ -33,6 +33,7 @@ import copy
 import numpy as np
 
 from analysis._common import provenance, row
+from analysis.section_7_3_1 import _axes, translational_figure
 from toolbox.attitude.quaternion import _qconj, _qmul
 from toolbox.guidance.pointing import case_from_dict, simulate_pointing
 
@@ -145,27 +146,8 @@ def run(quick: bool = False, hybrid: bool = False) -> dict:
     return {"rows": rows, "trajectory": tr, "noisy": trn, "provenance": provenance(quick=quick)}
 
 
-def _axes(n, title):
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(n, 1, figsize=(8, 2.4 * n), sharex=True)
-    fig.suptitle(title)
-    return fig, np.atleast_1d(ax)
-
-
 def figure_7_6(result):
-    tr = result["noisy"]
-    fig, ax = _axes(3, "Figure 7.6: relative position error, velocity error and force (noisy)")
-    ax[0].plot(tr.t, tr.position_error, label=["x", "y", "z"])
-    ax[0].set_ylabel("p - p_d [m]")
-    ax[1].plot(tr.t, tr.p_dot, label=["x", "y", "z"])
-    ax[1].set_ylabel("p_dot [m/s]")
-    ax[2].plot(tr.t, tr.force, label=["x", "y", "z"])
-    ax[2].set_ylabel("F [N]")
-    ax[2].set_xlabel("Time (s)")
-    for a in ax:
-        a.legend(loc="right", fontsize=7)
-    return fig
+    return translational_figure(result["noisy"], "Figure 7.6: relative position error, velocity error and force (noisy)")
 
 
 def figure_7_7(result):
