@@ -208,6 +208,26 @@ def _top(raw, allowed_sections, kind):
 
 
 # ---------------------------------------------------------------------------
+def _equilibrium(section, t):
+    v = t.get("equilibrium", "shortest")
+    if v not in ("+", "-", "shortest"):
+        raise ToolboxInputError(f"{section}.equilibrium", f"must be '+', '-' or 'shortest', got {v!r}")
+    return v
+
+
+def _pair_common(raw, F):
+    """Follower mode, disturbance tables, noise and simulation settings shared by both pair kinds."""
+    mode = F.get("mode", "sync")
+    if mode not in ("sync", "track"):
+        raise ToolboxInputError("follower.mode", f"must be 'sync' or 'track', got {mode!r}")
+    dist = _check("disturbance", raw.get("disturbance", {}), {"leader", "follower"})
+    noise = None
+    if "noise" in raw:
+        n = _check("noise", raw["noise"], {"sigma_q", "sigma_w", "seed"})
+        noise = _relabel("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0)))
+    return mode, dist, noise, _sim(raw.get("simulation", {}), 100.0, 0.01)
+
+
 def simulate_synchronization(raw: dict) -> dict:
     """``kind = "synchronization"``: Section 6.2 (format in the module docstring)."""
     from .sync import SyncLoop, simulate_sync
@@ -239,21 +259,7 @@ def simulate_synchronization(raw: dict) -> dict:
             return PDPlusGains(_num(section, t, "kp", 1.0), _num(section, t, "kd", 2.0))
         return SlidingGains(_num(section, t, "kq", 1.0), _num(section, t, "kw", 2.0), _num(section, t, "gamma", 1.0))
 
-    def eq(section, t):
-        v = t.get("equilibrium", "shortest")
-        if v not in ("+", "-", "shortest"):
-            raise ToolboxInputError(f"{section}.equilibrium", f"must be '+', '-' or 'shortest', got {v!r}")
-        return v
-
-    mode = F.get("mode", "sync")
-    if mode not in ("sync", "track"):
-        raise ToolboxInputError("follower.mode", f"must be 'sync' or 'track', got {mode!r}")
-    dist = _check("disturbance", raw.get("disturbance", {}), {"leader", "follower"})
-    noise = None
-    if "noise" in raw:
-        n = _check("noise", raw["noise"], {"sigma_q", "sigma_w", "seed"})
-        noise = _relabel("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0)))
-    T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 100.0, 0.01)
+    mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
     loop = SyncLoop(
         leader=_body("leader", L), follower=_body("follower", F), law=law,
         leader_gains=gains("leader", L), follower_gains=gains("follower", F), follower_mode=mode,
@@ -262,7 +268,7 @@ def simulate_synchronization(raw: dict) -> dict:
         leader_disturbance=_disturbance("disturbance.leader", dist.get("leader")),
         follower_disturbance=_disturbance("disturbance.follower", dist.get("follower")),
         disturbance_known=_bool("controller", c, "disturbance_known", False), noise=noise,
-        leader_sign=eq("leader", L), follower_sign=eq("follower", F),
+        leader_sign=_equilibrium("leader", L), follower_sign=_equilibrium("follower", F),
         rotate_coupling=_bool("follower", F, "rotate_coupling", True))
     if noise is not None and solver not in ("auto", "RK4"):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
@@ -292,21 +298,7 @@ def _output_feedback_sync(raw, c, law, L, F):
         return _relabel(section, lambda: OutputFeedbackGains(_num(section, t, "kp", 1.0), _num(section, t, "kd", 2.0),
                                                              _num(section, t, "lp", 40.0), _num(section, t, "ld", 25.0)))
 
-    def eq(section, t):
-        v = t.get("equilibrium", "shortest")
-        if v not in ("+", "-", "shortest"):
-            raise ToolboxInputError(f"{section}.equilibrium", f"must be '+', '-' or 'shortest', got {v!r}")
-        return v
-
-    mode = F.get("mode", "sync")
-    if mode not in ("sync", "track"):
-        raise ToolboxInputError("follower.mode", f"must be 'sync' or 'track', got {mode!r}")
-    dist = _check("disturbance", raw.get("disturbance", {}), {"leader", "follower"})
-    noise = None
-    if "noise" in raw:
-        n = _check("noise", raw["noise"], {"sigma_q", "sigma_w", "seed"})
-        noise = _relabel("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0)))
-    T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 100.0, 0.01)
+    mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
     if noise is not None and solver not in ("auto", "RK4"):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     loop = OutputFeedbackSyncLoop(
@@ -316,7 +308,7 @@ def _output_feedback_sync(raw, c, law, L, F):
         relative_reference=_reference("relative_reference", raw.get("relative_reference", {}), allow_type=False),
         leader_disturbance=_disturbance("disturbance.leader", dist.get("leader")),
         follower_disturbance=_disturbance("disturbance.follower", dist.get("follower")), noise=noise,
-        leader_sign=eq("leader", L), follower_sign=eq("follower", F))
+        leader_sign=_equilibrium("leader", L), follower_sign=_equilibrium("follower", F))
     tr = simulate_output_feedback_sync(
         loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
