@@ -157,6 +157,21 @@ class VerifyReport:
         return d
 
 
+def _flow_violations(Vdot, tol, outside):
+    """(samples, runs (0/1), worst dV/dt) where the proof's V grows by more than ``tol`` outside the ball."""
+    bad = outside & (Vdot > tol)
+    worst = float(np.max(Vdot[outside])) if np.any(outside) else -np.inf
+    return int(bad.sum()), int(bad.any()), worst
+
+
+def _ball_entry(xn, delta, R):
+    """(entered B_delta, stayed within R after entering, ended inside B_delta) of one run, each 0 or 1."""
+    inside_idx = np.flatnonzero(xn <= delta)
+    entered = int(inside_idx.size > 0)
+    stayed = int(entered and bool(np.all(xn[inside_idx[0]:] <= R * (1 + 1e-9))))
+    return entered, stayed, int(xn[-1] <= delta)
+
+
 def _qmul_v(a, b):
     e1, v1 = a[:, :1], a[:, 1:]
     e2, v2 = b[:, :1], b[:, 1:]
@@ -326,17 +341,14 @@ def _verify_chapter3(t, gains, bounds, *, runs, seed, t_final, dt, record_every,
         V0, xn, eta = lyap(T, X)
         outside = xn > delta * (1 + 1e-9)
         tol = 1e-7 * (1.0 + np.abs(V0))
-        bad = outside & (Vdot > tol)
-        n_viol += int(bad.sum())
-        n_runs_viol += int(bad.any())
-        if np.any(outside):
-            worst = max(worst, float(np.max(Vdot[outside])))
-        inside_idx = np.flatnonzero(xn <= delta)
-        if inside_idx.size:
-            entered += 1
-            if np.all(xn[inside_idx[0]:] <= R * (1 + 1e-9)):
-                stayed += 1
-        ended += int(xn[-1] <= delta)
+        nb, ab, w = _flow_violations(Vdot, tol, outside)
+        n_viol += nb
+        n_runs_viol += ab
+        worst = max(worst, w)
+        e, st, en = _ball_entry(xn, delta, R)
+        entered += e
+        stayed += st
+        ended += en
         max_final = max(max_final, float(xn[-1]))
         a31 += int(np.any(eta <= 0))
     return VerifyReport(t, v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
@@ -573,11 +585,10 @@ def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_ever
         Y = V0 + lam_flow * W
         Ydot = ((Vp0 + lam_flow * Wp) - (Vm0 + lam_flow * Wm)) / (2 * hstep)
         outside = xn[fi] > delta_flow * (1 + 1e-9)
-        bad = outside & (Ydot > 1e-7 * (1.0 + np.abs(Y[fi])))
-        n_viol += int(bad.sum())
-        n_runs_viol += int(bad.any())
-        if np.any(outside):
-            worst = max(worst, float(np.max(Ydot[outside])))
+        nb, ab, w = _flow_violations(Ydot, 1e-7 * (1.0 + np.abs(Y[fi])), outside)
+        n_viol += nb
+        n_runs_viol += ab
+        worst = max(worst, w)
         # jumps
         ji = sol.jump_index
         if len(ji):
@@ -679,17 +690,14 @@ def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
         hstep = 1e-4
         Vdot = (lyap(X + hstep * F, p_d)[0] - lyap(X - hstep * F, p_d)[0]) / (2 * hstep)
         outside = xn > delta_flow * (1 + 1e-9)
-        bad = outside & (Vdot > 1e-7 * (1.0 + np.abs(V)))
-        n_viol += int(bad.sum())
-        n_runs_viol += int(bad.any())
-        if np.any(outside):
-            worst = max(worst, float(np.max(Vdot[outside])))
-        inside_idx = np.flatnonzero(xn <= delta)
-        if inside_idx.size:
-            entered += 1
-            if np.all(xn[inside_idx[0]:] <= R * (1 + 1e-9)):
-                stayed += 1
-        ended += int(xn[-1] <= delta)
+        nb, ab, w = _flow_violations(Vdot, 1e-7 * (1.0 + np.abs(V)), outside)
+        n_viol += nb
+        n_runs_viol += ab
+        worst = max(worst, w)
+        e, st, en = _ball_entry(xn, delta, R)
+        entered += e
+        stayed += st
+        ended += en
         max_final = max(max_final, float(xn[-1]))
     details = {"max_Vdot_outside": worst, "t_final": t_final, "dt": dt, "solver": "RK4", "record_every": record_every,
                "p_m": bd["p_m"], "sandwich_ratio": bd["sandwich_ratio"], "lyapunov": "B.277",
@@ -953,11 +961,10 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
         hstep = 1e-4
         Vdot = (lyap(X + hstep * F, p_d, a)[0] - lyap(X - hstep * F, p_d, a)[0]) / (2 * hstep)
         outside = xn > delta_flow * (1 + 1e-9)
-        bad = outside & (Vdot > 1e-7 * (1.0 + np.abs(V)))
-        n_viol += int(bad.sum())
-        n_runs_viol += int(bad.any())
-        if np.any(outside):
-            worst = max(worst, float(np.max(Vdot[outside])))
+        nb, ab, w = _flow_violations(Vdot, 1e-7 * (1.0 + np.abs(V)), outside)
+        n_viol += nb
+        n_runs_viol += ab
+        worst = max(worst, w)
         inside = xn <= delta
         idx = np.flatnonzero(inside)
         if idx.size:
