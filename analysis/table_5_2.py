@@ -1,6 +1,6 @@
 """Table 5.2: P+- = int tau^T tau for the three Section 5.4.2 manoeuvres under PD+.
 
-Protocol (NOTES.md): PD+ (3.15) with kp = 1, kd = 2, regulation to the identity,
+Protocol (docs/findings.md): PD+ (3.15) with kp = 1, kd = 2, regulation to the identity,
 30 s, no noise, no disturbance, solve_ivp DOP853 at rtol = atol = 1e-9 (the default), simulated
 once toward each equilibrium.
 
@@ -33,7 +33,7 @@ E_F_NOTE = ("optimal rule (5.33)-(5.34) with Q = R = I (the thesis does not stat
             "1/6 and tf w0 drop the kinematics' 1/2 (toolbox/selection/optimal.py)")
 
 NOTES = {
-    ("sim 2", -1): "thesis prints 0.2221; an exact rollout gives 0.2205 (also found independently, NOTES.md); "
+    ("sim 2", -1): "thesis prints 0.2221; an exact rollout gives 0.2205 (also found independently, docs/findings.md); "
     "the 0.7% gap is not explained by tolerance or the w0 sign and is reported, not tuned away",
 }
 

@@ -5,8 +5,8 @@ against two per-run ``solve_ivp`` loops timed on a few hundred runs of the same
 campaign and extrapolated, all measured in this run: the toolbox's own
 single-run simulator (compiled RHS, RK45 at rtol = atol = 1e-9, the thesis's
 ODE45), and the plain-NumPy RHS a user would otherwise write (the "Python loop
-over solve_ivp" of issue 3, which quotes about 43 runs/s: the baseline of its 500x
-target).  Targets (issue 3):
+over solve_ivp", quoted at about 43 runs/s elsewhere: the baseline of the 500x
+target).  Targets:
 <= 2 s (>= 50,000 runs/s), >= 500x the baseline's rate, peak memory < 500 MB, and
 hybrid sliding-surface campaigns (4.15)-(4.17) at >= 20,000 runs/s.  Start-up/JIT
 time is reported separately and excluded from the rates.  The rates are the best

@@ -1,9 +1,9 @@
 """Benchmark: one adaptive 30 s PD+ run (Table 5.2 sim 1), against a plain-NumPy baseline.
 
-Target (issue 2): at most 10 ms wall time per run with the default adaptive solver
+Target: at most 10 ms wall time per run with the default adaptive solver
 (solve_ivp DOP853 at rtol = atol = 1e-9); RK45 at the same tolerances is reported too.
 For scale, Basilisk's C++ core takes about 50 ms for the comparable run
-(NOTES.md).  The baseline, measured in the same process, is the same closed loop
+(docs/findings.md).  The baseline, measured in the same process, is the same closed loop
 written as an ordinary NumPy right-hand side fed to the same solve_ivp call.
 
 Run: ``python -m benchmarks.single_run`` (or ``make bench`` for all benchmarks).

@@ -14,7 +14,7 @@ from toolbox.scenario import DEFAULT_SCENARIO, scenario_from_dict
 def test_default_scenario_reproduces_table_3_2_noise_free():
     sc = scenario_from_dict(DEFAULT_SCENARIO)
     tr = sc.simulate()
-    # NOTES.md: noise-free static PD+ (kp = kw = 2, negative equilibrium) gives
+    # docs/findings.md: noise-free static PD+ (kp = kw = 2, negative equilibrium) gives
     # Jp = 2.385, Jq = 4.296, Jw = 0.768 (thesis, with noise and disturbances: 2.409 / 4.202 / 0.767).
     assert tr.sign == -1
     assert tr.J_p == pytest.approx(2.385, abs=1e-3)
@@ -40,7 +40,7 @@ def test_euler_initial_state_and_nonlinear_law():
         "simulation": {"t_final": 5.0},
     }
     sc = scenario_from_dict(d)
-    # Table 5.2 sim 3 quaternion (NOTES.md), 4 decimals
+    # Table 5.2 sim 3 quaternion (docs/findings.md), 4 decimals
     assert np.allclose(sc.q0, [-0.1209, 0.8739, -0.1209, 0.4550], atol=1e-4)
     assert sc.loop.controller.gains.alpha.kind == "cosh"
 

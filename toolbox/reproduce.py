@@ -1,8 +1,8 @@
 """Registry of the thesis studies behind ``toolbox reproduce``.
 
 Each ID maps to an ``analysis`` module whose ``run(quick=...)`` returns rows of
-thesis value, measured value and relative difference.  Studies of issues that
-are still open are listed only once their module exists.
+thesis value, measured value and relative difference.  A study is listed only
+once its module exists.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ def _rows(result):
 
 def test_table_3_2_static_pd_plus_matches_notes():
     rows = _rows(table_3_2.run(seeds=2))
-    # NOTES.md, independently measured: noise-free static PD+ gives 2.385 / 4.296 / 0.768.
+    # docs/findings.md, independently measured: noise-free static PD+ gives 2.385 / 4.296 / 0.768.
     assert rows["Static PD+ J_p (noise-free)"]["measured"] == pytest.approx(2.385, abs=1e-3)
     assert rows["Static PD+ J_q (noise-free)"]["measured"] == pytest.approx(4.296, abs=1e-3)
     assert rows["Static PD+ J_w (noise-free)"]["measured"] == pytest.approx(0.768, abs=1e-3)

@@ -131,8 +131,8 @@ def test_torque_free_plant_rk45_drift_is_integration_error():
 
 def test_torque_free_simulate_default_settings_conserves_invariants():
     # The user-facing default path: simulate(...) with its defaults (DOP853, rtol = atol = 1e-9)
-    # and an actuator saturated at 1e-300 N m, i.e. zero torque (asserted below).  Acceptance
-    # bound of the foundation issue: each invariant to 1e-8 over 1000 s.
+    # and an actuator saturated at 1e-300 N m, i.e. zero torque (asserted below).  The stated
+    # bound: each invariant to 1e-8 over 1000 s.
     loop = ClosedLoop(controller=Controller(gains=PDPlusGains(1.0, 2.0), torque_limit=1e-300))
     tr = simulate(loop, Q0_FREE, W0_FREE, 1000.0)
     assert tr.solver["solver"] == "DOP853" and tr.solver["rtol"] == 1e-9 and tr.solver["atol"] == 1e-9

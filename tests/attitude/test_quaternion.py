@@ -3,7 +3,7 @@
 Three kinds of test, each asserting a number: analytic identities checked as
 seeded hypothesis properties over the unit sphere S^3, closed-form references
 built independently here with NumPy (Rodrigues, elementary rotations), and the
-thesis's Table 5.2 sim 3 quaternion (NOTES.md).
+thesis's Table 5.2 sim 3 quaternion (docs/findings.md).
 """
 
 import math
@@ -157,7 +157,7 @@ def test_angle_axis_round_trip(q):
 # Euler angles, roll-pitch-yaw, z-y-x
 # ---------------------------------------------------------------------------
 def test_from_euler_table_5_2_sim3():
-    # NOTES.md / Table 5.2 sim 3: (30, -130, 150) deg -> [-0.1209, 0.8739, -0.1209, 0.4550]
+    # docs/findings.md / Table 5.2 sim 3: (30, -130, 150) deg -> [-0.1209, 0.8739, -0.1209, 0.4550]
     # to 4 printed digits (tolerance 1e-4); the sign (eta < 0) matters for equilibrium choice.
     q = from_euler(30, -130, 150, degrees=True)
     np.testing.assert_allclose(q, [-0.1209, 0.8739, -0.1209, 0.4550], atol=1e-4)

@@ -48,7 +48,7 @@ def test_simulate_json_contract(tmp_path):
         assert key in out
     assert out["equilibrium"] == 1
     assert out["t_final"] == pytest.approx(30.0)
-    # Table 5.2 sim 1, P+ = 0.3358 in the thesis; 0.3357 measured (NOTES.md), 0.5% acceptance
+    # Table 5.2 sim 1, P+ = 0.3358 in the thesis; 0.3357 measured (docs/findings.md), 0.5% acceptance
     assert out["J_p"] == pytest.approx(0.3358, rel=5e-3)
     assert len(out["final_q"]) == 4 and len(out["final_w"]) == 3
 
@@ -131,7 +131,7 @@ def test_reproduce_list_and_json():
     # Acceptance: within 0.5% of the thesis for sims 1 and 3.
     for label in ("sim 1 P+", "sim 1 P-", "sim 3 P+", "sim 3 P-"):
         assert abs(rows[label]["rel_diff"]) < 5e-3, label
-    # Sim 2 P-: measured 0.2205 vs printed 0.2221, reported with a note (NOTES.md).
+    # Sim 2 P-: measured 0.2205 vs printed 0.2221, reported with a note (docs/findings.md).
     assert rows["sim 2 P-"]["measured"] == pytest.approx(0.2205, abs=2e-4)
     assert rows["sim 2 P-"]["note"]
 

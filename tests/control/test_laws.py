@@ -67,7 +67,7 @@ def test_pd_plus_torque_formula(seed, s):
     # (3.14): tau = J wd_dot - S(J w) w_d - tau_d - kp T_e^T e_q - kd e_w, T_e^T e_q = s eps~/2
     ref = J @ wddB - np.cross(J @ w, wdB) - tau_d - kp * s * qe[1:] / 2 - kd * e_w
     np.testing.assert_allclose(_torque(ctrl, s, q, w, q_d, w_d, a_d, tau_d), ref, atol=1e-15)
-    # regulation to the identity: feed-forward vanishes, tau = -kp s eps/2 - kd w (NOTES.md)
+    # regulation to the identity: feed-forward vanishes, tau = -kp s eps/2 - kd w (docs/findings.md)
     np.testing.assert_allclose(_torque(ctrl, s, q, w), -kp * s * q[1:] / 2 - kd * w, atol=1e-16)
 
 

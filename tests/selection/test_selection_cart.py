@@ -14,7 +14,7 @@ THESIS_PR = CartProblem(q=1, r=1, m=1, p=100, t0=0, tf=10)
 
 
 @pytest.mark.parametrize("x10, x20, sign, correct, printed", [
-    # correct values: NOTES.md (independently measured); printed: thesis text after (5.10)
+    # correct values: docs/findings.md (independently measured); printed: thesis text after (5.10)
     (0.0, 0.0, -1, 0.2991, 0.3009),
     (0.0, 0.0, +1, 0.2991, 0.3009),
     (10.0, 0.0, -1, 0.3290, 0.3310),

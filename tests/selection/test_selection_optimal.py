@@ -178,7 +178,7 @@ def test_closed_loop_prediction_matches_simulation():
 
 
 TABLE_5_2 = [
-    # (q~(t0), w(t0), equilibrium with the smaller simulated energy: thesis Table 5.2 / NOTES.md)
+    # (q~(t0), w(t0), equilibrium with the smaller simulated energy: thesis Table 5.2 / docs/findings.md)
     ([0.0, 1.0, 0.0, 0.0], [0.01, 0, 0], -1),  # P+ 0.3358, P- 0.2923
     ([np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0], [0.01, 0, 0], 1),  # P+ 0.1402, P- 0.2205
     ([-0.1209, 0.8739, -0.1209, 0.4550], [-0.01, 0.04, 0.02], 1),  # P+ 0.3014, P- 0.3109

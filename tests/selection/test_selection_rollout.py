@@ -14,7 +14,7 @@ from toolbox.errors import ToolboxInputError
 from toolbox.scenario import scenario_from_dict
 from toolbox.selection import METHODS, select_equilibrium
 
-# Table 5.2 (NOTES.md): the cheaper equilibrium is -1, +1, +1 for sims 1-3.
+# Table 5.2 (docs/findings.md): the cheaper equilibrium is -1, +1, +1 for sims 1-3.
 CASES = [
     (from_euler(180, 0, 0, degrees=True), (0.01, 0.0, 0.0), -1, (0.3357, 0.2922)),
     (from_euler(0, 90, 0, degrees=True), (0.01, 0.0, 0.0), 1, (0.1402, 0.2205)),

@@ -1,7 +1,7 @@
 """Single-run simulator (toolbox.sim.simulate): Table 5.2, solver consistency, python-control export.
 
 Reference values: Table 5.2 of the thesis and the independently measured values in
-/work/shared/NOTES.md ("Reproduced numbers").
+docs/findings.md ("Numbers reproduced independently").
 """
 
 import math
@@ -19,7 +19,7 @@ from toolbox.sim.reference import Reference
 from toolbox.sim.simulate import ClosedLoop, simulate
 
 Q_SIM3 = from_euler(30, -130, 150, degrees=True)
-W_SIM3 = np.array([-0.01, 0.04, 0.02])  # NOTES.md: the sign lost in Table 5.2, kept by Fig. 5.10
+W_SIM3 = np.array([-0.01, 0.04, 0.02])  # docs/findings.md: the sign lost in Table 5.2, kept by Fig. 5.10
 
 
 def _pd(sign):
@@ -54,7 +54,7 @@ def test_table_5_2_against_thesis(name, q0, w0, thesis_plus, thesis_minus):
     ],
 )
 def test_table_5_2_against_notes(name, q0, w0, notes_plus, notes_minus):
-    # NOTES.md values (4 digits, so 1e-3 relative).  Sim 2: the thesis prints P- = 0.2221;
+    # docs/findings.md values (4 digits, so 1e-3 relative).  Sim 2: the thesis prints P- = 0.2221;
     # 0.2205 is what (3.15) gives -- a documented difference of 0.7 %, not hidden here.
     p = simulate(_pd("+"), q0, w0, 30.0)
     m = simulate(_pd("-"), q0, w0, 30.0)
@@ -64,7 +64,7 @@ def test_table_5_2_against_notes(name, q0, w0, notes_plus, notes_minus):
 
 def test_table_5_2_sim2_differs_from_print():
     m = simulate(_pd("-"), from_euler(0, 90, 0, degrees=True), [0.01, 0.0, 0.0], 30.0)
-    assert abs(m.J_p - 0.2221) / 0.2221 > 5e-3  # the printed P- is not reproduced (NOTES.md)
+    assert abs(m.J_p - 0.2221) / 0.2221 > 5e-3  # the printed P- is not reproduced (docs/findings.md)
 
 
 def test_functionals_equal_integrals_of_output():

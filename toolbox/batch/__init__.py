@@ -1,4 +1,4 @@
-"""Compiled batched Monte Carlo kernels and the campaign runner (issue 3).
+"""Compiled batched Monte Carlo kernels and the campaign runner.
 
 Public API::
 

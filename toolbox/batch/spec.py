@@ -90,7 +90,7 @@ from .engine import HybridLoop
 __all__ = ["CampaignSpec", "Variant", "DEFAULT_CAMPAIGN", "controller_from_dict"]
 
 #: embedded default campaign (used by the CLI when no file is given): the
-#: issue's 100,000-run PD+ campaign of 30 s at RK4 dt = 0.01.
+#: benchmark's 100,000-run PD+ campaign of 30 s at RK4 dt = 0.01.
 DEFAULT_CAMPAIGN = {
     "spacecraft": {"inertia": [4.35, 4.33, 3.664]},
     "controller": {"law": "pd+", "kp": 1.0, "kd": 2.0, "equilibrium": "shortest"},
