@@ -28,6 +28,7 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..symbolic import skew  # re-exported: the cross-product operator of the symbolic layer
 from .verdict import Certificate
 
 __all__ = [
@@ -51,15 +52,6 @@ IPOPT_OPTIONS = {
 }
 #: Relative tolerance of the NumPy recheck.
 RECHECK_RTOL = 1e-6
-
-
-def skew(v):
-    """S(v) for a CasADi vector (same convention as quaternion._skew)."""
-    return ca.vertcat(
-        ca.horzcat(0, -v[2], v[1]),
-        ca.horzcat(v[2], 0, -v[0]),
-        ca.horzcat(-v[1], v[0], 0),
-    )
 
 
 def _dim(var):

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
+from .. import symbolic as sym
 from . import certificate as cert
 from .params import Bounds, OutputFeedbackGains
 from .verdict import Condition, Verdict
@@ -305,19 +306,12 @@ def theorem_3_10(gains: NonlinearGains, bounds: Bounds) -> Verdict:
 
 
 # ---- tight level for Theorem 3.9 ------------------------------------------------
-def _Te_sx(q, h=1.0):
-    eta, eps = q[0], q[1:4]
-    return 0.5 * ca.vertcat(h * eps.T, eta * ca.DM.eye(3) + cert.skew(eps))
-
-
 def _sym(M):
     return 0.5 * (M + M.T)
 
 
 def _pd_gain_fns(g):
     """(kp, kd, alpha, beta, nu) of a PD-family gain set as CasADi-ready callables of r = |x|^2."""
-    from .linearized import _ca_alpha, _ca_nu
-
     if isinstance(g, PDPlusGains):
         one = lambda r: 1.0 + 0.0 * r
         return g.kp, g.kd, one, one, one
@@ -325,8 +319,8 @@ def _pd_gain_fns(g):
         return g.kp, g.kd, (lambda r: ca.exp(g.k1 * r)), (lambda r: ca.exp(g.k2 * r)), (lambda r: 1.0 + 0.0 * r)
     if isinstance(g, NonlinearGains):
         a, bt, n = g.alpha, g.beta, g.nu
-        return (g.kp, g.kd, (lambda r: _ca_alpha(a.code, a.k, a.a, r)), (lambda r: _ca_alpha(bt.code, bt.k, bt.a, r)),
-                (lambda r: _ca_nu(n.code, n.k, n.a, r)))
+        return (g.kp, g.kd, (lambda r: sym.alpha(a.code, a.k, a.a, r)), (lambda r: sym.alpha(bt.code, bt.k, bt.a, r)),
+                (lambda r: sym.nu(n.code, n.k, n.a, r)))
     raise ToolboxInputError("gains", f"not a PD-family gain set: {type(g).__name__}")
 
 
@@ -338,10 +332,10 @@ def _blocks_3_9(g, J, syms):
     kp, kd, fa, fb, fn = _pd_gain_fns(g)
     d = kp * fa(r_q) * (1 + eta) / 8.0  # |T_e^T e_q|^2 = (1 + eta)/8 |e_q|^2 exactly
     cw = kd * fb(ca.sumsqr(ew)) * fn(r_q)
-    Mx = cw * ca.DM.eye(3) - cert.skew(ca.mtimes(J, ew + wd))
-    A = eta * ca.DM.eye(3) + cert.skew(eps)
+    Mx = cw * ca.DM.eye(3) - sym.skew(ca.mtimes(J, ew + wd))
+    A = eta * ca.DM.eye(3) + sym.skew(eps)
     Rjj = -0.25 * _sym(ca.mtimes(A.T, J))
-    return d, cw, Mx, Rjj, _Te_sx(q)
+    return d, cw, Mx, Rjj, sym.error_kinematics_matrix(q, 1.0)
 
 
 def certify_3_9(gains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):
@@ -516,19 +510,19 @@ def _blocks_output_feedback(J, jM, s, *, kp, kd, lp, ld_eff, k1, k2, k3, c_phi, 
     kdn = kd * ca.exp(-k2 * r_q)
     d1 = kp * ca.exp(k1 * r_q) * (1 + h * eta) / 8.0
     d3 = lp * ca.exp(k3 * r_e) * (1 + etae) / 8.0
-    T = _Te_sx(q, h)
-    Te = _Te_sx(qe)
+    T = sym.error_kinematics_matrix(q, h)
+    Te = sym.error_kinematics_matrix(qe, 1.0)
     w = ew + wd
     nw = ca.sqrt(ca.sumsqr(ew) + 1e-16)
     nd = ca.sqrt(ca.sumsqr(wd) + 1e-16)
     phi = kdn - 0.5 * jM * (c_phi * nd + nw)
     psi = ld_eff * etae - kdn - 0.5 * jM * (4 * nd + nw)
-    A = h * eta * I3 + cert.skew(eps)
-    Ae = etae * I3 + cert.skew(epse)
-    B12 = 0.5 * ca.mtimes(T, kdn * I3 - cert.skew(ca.mtimes(J, w)) + ca.mtimes(J, cert.skew(wd)))
-    B14 = 0.5 * ca.mtimes(T, ca.mtimes(cert.skew(wd), J) - kdn * I3)
-    B32 = 0.5 * ca.mtimes(Te, (kdn * I3 - cert.skew(ca.mtimes(J, wd))).T)
-    B34 = 0.5 * ca.mtimes(Te, ca.mtimes(cert.skew(wd), J) + ld_eff * Ae - kdn * I3)
+    A = h * eta * I3 + sym.skew(eps)
+    Ae = etae * I3 + sym.skew(epse)
+    B12 = 0.5 * ca.mtimes(T, kdn * I3 - sym.skew(ca.mtimes(J, w)) + ca.mtimes(J, sym.skew(wd)))
+    B14 = 0.5 * ca.mtimes(T, ca.mtimes(sym.skew(wd), J) - kdn * I3)
+    B32 = 0.5 * ca.mtimes(Te, (kdn * I3 - sym.skew(ca.mtimes(J, wd))).T)
+    B34 = 0.5 * ca.mtimes(Te, ca.mtimes(sym.skew(wd), J) + ld_eff * Ae - kdn * I3)
     R22 = -0.25 * _sym(ca.mtimes(A.T, J))
     R44 = -0.25 * _sym(ca.mtimes(Ae.T, J))
     return dict(d1=d1, d3=d3, phi=phi, psi=psi, B12=B12, B14=B14, B32=B32, B34=B34, R22=R22, R44=R44)

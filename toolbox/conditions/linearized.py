@@ -3,7 +3,8 @@ r"""Linearized near-equilibrium certificate of the Chapter 3 closed loops.
 Near the equilibrium ``(q~, e_w) = ([s, 0], 0)`` (regulation, ``q_d = 1``, ``w_d = 0``,
 ``s = +-1`` the chosen equilibrium) the closed loop of (2.82)-(2.83) with PD+ (3.15), the
 sliding surface (3.17), PD+ with exponential gains (3.20) or with nonlinear gains (3.21)
-is linearized by ``casadi.jacobian`` on the CasADi model of :func:`closed_loop_model`.
+is linearized by ``casadi.jacobian`` on the symbolic closed loop
+:func:`toolbox.symbolic.closed_loop_model` (re-exported here as :func:`closed_loop_model`).
 
 Coordinates
 -----------
@@ -32,7 +33,7 @@ What is reported (:class:`LinearCertificate`)
   proof certifies is ``proof_decay_rate = lambda_min(-H_dot, H)/2`` (``V_dot <= -2 mu V`` gives
   ``|z| <= c e^{-mu t}``); it can never exceed ``decay_rate``.
 * LQR: ``control.lqr`` on the open-loop linearization of the rigid body with torque input
-  (``rigid_body_model()`` of :mod:`toolbox.selection.optimal`, reduced the same way) with
+  (:func:`toolbox.symbolic.rigid_body_linearization`, reduced the same way) with
   weights (Q_lqr, R), against the law's own linear gain ``K_law = -d tau/dz``.
 
 The certificate is local (the linearization), unsaturated (``torque_limit`` is ignored) and
@@ -41,7 +42,6 @@ disturbance-free; it complements, and does not replace, the practical-stability 
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Optional
@@ -50,11 +50,10 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
-from ..control._kernels import LAW_SLIDING
 from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
 from ..control.law import Controller
 from ..errors import ToolboxInputError
-from ..selection.optimal import _casadi_rhs, rigid_body_model
+from ..symbolic import closed_loop_model, rigid_body_linearization
 from .params import Bounds, HybridPDGains, HybridSlidingGains
 from .verdict import _f
 
@@ -67,130 +66,6 @@ _THEOREM_OF_LAW = {"sliding": "3.5", "pd+": "C3.1", "pd+exp": "3.9", "pd+nonline
 
 LYAP_RTOL = 1e-9
 HESS_RTOL = 1e-8
-
-
-# ---------------------------------------------------------------------------
-# Table 3.1 functions in CasADi (the same formulas as toolbox.control._kernels)
-# ---------------------------------------------------------------------------
-def _ca_alpha(code, k, a, r):
-    if code == 0:
-        return ca.exp(k * r)
-    if code == 1:
-        return ca.exp(k * r * ca.log(a))
-    if code == 2:
-        return ca.cosh(k * r)
-    if code == 3:
-        return 1.0 + ca.sinh(k * r)
-    if code == 4:
-        return ca.log(math.e + k * r)
-    return 1.0 + 0.0 * r
-
-
-def _ca_xi(code, k, a, r):
-    if code == 0:
-        return (ca.exp(k * r) - 1.0) / k
-    if code == 1:
-        la = ca.log(a)
-        return (ca.exp(k * r * la) - 1.0) / (k * la)
-    if code == 2:
-        return ca.sinh(k * r) / k
-    if code == 3:
-        return (ca.cosh(k * r) - 1.0) / k + r
-    if code == 4:
-        u = math.e + k * r
-        return (u * ca.log(u) - u) / k
-    return r
-
-
-def _ca_nu(code, k, a, r):
-    if code == 0:
-        return ca.exp(-k * r)
-    if code == 1:
-        return ca.exp(-k * r * ca.log(a))
-    if code == 2:
-        return ca.cos(0.5 * math.pi * ca.tanh(k * r))
-    if code == 3:
-        return 1.0 - ca.tanh(k * r)
-    if code == 4:
-        return 1.0 - (2.0 / math.pi) * ca.atan(k * r)
-    return 1.0 + 0.0 * r
-
-
-def _torque(law, codes, p, s, J, q, w):
-    """Regulation torque of the compiled laws (``_kernels._law_torque_s`` with w_d = 0, tau_known = 0)."""
-    eta, eps = q[0], q[1:4]
-    t = s * eps / 2.0  # T_e^T e_q (3.6)
-    if law == LAW_SLIDING:
-        kq, kw, g = p[0], p[1], p[8]
-        v = -g * t  # omega_r
-        sv = w + g * t  # s
-        u = -(0.25 * s * g) * (eta * w + ca.cross(eps, w))  # d/dt omega_r (3.16c)
-        return ca.mtimes(J, u) - ca.cross(ca.mtimes(J, w), v) - kq * t - kw * sv
-    r_q = 2.0 * (1.0 - s * eta)
-    r_w = ca.sumsqr(w)
-    gp = p[0] * _ca_alpha(codes[0], p[2], p[3], r_q)
-    gd = p[1] * _ca_alpha(codes[1], p[4], p[5], r_w) * _ca_nu(codes[2], p[6], p[7], r_q)
-    return -gp * t - gd * w
-
-
-def _proof_function(law, codes, p, s, J, q, w, lam):
-    """The proofs' Lyapunov function: (B.31) for sliding; Y = V + lam W ((B.83), (B.101)) for PD."""
-    eta, eps = q[0], q[1:4]
-    t = s * eps / 2.0
-    r_q = 2.0 * (1.0 - s * eta)
-    if law == LAW_SLIDING:
-        sv = w + p[8] * t
-        return 0.5 * ca.bilin(J, sv, sv) + 0.5 * p[0] * r_q
-    V = 0.5 * ca.bilin(J, w, w) + 0.5 * p[0] * _ca_xi(codes[0], p[2], p[3], r_q)
-    return V + lam * ca.dot(t, ca.mtimes(J, w))  # W = e_q^T T_e J e_w
-
-
-@functools.lru_cache(maxsize=None)
-def closed_loop_model(law: int, codes: tuple) -> dict:
-    """Closed loop of a compiled law (family ``law``, Table 3.1 function ``codes``), built once.
-
-    Parameters of every function: ``p`` (the packed law parameters of
-    :meth:`toolbox.control.law.Controller.packed`), ``s`` (equilibrium sign), ``J`` (3x3).
-    Noise-free, the law sees the state q itself (no renormalisation), as in the compiled engine.
-
-    ``ca.Function`` entries: ``f(x[7], p, s, J)`` (``closed_loop_f``), its Jacobian ``A``
-    (``closed_loop_A``), ``tau(x, p, s, J)``; in the reduced chart ``z = [eps, w]``:
-    ``f_z``, ``A_z`` (``d f_z/dz``), ``K_z`` (``-d tau/dz``), and ``V(z, p, s, J, lam)``,
-    ``Vdot`` (``grad V . f_z``), ``H_V`` and ``H_Vdot`` (Hessians) of the proof's function.
-    """
-    x = ca.SX.sym("x", 7)
-    p = ca.SX.sym("p", 10)
-    s = ca.SX.sym("s")
-    J = ca.SX.sym("J", 3, 3)
-    lam = ca.SX.sym("lam")
-    q, w = x[0:4], x[4:7]
-    tau = _torque(law, codes, p, s, J, q, w)
-    f = _casadi_rhs(ca, q, w, tau, J)
-    ins, names = [x, p, s, J], ["x", "p", "s", "J"]
-    out = {
-        "f": ca.Function("closed_loop_f", ins, [f], names, ["xdot"]),
-        "A": ca.Function("closed_loop_A", ins, [ca.jacobian(f, x)], names, ["A"]),
-        "tau": ca.Function("closed_loop_tau", ins, [tau], names, ["tau"]),
-    }
-    z = ca.SX.sym("z", 6)
-    eps, wz = z[0:3], z[3:6]
-    qz = ca.vertcat(s * ca.sqrt(1.0 - ca.sumsqr(eps)), eps)
-    tau_z = _torque(law, codes, p, s, J, qz, wz)
-    f_z = _casadi_rhs(ca, qz, wz, tau_z, J)[1:7]
-    V = _proof_function(law, codes, p, s, J, qz, wz, lam)
-    Vdot = ca.dot(ca.gradient(V, z), f_z)
-    zi, zn = [z, p, s, J], ["z", "p", "s", "J"]
-    zl, zln = zi + [lam], zn + ["lam"]
-    out.update(
-        f_z=ca.Function("closed_loop_f_z", zi, [f_z], zn, ["zdot"]),
-        A_z=ca.Function("closed_loop_A_z", zi, [ca.jacobian(f_z, z)], zn, ["A"]),
-        K_z=ca.Function("closed_loop_K_z", zi, [-ca.jacobian(tau_z, z)], zn, ["K"]),
-        V=ca.Function("proof_V", zl, [V], zln, ["V"]),
-        Vdot=ca.Function("proof_Vdot", zl, [Vdot], zln, ["Vdot"]),
-        H_V=ca.Function("proof_H_V", zl, [ca.hessian(V, z)[0]], zln, ["H"]),
-        H_Vdot=ca.Function("proof_H_Vdot", zl, [ca.hessian(Vdot, z)[0]], zln, ["H"]),
-    )
-    return out
 
 
 # ---------------------------------------------------------------------------
@@ -379,9 +254,8 @@ def linearized_certificate(theorem_or_law, gains, bounds: Optional[Bounds] = Non
         info["best_lambda"] = float(grid[k])
 
     # LQR on the open-loop linearization (rigid body with torque input, (5.22)-(5.24))
-    rb = rigid_body_model()
-    A_ol = np.array(rb["A"](x0, np.zeros(3), J))[1:, 1:]
-    B_ol = np.array(rb["B"](x0, np.zeros(3), J))[1:, :]
+    ol = rigid_body_linearization(J, int(sign), reduced=True)
+    A_ol, B_ol = ol.A, ol.B
     K_lqr, _, E_lqr = control.lqr(A_ol, B_ol, Ql, Rm)
     K_lqr = np.asarray(K_lqr)
     split_res = float(np.linalg.norm(A - (A_ol - B_ol @ K_law)))

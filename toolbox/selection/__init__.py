@@ -6,8 +6,8 @@ q~ -> [+1, 0]) or -1 (e_q-, q~ -> [-1, 0]), the rule name and the evidence.
 * :func:`cart_rule`, :func:`cart_solution` -- Section 5.1, (5.1)-(5.10).
 * :func:`statistical_rule` -- Section 5.2, (5.13)-(5.17); Remark 5.1 via
   :func:`weighted_choice`.
-* :func:`optimal_rule` -- Section 5.3, (5.20)-(5.34), with the CasADi model
-  (:func:`rigid_body_model`) and its linearization (:func:`linearize`).
+* :func:`optimal_rule` -- Section 5.3, (5.20)-(5.34), on the symbolic model
+  of :mod:`toolbox.symbolic` (:func:`rigid_body_model`) and its linearization (:func:`linearize`).
 * :func:`energy_rule` -- Section 9.2.1 (Lyapunov energy, turning-point variant).
 
 * :func:`rollout_rule` -- exact rollouts toward both equilibria (the ground truth).

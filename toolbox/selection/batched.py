@@ -32,7 +32,7 @@ import numpy as np
 from .._validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 from .energy import EnergyVariant
-from .optimal import ErrorReading, OptimalModel, rule_options
+from .optimal import ErrorReading, OptimalModel, _key, closed_loop_gramians, rule_options
 
 __all__ = [
     "shortest_choices",
@@ -102,26 +102,6 @@ def _angle_axis(q):
     return theta, k, s
 
 
-def _closed_loop_gramians(J, kp, kd, tf):
-    """The two 6x6 Gramians of :func:`~toolbox.selection.optimal.closed_loop_prediction` (energy, attitude)."""
-    import scipy.linalg as sla
-
-    Ji = np.linalg.inv(J)
-    A = np.zeros((6, 6))
-    A[:3, 3:] = 0.5 * np.eye(3)
-    A[3:, :3] = -0.5 * kp * Ji
-    A[3:, 3:] = -kd * Ji
-    K = np.hstack((0.5 * kp * np.eye(3), kd * np.eye(3)))
-    Phi = sla.expm(A * float(tf))
-    E = np.zeros((6, 6))
-    E[:3, :3] = np.eye(3)
-    out = []
-    for Qc in (K.T @ K, E):
-        X = sla.solve_continuous_lyapunov(A.T, -Qc)
-        out.append(X - Phi.T @ X @ Phi)
-    return out
-
-
 def _quad(G, z):
     """Row-wise z^T G z."""
     return np.einsum("ij,ij->i", z @ G.T, z)
@@ -132,13 +112,17 @@ def optimal_choices(q, w, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: f
                     model: OptimalModel | str = "lq", theta: float = 1.0) -> np.ndarray:
     """Section 5.3 for every run: e_f+- = H^-1 [e0+- + (tf/2) w0] (5.33), H (5.34) computed once.
 
+    H, the transition matrix and the closed-loop Gramians come from the symbolic linearization
+    (:func:`toolbox.symbolic.rigid_body_linearization`, :func:`toolbox.symbolic.closed_loop_linearization`)
+    once per inertia and gains; the runs are then processed with NumPy alone.
+
     Same arguments and decision as :func:`~toolbox.selection.optimal_rule`: for
     ``model="lq"``, ``w0 = 0`` or ``|e_f+| == |e_f-|`` fall back to sgn(eta)
     (+1 at 0), otherwise the smaller ``|e_f|`` wins.
     """
     q, w = _states(q, w)
-    J, kp, kd, tf, reading, mdl, th, Qt, Rm, H = rule_options(inertia, kp, kd, t_final, error_reading, model, theta,
-                                                               Q, R)
+    J, kp, kd, tf, reading, mdl, th, Qt, Rm, lq = rule_options(inertia, kp, kd, t_final, error_reading, model,
+                                                                theta, Q, R)
     eta = q[:, 0]
     if reading is ErrorReading.EPS:
         e0p = q[:, 1:].copy()
@@ -154,17 +138,18 @@ def optimal_choices(q, w, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: f
         e0m = (0.5 * (ang - 2.0 * math.pi))[:, None] * k
     fallback = eta >= 0.0
     if mdl is OptimalModel.LQ:
-        c = 0.5 * tf * w
-        efp = np.linalg.solve(H, (e0p + c).T).T
-        efm = np.linalg.solve(H, (e0m + c).T).T
+        lp, lm = lq
+        efp = np.linalg.solve(lp.H, (e0p @ lp.Phi[:3, :3].T + w @ lp.Phi[:3, 3:].T).T).T
+        efm = np.linalg.solve(lm.H, (e0m @ lm.Phi[:3, :3].T + w @ lm.Phi[:3, 3:].T).T).T
         a, b = _norm3(efp), _norm3(efm)
         use_fallback = ~np.any(w != 0.0, axis=1) | (a == b)
         return _sign(np.where(use_fallback, fallback, a < b))
-    G_tau, G_eps = _closed_loop_gramians(J, kp, kd, tf)
+    Gp_tau, Gp_eps = closed_loop_gramians(_key(J), kp, kd, tf, 1)
+    Gm_tau, Gm_eps = closed_loop_gramians(_key(J), kp, kd, tf, -1)
     zp = np.hstack((e0p, w))
     zm = np.hstack((e0m, w))
-    sp = th * _quad(G_tau, zp) + (1 - th) * _quad(G_eps, zp)
-    sm = th * _quad(G_tau, zm) + (1 - th) * _quad(G_eps, zm)
+    sp = th * _quad(Gp_tau, zp) + (1 - th) * _quad(Gp_eps, zp)
+    sm = th * _quad(Gm_tau, zm) + (1 - th) * _quad(Gm_eps, zm)
     return _sign(np.where(sp == sm, fallback, sp < sm))
 
 

@@ -7,14 +7,18 @@ written in error coordinates for regulation (q_d = [1, 0], w_d = 0):
 
 .. math::  \dot q = T(q)\,\omega, \qquad J\dot\omega = \tau_a - S(\omega) J \omega .
 
-State ``x = [q (4), w (3)]``, input ``tau (3)``.  :func:`rigid_body_model`
-builds it once as CasADi ``ca.Function`` objects (``f``, and the Jacobians ``A``
-and ``B`` obtained with ``casadi.jacobian``); :func:`linearize` evaluates them at
+State ``x = [q (4), w (3)]``, input ``tau (3)``.  The model and its Jacobians are those of
+the symbolic layer (:func:`toolbox.symbolic.rigid_body_model`, ``casadi.jacobian``);
+:func:`toolbox.symbolic.rigid_body_linearization` evaluates them at
 ``(q, w) = (+-1, 0, 0)`` and gives (5.22)-(5.24):
 
 .. math::  A_\pm = \begin{bmatrix} 0_{4\times4} & \tfrac12\begin{bmatrix}0_{1\times3}\\ \pm I\end{bmatrix}\\
                    0_{3\times4} & 0_{3\times3}\end{bmatrix},\qquad
            B = \begin{bmatrix}0_{4\times3}\\ J^{-1}\end{bmatrix}.
+
+The rule takes A and B from there once per inertia (cached) and then works numerically:
+the transition matrix and the Gramian below come from them (:class:`LQTerms`), for each
+equilibrium from its own linearization.
 
 The first row of A vanishes ("a loss of eta"), so the LQ problem lives on
 ``z = [e, w]`` with ``e`` the 3-vector attitude error, ``e_dot = 1/2 w``,
@@ -49,7 +53,8 @@ weight ``Q_f`` the Pontryagin conditions (A.62)-(A.64) give
            W = \int_{t_0}^{t_f}\Phi(t_f,s) B R^{-1}B^T\Phi(t_f,s)^T ds,
 
 and the optimal cost ``1/2 z_f^T Q_f z_f + 1/2 (Q_f z_f)^T W (Q_f z_f)``
-(:func:`terminal_lq`, W by Van Loan's matrix exponential; no Riccati equation).
+(:func:`terminal_lq`, W by Van Loan's matrix exponential; no Riccati equation), which the
+rule evaluates on the symbolic linearization.
 For the rigid body ``Phi z0 = [e0 + (tf/2) w0, w0]`` and the e-block of W is
 ``(tf^3/12) J^-1 R^-1 J^-1`` (from ``int_0^tf (tf - s)^2/4 ds = tf^3/12``), so
 
@@ -74,7 +79,8 @@ Closed-loop variant (``model="pd_plus"``)
 The rule is applied to PD+ (3.14), ``tau = -kp T_e^T e_q - kd w`` with
 ``T_e^T e_q+- = +-eps/2``.  Linearizing the closed loop at either equilibrium
 (in the rotated error e) gives ``e_dot = w/2``, ``J w_dot = -kp/2 e - kd w``,
-i.e. ``z_dot = A_cl z``, ``tau = -K z``, ``K = [kp/2 I, kd I]``.  The predicted
+i.e. ``z_dot = A_cl z``, ``tau = -K z``, ``K = [kp/2 I, kd I]``; ``A_cl`` and ``K`` are the
+symbolic layer's (:func:`toolbox.symbolic.closed_loop_linearization`), once per inertia and gains.  The predicted
 energy ``P+- = int_0^tf tau^T tau dt = z0^T (int e^{A_cl^T s} K^T K e^{A_cl s} ds) z0``
 (a Lyapunov equation; A_cl is Hurwitz) is then compared directly with the quantity of Table 5.2, and the
 attitude-error functional (5.18) is predicted the same way, so the weighted
@@ -110,9 +116,12 @@ __all__ = [
     "terminal_lq",
     "TerminalLQ",
     "h_matrix",
+    "LQTerms",
+    "lq_terms",
     "terminal_errors",
     "initial_errors",
     "closed_loop_prediction",
+    "closed_loop_gramians",
     "optimal_rule",
 ]
 
@@ -136,61 +145,26 @@ def _enum(cls, value, field):
 
 
 # --------------------------------------------------------------------------
-# CasADi symbolic models, built once
+# the symbolic models (toolbox.symbolic) and their linearization (5.22)-(5.24)
 # --------------------------------------------------------------------------
-def _casadi_rhs(ca, q, w, tau, J):
-    eta, eps = q[0], q[1:4]
-    qdot = ca.vertcat(-0.5 * ca.dot(eps, w), 0.5 * (eta * w + ca.cross(eps, w)))
-    wdot = ca.solve(J, tau - ca.cross(w, ca.mtimes(J, w)))
-    return ca.vertcat(qdot, wdot)
-
-
-@functools.lru_cache(maxsize=None)
 def rigid_body_model() -> dict:
-    """(5.20)-(5.21) as CasADi functions.
+    """(5.20)-(5.21): the rigid body with torque input, :func:`toolbox.symbolic.rigid_body_model`.
 
-    Returns a dict of ``ca.Function``:
-
-    * ``f(x[7], tau[3], J[3x3]) -> xdot[7]``  (name ``rigid_body_f``)
-    * ``A(x, tau, J) -> df/dx [7x7]``          (name ``rigid_body_A``)
-    * ``B(x, tau, J) -> df/dtau [7x3]``        (name ``rigid_body_B``)
+    Returns the cached dict of named ``ca.Function`` ``f(x, tau, J)``, ``A``, ``B``.
     """
-    import casadi as ca
+    from .. import symbolic
 
-    x = ca.SX.sym("x", 7)
-    tau = ca.SX.sym("tau", 3)
-    J = ca.SX.sym("J", 3, 3)
-    f = _casadi_rhs(ca, x[0:4], x[4:7], tau, J)
-    names = (["x", "tau", "J"],)
-    return {
-        "f": ca.Function("rigid_body_f", [x, tau, J], [f], *names, ["xdot"]),
-        "A": ca.Function("rigid_body_A", [x, tau, J], [ca.jacobian(f, x)], *names, ["A"]),
-        "B": ca.Function("rigid_body_B", [x, tau, J], [ca.jacobian(f, tau)], *names, ["B"]),
-    }
+    return symbolic.rigid_body_model()
 
 
-@functools.lru_cache(maxsize=None)
 def pd_plus_model() -> dict:
-    """PD+ (3.14) for regulation in closed loop with (5.20)-(5.21).
+    """PD+ (3.15) for regulation in closed loop with (5.20)-(5.21), :func:`toolbox.symbolic.pd_plus_model`.
 
-    ``tau = -kp s eps/2 - kd w`` (s = +1 for e_q+, -1 for e_q-).  Returns
-    ``ca.Function`` ``f(x, J, kp, kd, s)`` (``pd_plus_f``), its Jacobian
-    ``A`` (``pd_plus_A``) and the torque ``tau`` (``pd_plus_tau``).
+    Returns the cached dict of named ``ca.Function`` ``f(x, J, kp, kd, s)``, ``A``, ``tau``.
     """
-    import casadi as ca
+    from .. import symbolic
 
-    x = ca.SX.sym("x", 7)
-    J = ca.SX.sym("J", 3, 3)
-    kp, kd, s = ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("s")
-    tau = -kp * s * x[1:4] / 2 - kd * x[4:7]
-    f = _casadi_rhs(ca, x[0:4], x[4:7], tau, J)
-    ins = [x, J, kp, kd, s]
-    names = ["x", "J", "kp", "kd", "s"]
-    return {
-        "f": ca.Function("pd_plus_f", ins, [f], names, ["xdot"]),
-        "A": ca.Function("pd_plus_A", ins, [ca.jacobian(f, x)], names, ["A"]),
-        "tau": ca.Function("pd_plus_tau", ins, [tau], names, ["tau"]),
-    }
+    return symbolic.pd_plus_model()
 
 
 def rigid_body_rhs(x, tau, J) -> np.ndarray:
@@ -204,14 +178,12 @@ def rigid_body_rhs(x, tau, J) -> np.ndarray:
 
 
 def pd_plus_rhs(x, J, kp, kd, s) -> np.ndarray:
+    """NumPy right-hand side of PD+ (3.15) in closed loop with (5.20)-(5.21), ``tau = -kp s eps/2 - kd w``."""
     x = np.asarray(x, dtype=float)
     tau = -kp * s * x[1:4] / 2.0 - kd * x[4:7]
     return rigid_body_rhs(x, tau, J)
 
 
-# --------------------------------------------------------------------------
-# linearization (5.22)-(5.24)
-# --------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Linearization:
     """Linearization at ``q = [sign, 0, 0, 0]``, ``w = 0``.
@@ -228,31 +200,107 @@ class Linearization:
     closed_loop: bool
 
 
+def _sign(sign) -> int:
+    if sign not in (1, -1) or isinstance(sign, bool):
+        raise ToolboxInputError("sign", f"must be +1 or -1, got {sign!r}")
+    return int(sign)
+
+
+def _pd_packed(kp, kd) -> np.ndarray:
+    """Packed PD+ parameters (the layout of :meth:`toolbox.control.law.Controller.packed`)."""
+    p = np.zeros(10)
+    p[0], p[1], p[9] = kp, kd, math.inf
+    return p
+
+
 def linearize(inertia, sign: int = 1, *, closed_loop: bool = False, kp: float = 1.0,
               kd: float = 2.0) -> Linearization:
-    """(5.22)-(5.24) from the CasADi Jacobians at the equilibrium ``sign``.
+    """(5.22)-(5.24) at the equilibrium ``sign``, from :mod:`toolbox.symbolic`.
 
-    ``closed_loop=True`` linearizes PD+ (3.14) with gains kp, kd instead
+    ``closed_loop=True`` linearizes PD+ (3.15) with gains kp, kd instead
     (regulating to the same equilibrium); then ``B`` is 7x0.
     """
-    import control
+    from .. import symbolic
 
     J = _inertia(inertia, "inertia")
-    if sign not in (1, -1):
-        raise ToolboxInputError("sign", f"must be +1 or -1, got {sign!r}")
-    x0 = np.array([float(sign), 0, 0, 0, 0, 0, 0])
+    sign = _sign(sign)
     if closed_loop:
         kp = positive(kp, "kp")
         kd = positive(kd, "kd")
-        A = np.array(pd_plus_model()["A"](x0, J, kp, kd, float(sign)))
-        B = np.zeros((7, 0))
-        sys = control.ss(A, np.zeros((7, 1)), np.eye(7), np.zeros((7, 1)))
+        lin, _ = symbolic.closed_loop_linearization(symbolic.LAW_PD, (5, 5, 5), _pd_packed(kp, kd), J, sign,
+                                                    reduced=False, state_space=True)
     else:
-        m = rigid_body_model()
-        A = np.array(m["A"](x0, np.zeros(3), J))
-        B = np.array(m["B"](x0, np.zeros(3), J))
-        sys = control.ss(A, B, np.eye(7), np.zeros((7, 3)))
-    return Linearization(sign, A, B, sys, closed_loop)
+        lin = symbolic.rigid_body_linearization(J, sign, state_space=True)
+    return Linearization(sign, lin.A, lin.B, lin.ss, closed_loop)
+
+
+def _key(M) -> tuple:
+    return tuple(np.asarray(M, dtype=float).ravel().tolist())
+
+
+@functools.lru_cache(maxsize=256)
+def _error_model(J_key: tuple, sign: int):
+    """(A, B) of (5.22)-(5.24) on ``z = [e, w]``, ``e = sign eps`` the rotated error, from the symbolic layer.
+
+    Both equilibria give ``e_dot = w/2``, ``J w_dot = tau``; the rule uses each one's own linearization.
+    """
+    from .. import symbolic
+
+    lin = symbolic.rigid_body_linearization(np.array(J_key).reshape(3, 3), sign, reduced=True)
+    D = np.diag([float(sign)] * 3 + [1.0] * 3)
+    return D @ lin.A @ D, D @ lin.B
+
+
+@functools.lru_cache(maxsize=256)
+def _lq_terms(J_key: tuple, R_key: tuple, t_final: float, sign: int):
+    """``(Phi(tf, 0), W)`` of the terminal-cost LQ problem on the linearization of equilibrium ``sign``."""
+    A, B = _error_model(J_key, sign)
+    Rm = np.array(R_key).reshape(3, 3)
+    G = B @ np.linalg.solve(Rm, B.T)
+    if not np.any(A @ A):
+        # A^2 = 0 (the rigid body, (5.24)): Phi(t) = I + t A, and the Gramian integral is a cubic in T
+        T = float(t_final)
+        Phi = np.eye(A.shape[0]) + T * A
+        W = T * G + 0.5 * T * T * (A @ G + G @ A.T) + T**3 / 3.0 * (A @ G @ A.T)
+    else:
+        W, Phi = _van_loan(A, G, t_final)
+    W.setflags(write=False)
+    Phi.setflags(write=False)
+    return Phi, W
+
+
+@functools.lru_cache(maxsize=256)
+def _pd_plus_error_model(J_key: tuple, kp: float, kd: float, sign: int):
+    """``(A_cl, K)`` of PD+ (3.15) linearized at equilibrium ``sign``, on ``z = [e, w]``, ``e = sign eps``."""
+    from .. import symbolic
+
+    lin, K = symbolic.closed_loop_linearization(symbolic.LAW_PD, (5, 5, 5), _pd_packed(kp, kd),
+                                                np.array(J_key).reshape(3, 3), sign)
+    D = np.diag([float(sign)] * 3 + [1.0] * 3)
+    return D @ lin.A @ D, K @ D
+
+
+@functools.lru_cache(maxsize=256)
+def closed_loop_gramians(J_key: tuple, kp: float, kd: float, t_final: float, sign: int = 1):
+    """The two 6x6 finite-horizon Gramians (energy ``K^T K``, attitude ``diag(I, 0)``) of the linearized PD+ loop.
+
+    ``P = z0^T G_tau z0 = int_0^tf tau^T tau dt`` and ``J_eps = z0^T G_eps z0 = int_0^tf e^T e dt`` for
+    ``z0 = [e0, w0]``; ``J_key`` is the inertia as a flat tuple.
+    """
+    A, K = _pd_plus_error_model(J_key, kp, kd, sign)
+    # A is Hurwitz for kp, kd > 0 (PD+ linearization), so the finite-horizon Gramian is
+    # X - e^{A^T T} X e^{A T} with A^T X + X A = -Qc; this avoids the cancellation of the
+    # Van Loan form, whose -A^T block grows like e^{|Re lambda| T}.
+    Phi = sla.expm(A * float(t_final))
+    E = np.zeros((6, 6))
+    E[:3, :3] = np.eye(3)
+    out = []
+    for Qc in (K.T @ K, E):
+        X = sla.solve_continuous_lyapunov(A.T, -Qc)
+        G = X - Phi.T @ X @ Phi
+        G.setflags(write=False)
+        out.append(G)
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------
@@ -320,18 +368,43 @@ def _weights(Q, R):
     return Qt, Rm
 
 
-def h_matrix(inertia, t_final, Q=None, R=None) -> np.ndarray:
-    """H of (5.34): ``I + (tf^3/12) J^-1 R^-1 J^-1 Q~``; raises if rank(H) < 3."""
-    J = _inertia(inertia, "inertia")
-    tf = positive(t_final, "t_final")
-    Qt, Rm = _weights(Q, R)
-    Ji = np.linalg.inv(J)
-    H = np.eye(3) + tf**3 / 12.0 * Ji @ np.linalg.inv(Rm) @ Ji @ Qt
+@dataclass(frozen=True)
+class LQTerms:
+    """The terminal-cost LQ problem (5.25) on the linearization (5.22)-(5.24) of one equilibrium.
+
+    ``Phi = Phi(tf, t0)`` and ``W`` (the R^-1-weighted Gramian) of ``z = [e, w]``; ``W_ee`` its e block
+    and ``H = I + W_ee Q~`` of (5.34), so ``e_f = H^-1 (Phi z0)_e`` (5.33).
+    """
+
+    H: np.ndarray
+    Phi: np.ndarray
+    W_ee: np.ndarray
+
+
+def _h_checked(H) -> np.ndarray:
     s = np.linalg.svd(H, compute_uv=False)
     if s[-1] <= 1e-12 * s[0]:
         raise ToolboxInputError("Q", f"H (5.34) is rank-deficient (rank {int(np.sum(s > 1e-12 * s[0]))} < 3, "
                                      f"singular values {s}); choose Q, R, t_final with rank(H) = 3")
     return H
+
+
+def lq_terms(J, tf, Qt, Rm, sign: int = 1) -> LQTerms:
+    """:class:`LQTerms` of equilibrium ``sign`` for validated J, tf, Q~, R (computed once per J, R, tf)."""
+    Phi, W = _lq_terms(_key(J), _key(Rm), float(tf), int(sign))
+    W_ee = W[:3, :3]
+    return LQTerms(_h_checked(np.eye(3) + W_ee @ Qt), Phi, W_ee)
+
+
+def h_matrix(inertia, t_final, Q=None, R=None, *, sign: int = 1) -> np.ndarray:
+    """H of (5.34), ``I + W_ee Q~`` with the Gramian of the symbolic linearization; raises if rank(H) < 3.
+
+    For the rigid body ``W_ee = (tf^3/12) J^-1 R^-1 J^-1`` (module docstring), the same for both equilibria.
+    """
+    J = _inertia(inertia, "inertia")
+    tf = positive(t_final, "t_final")
+    Qt, Rm = _weights(Q, R)
+    return lq_terms(J, tf, Qt, Rm, _sign(sign)).H
 
 
 def initial_errors(q, w, reading: ErrorReading) -> tuple[np.ndarray, np.ndarray]:
@@ -345,40 +418,31 @@ def initial_errors(q, w, reading: ErrorReading) -> tuple[np.ndarray, np.ndarray]
     return 0.5 * theta * k, 0.5 * (theta - 2.0 * math.pi) * k
 
 
-def terminal_errors(e0_plus, e0_minus, w0, H, t_final):
-    """e_f+- of (5.33): ``H^-1 [e0+- + (tf/2) w0]``."""
-    c = 0.5 * t_final * np.asarray(w0, dtype=float)
-    return np.linalg.solve(H, e0_plus + c), np.linalg.solve(H, e0_minus + c)
-
-
-def closed_loop_prediction(e0, w0, inertia, kp, kd, t_final) -> tuple[float, float]:
-    """Linearized PD+ prediction of (int tau^T tau, int e^T e) over [0, tf] from (e0, w0)."""
-    J = _inertia(inertia, "inertia")
-    Ji = np.linalg.inv(J)
-    A = np.zeros((6, 6))
-    A[:3, 3:] = 0.5 * np.eye(3)
-    A[3:, :3] = -0.5 * kp * Ji
-    A[3:, 3:] = -kd * Ji
-    K = np.hstack((0.5 * kp * np.eye(3), kd * np.eye(3)))
-    z0 = np.concatenate((e0, w0))
-    # A is Hurwitz for kp, kd > 0 (PD+ linearization), so the finite-horizon Gramian is
-    # X - e^{A^T T} X e^{A T} with A^T X + X A = -Qc; this avoids the cancellation of the
-    # Van Loan form, whose -A^T block grows like e^{|Re lambda| T}.
-    Phi = sla.expm(A * float(t_final))
-    E = np.zeros((6, 6))
-    E[:3, :3] = np.eye(3)
+def terminal_errors(e0_plus, e0_minus, w0, lq_plus: LQTerms, lq_minus: LQTerms):
+    """e_f+- of (5.33): ``H^-1 (Phi z0)_e`` (``= H^-1 [e0+- + (tf/2) w0]`` for the rigid body)."""
+    w0 = np.asarray(w0, dtype=float)
     out = []
-    for Qc in (K.T @ K, E):
-        X = sla.solve_continuous_lyapunov(A.T, -Qc)
-        G = X - Phi.T @ X @ Phi
-        out.append(float(z0 @ G @ z0))
+    for e0, lq in ((e0_plus, lq_plus), (e0_minus, lq_minus)):
+        out.append(np.linalg.solve(lq.H, lq.Phi[:3, :3] @ e0 + lq.Phi[:3, 3:] @ w0))
     return out[0], out[1]
+
+
+def closed_loop_prediction(e0, w0, inertia, kp, kd, t_final, *, sign: int = 1) -> tuple[float, float]:
+    """Linearized PD+ prediction of (int tau^T tau, int e^T e) over [0, tf] from (e0, w0).
+
+    The linearization is that of the symbolic layer at equilibrium ``sign``, in the rotated error e.
+    """
+    J = _inertia(inertia, "inertia")
+    G_tau, G_eps = closed_loop_gramians(_key(J), float(kp), float(kd), float(t_final), _sign(sign))
+    z0 = np.concatenate((e0, w0))
+    return float(z0 @ G_tau @ z0), float(z0 @ G_eps @ z0)
 
 
 def rule_options(inertia, kp, kd, t_final, error_reading, model, theta, Q, R):
     """Validated options of the optimal rule, shared by the scalar and batched forms.
 
-    Returns (J, kp, kd, tf, reading, model, theta, Q~, R, H) with H of (5.34).
+    Returns (J, kp, kd, tf, reading, model, theta, Q~, R, (lq+, lq-)) with the :class:`LQTerms`
+    of both equilibria (H of (5.34) among them).
     """
     J = _inertia(inertia, "inertia")
     kp = positive(kp, "kp")
@@ -390,7 +454,7 @@ def rule_options(inertia, kp, kd, t_final, error_reading, model, theta, Q, R):
     if not 0.0 <= th <= 1.0:
         raise ToolboxInputError("theta", f"must satisfy 0 <= theta <= 1, got {th}")
     Qt, Rm = _weights(Q, R)
-    return J, kp, kd, tf, reading, mdl, th, Qt, Rm, h_matrix(J, tf, Qt, Rm)
+    return J, kp, kd, tf, reading, mdl, th, Qt, Rm, (lq_terms(J, tf, Qt, Rm, 1), lq_terms(J, tf, Qt, Rm, -1))
 
 
 def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: float = 2.0,
@@ -416,14 +480,13 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
     ``P_plus``/``P_minus`` and ``Jeps_plus``/``Jeps_minus``.
     """
     q, w = error_state(q0, w0, q_d)
-    J, kp, kd, tf, reading, mdl, th, Qt, Rm, H = rule_options(inertia, kp, kd, t_final, error_reading, model, theta,
-                                                               Q, R)
+    J, kp, kd, tf, reading, mdl, th, Qt, Rm, lq = rule_options(inertia, kp, kd, t_final, error_reading, model,
+                                                                theta, Q, R)
     e0p, e0m = initial_errors(q, w, reading)
-    efp, efm = terminal_errors(e0p, e0m, w, H, tf)
+    efp, efm = terminal_errors(e0p, e0m, w, *lq)
     # optimal LQ costs (5.25) from the Gramian form: 1/2 e^T Q e + 1/2 nu^T W_ee nu
-    Ji = np.linalg.inv(J)
-    Wee = tf**3 / 12.0 * Ji @ np.linalg.inv(Rm) @ Ji
-    costs = [0.5 * e @ Qt @ e + 0.5 * (Qt @ e) @ Wee @ (Qt @ e) for e in (efp, efm)]
+    costs = [0.5 * e @ Qt @ e + 0.5 * (Qt @ e) @ t.W_ee @ (Qt @ e) for e, t in zip((efp, efm), lq)]
+    H = lq[0].H
     eta = float(q[0])
     ev = {
         "eta": eta, "error_reading": reading.value, "model": mdl.value, "t_final": tf, "kp": kp, "kd": kd,
@@ -439,8 +502,8 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
         else:
             choice, why = (1 if a < b else -1), "|e_f|"
     else:
-        pp, jp = closed_loop_prediction(e0p, w, J, kp, kd, tf)
-        pm, jm = closed_loop_prediction(e0m, w, J, kp, kd, tf)
+        pp, jp = closed_loop_prediction(e0p, w, J, kp, kd, tf, sign=1)
+        pm, jm = closed_loop_prediction(e0m, w, J, kp, kd, tf, sign=-1)
         ev.update(P_plus=pp, P_minus=pm, Jeps_plus=jp, Jeps_minus=jm)
         sp, sm = th * pp + (1 - th) * jp, th * pm + (1 - th) * jm
         if sp == sm:
