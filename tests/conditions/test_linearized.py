@@ -12,7 +12,7 @@ from toolbox.conditions.linearized import closed_loop_model, law_setup, lineariz
 from toolbox.control._kernels import _lyapunov
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
 from toolbox.control.law import Controller
-from toolbox.selection.optimal import pd_plus_model
+from toolbox.symbolic import pd_plus_model
 from toolbox.sim._engine import NX, _rhs
 from toolbox.sim.simulate import ClosedLoop, simulate
 
@@ -87,7 +87,7 @@ def test_poles_lyap_and_proof_rate(theorem, gains):
 def test_pd_plus_closed_forms():
     kp, kd = 1.0, 2.0
     c = linearized_certificate("C3.1", PDPlusGains(kp, kd), B)
-    # the same linearization as the Section 5.3 model (selection.optimal.pd_plus_model), eta row/col dropped
+    # the same linearization as the Section 5.3 PD+ model (toolbox.symbolic.pd_plus_model), eta row/col dropped
     A7 = np.array(pd_plus_model()["A"](np.array([1.0, 0, 0, 0, 0, 0, 0]), J, kp, kd, 1.0))
     assert np.allclose(c.A, A7[1:, 1:], atol=1e-14)
     # per axis lambda^2 + (kd/j) lambda + kp/(4 j) = 0 (e_dot = w/2, j w_dot = -kp e/2 - kd w)
