@@ -311,17 +311,13 @@ def _sym(M):
 
 
 def _pd_gain_fns(g):
-    """(kp, kd, alpha, beta, nu) of a PD-family gain set as CasADi-ready callables of r = |x|^2."""
-    if isinstance(g, PDPlusGains):
-        one = lambda r: 1.0 + 0.0 * r
-        return g.kp, g.kd, one, one, one
-    if isinstance(g, ExpGains):
-        return g.kp, g.kd, (lambda r: ca.exp(g.k1 * r)), (lambda r: ca.exp(g.k2 * r)), (lambda r: 1.0 + 0.0 * r)
-    if isinstance(g, NonlinearGains):
-        a, bt, n = g.alpha, g.beta, g.nu
-        return (g.kp, g.kd, (lambda r: sym.alpha(a.code, a.k, a.a, r)), (lambda r: sym.alpha(bt.code, bt.k, bt.a, r)),
-                (lambda r: sym.nu(n.code, n.k, n.a, r)))
-    raise ToolboxInputError("gains", f"not a PD-family gain set: {type(g).__name__}")
+    """(kp, kd, alpha, beta, nu) of a PD-family gain set as CasADi callables of r = |x|^2 (Table 3.1,
+    :mod:`toolbox.symbolic.gain_functions`; constant functions for PD+, exponentials for (3.20))."""
+    if not isinstance(g, (PDPlusGains, ExpGains, NonlinearGains)):
+        raise ToolboxInputError("gains", f"not a PD-family gain set: {type(g).__name__}")
+    a, bt, n = g.functions()
+    return (g.kp, g.kd, (lambda r: sym.alpha(a.code, a.k, a.a, r)), (lambda r: sym.alpha(bt.code, bt.k, bt.a, r)),
+            (lambda r: sym.nu(n.code, n.k, n.a, r)))
 
 
 def _blocks_3_9(g, J, syms):
