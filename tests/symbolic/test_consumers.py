@@ -10,10 +10,11 @@ import toolbox.symbolic.linearization as L
 from toolbox import symbolic as S
 from toolbox.selection import batched as B
 from toolbox.selection import h_matrix, optimal_rule
+from toolbox.selection import linear_models as LM
 from toolbox.selection import optimal as O
 
 J_SC = np.diag([4.35, 4.33, 3.664])
-_CACHED = (O._error_model, O._lq_terms, O._pd_plus_error_model, O.closed_loop_gramians)
+_CACHED = (LM._error_model, LM._lq_terms, LM._pd_plus_error_model, LM.closed_loop_gramians)
 
 
 @pytest.fixture

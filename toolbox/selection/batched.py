@@ -32,7 +32,8 @@ import numpy as np
 from .._validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 from .energy import EnergyVariant
-from .optimal import ErrorReading, OptimalModel, _key, closed_loop_gramians, rule_options
+from .linear_models import _key, closed_loop_gramians
+from .optimal import ErrorReading, OptimalModel, rule_options
 
 __all__ = [
     "shortest_choices",
