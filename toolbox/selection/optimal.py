@@ -7,14 +7,18 @@ written in error coordinates for regulation (q_d = [1, 0], w_d = 0):
 
 .. math::  \dot q = T(q)\,\omega, \qquad J\dot\omega = \tau_a - S(\omega) J \omega .
 
-State ``x = [q (4), w (3)]``, input ``tau (3)``.  :func:`rigid_body_model`
-builds it once as CasADi ``ca.Function`` objects (``f``, and the Jacobians ``A``
-and ``B`` obtained with ``casadi.jacobian``); :func:`linearize` evaluates them at
+State ``x = [q (4), w (3)]``, input ``tau (3)``.  The model and its Jacobians are those of
+the symbolic layer (:func:`toolbox.symbolic.rigid_body_model`, ``casadi.jacobian``);
+:func:`toolbox.symbolic.rigid_body_linearization` evaluates them at
 ``(q, w) = (+-1, 0, 0)`` and gives (5.22)-(5.24):
 
 .. math::  A_\pm = \begin{bmatrix} 0_{4\times4} & \tfrac12\begin{bmatrix}0_{1\times3}\\ \pm I\end{bmatrix}\\
                    0_{3\times4} & 0_{3\times3}\end{bmatrix},\qquad
            B = \begin{bmatrix}0_{4\times3}\\ J^{-1}\end{bmatrix}.
+
+The rule takes A and B from there once per inertia (cached, :mod:`toolbox.selection.linear_models`)
+and then works numerically: the transition matrix and the Gramian below come from them
+(:class:`~toolbox.selection.linear_models.LQTerms`), for each equilibrium from its own linearization.
 
 The first row of A vanishes ("a loss of eta"), so the LQ problem lives on
 ``z = [e, w]`` with ``e`` the 3-vector attitude error, ``e_dot = 1/2 w``,
@@ -49,7 +53,8 @@ weight ``Q_f`` the Pontryagin conditions (A.62)-(A.64) give
            W = \int_{t_0}^{t_f}\Phi(t_f,s) B R^{-1}B^T\Phi(t_f,s)^T ds,
 
 and the optimal cost ``1/2 z_f^T Q_f z_f + 1/2 (Q_f z_f)^T W (Q_f z_f)``
-(:func:`terminal_lq`, W by Van Loan's matrix exponential; no Riccati equation).
+(:func:`terminal_lq`, W by Van Loan's matrix exponential; no Riccati equation), which the
+rule evaluates on the symbolic linearization.
 For the rigid body ``Phi z0 = [e0 + (tf/2) w0, w0]`` and the e-block of W is
 ``(tf^3/12) J^-1 R^-1 J^-1`` (from ``int_0^tf (tf - s)^2/4 ds = tf^3/12``), so
 
@@ -74,7 +79,8 @@ Closed-loop variant (``model="pd_plus"``)
 The rule is applied to PD+ (3.14), ``tau = -kp T_e^T e_q - kd w`` with
 ``T_e^T e_q+- = +-eps/2``.  Linearizing the closed loop at either equilibrium
 (in the rotated error e) gives ``e_dot = w/2``, ``J w_dot = -kp/2 e - kd w``,
-i.e. ``z_dot = A_cl z``, ``tau = -K z``, ``K = [kp/2 I, kd I]``.  The predicted
+i.e. ``z_dot = A_cl z``, ``tau = -K z``, ``K = [kp/2 I, kd I]``; ``A_cl`` and ``K`` are the
+symbolic layer's (:func:`toolbox.symbolic.closed_loop_linearization`), once per inertia and gains.  The predicted
 energy ``P+- = int_0^tf tau^T tau dt = z0^T (int e^{A_cl^T s} K^T K e^{A_cl s} ds) z0``
 (a Lyapunov equation; A_cl is Hurwitz) is then compared directly with the quantity of Table 5.2, and the
 attitude-error functional (5.18) is predicted the same way, so the weighted
@@ -84,18 +90,33 @@ the thesis's rule.
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-import scipy.linalg as sla
 
 from .._validate import finite_float, inertia as _inertia, positive
-from ..attitude.quaternion import _kinematics, _skew, to_angle_axis
+from ..attitude.quaternion import to_angle_axis
 from ..errors import ToolboxInputError
 from ._common import error_state
+from .linear_models import (  # noqa: F401  (re-exported: the rule's models live there)
+    Linearization,
+    LQTerms,
+    TerminalLQ,
+    _error_model,
+    _key,
+    _lq_terms,
+    _pd_plus_error_model,
+    _sign,
+    closed_loop_gramians,
+    linearize,
+    lq_terms,
+    pd_plus_model,
+    pd_plus_rhs,
+    rigid_body_model,
+    rigid_body_rhs,
+    terminal_lq,
+)
 from .result import SelectionResult
 
 __all__ = [
@@ -110,9 +131,12 @@ __all__ = [
     "terminal_lq",
     "TerminalLQ",
     "h_matrix",
+    "LQTerms",
+    "lq_terms",
     "terminal_errors",
     "initial_errors",
     "closed_loop_prediction",
+    "closed_loop_gramians",
     "optimal_rule",
 ]
 
@@ -135,171 +159,6 @@ def _enum(cls, value, field):
                                        f"{[m.value for m in cls]}") from None
 
 
-# --------------------------------------------------------------------------
-# CasADi symbolic models, built once
-# --------------------------------------------------------------------------
-def _casadi_rhs(ca, q, w, tau, J):
-    eta, eps = q[0], q[1:4]
-    qdot = ca.vertcat(-0.5 * ca.dot(eps, w), 0.5 * (eta * w + ca.cross(eps, w)))
-    wdot = ca.solve(J, tau - ca.cross(w, ca.mtimes(J, w)))
-    return ca.vertcat(qdot, wdot)
-
-
-@functools.lru_cache(maxsize=None)
-def rigid_body_model() -> dict:
-    """(5.20)-(5.21) as CasADi functions.
-
-    Returns a dict of ``ca.Function``:
-
-    * ``f(x[7], tau[3], J[3x3]) -> xdot[7]``  (name ``rigid_body_f``)
-    * ``A(x, tau, J) -> df/dx [7x7]``          (name ``rigid_body_A``)
-    * ``B(x, tau, J) -> df/dtau [7x3]``        (name ``rigid_body_B``)
-    """
-    import casadi as ca
-
-    x = ca.SX.sym("x", 7)
-    tau = ca.SX.sym("tau", 3)
-    J = ca.SX.sym("J", 3, 3)
-    f = _casadi_rhs(ca, x[0:4], x[4:7], tau, J)
-    names = (["x", "tau", "J"],)
-    return {
-        "f": ca.Function("rigid_body_f", [x, tau, J], [f], *names, ["xdot"]),
-        "A": ca.Function("rigid_body_A", [x, tau, J], [ca.jacobian(f, x)], *names, ["A"]),
-        "B": ca.Function("rigid_body_B", [x, tau, J], [ca.jacobian(f, tau)], *names, ["B"]),
-    }
-
-
-@functools.lru_cache(maxsize=None)
-def pd_plus_model() -> dict:
-    """PD+ (3.14) for regulation in closed loop with (5.20)-(5.21).
-
-    ``tau = -kp s eps/2 - kd w`` (s = +1 for e_q+, -1 for e_q-).  Returns
-    ``ca.Function`` ``f(x, J, kp, kd, s)`` (``pd_plus_f``), its Jacobian
-    ``A`` (``pd_plus_A``) and the torque ``tau`` (``pd_plus_tau``).
-    """
-    import casadi as ca
-
-    x = ca.SX.sym("x", 7)
-    J = ca.SX.sym("J", 3, 3)
-    kp, kd, s = ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("s")
-    tau = -kp * s * x[1:4] / 2 - kd * x[4:7]
-    f = _casadi_rhs(ca, x[0:4], x[4:7], tau, J)
-    ins = [x, J, kp, kd, s]
-    names = ["x", "J", "kp", "kd", "s"]
-    return {
-        "f": ca.Function("pd_plus_f", ins, [f], names, ["xdot"]),
-        "A": ca.Function("pd_plus_A", ins, [ca.jacobian(f, x)], names, ["A"]),
-        "tau": ca.Function("pd_plus_tau", ins, [tau], names, ["tau"]),
-    }
-
-
-def rigid_body_rhs(x, tau, J) -> np.ndarray:
-    """NumPy right-hand side of (5.20)-(5.21) (independent of the CasADi model)."""
-    x = np.asarray(x, dtype=float)
-    w = x[4:7]
-    J = np.asarray(J, dtype=float)
-    qdot = _kinematics(x[0:4], w)
-    wdot = np.linalg.solve(J, np.asarray(tau, dtype=float) - _skew(w) @ (J @ w))
-    return np.concatenate((qdot, wdot))
-
-
-def pd_plus_rhs(x, J, kp, kd, s) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    tau = -kp * s * x[1:4] / 2.0 - kd * x[4:7]
-    return rigid_body_rhs(x, tau, J)
-
-
-# --------------------------------------------------------------------------
-# linearization (5.22)-(5.24)
-# --------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Linearization:
-    """Linearization at ``q = [sign, 0, 0, 0]``, ``w = 0``.
-
-    ``A`` (7x7), ``B`` (7x3; 7x0 for the closed loop, which has no input), and
-    ``ss``: the same as a ``control.StateSpace`` with C = I, D = 0 (the closed
-    loop gets one dummy all-zero input column, since python-control needs one).
-    """
-
-    sign: int
-    A: np.ndarray
-    B: np.ndarray
-    ss: object
-    closed_loop: bool
-
-
-def linearize(inertia, sign: int = 1, *, closed_loop: bool = False, kp: float = 1.0,
-              kd: float = 2.0) -> Linearization:
-    """(5.22)-(5.24) from the CasADi Jacobians at the equilibrium ``sign``.
-
-    ``closed_loop=True`` linearizes PD+ (3.14) with gains kp, kd instead
-    (regulating to the same equilibrium); then ``B`` is 7x0.
-    """
-    import control
-
-    J = _inertia(inertia, "inertia")
-    if sign not in (1, -1):
-        raise ToolboxInputError("sign", f"must be +1 or -1, got {sign!r}")
-    x0 = np.array([float(sign), 0, 0, 0, 0, 0, 0])
-    if closed_loop:
-        kp = positive(kp, "kp")
-        kd = positive(kd, "kd")
-        A = np.array(pd_plus_model()["A"](x0, J, kp, kd, float(sign)))
-        B = np.zeros((7, 0))
-        sys = control.ss(A, np.zeros((7, 1)), np.eye(7), np.zeros((7, 1)))
-    else:
-        m = rigid_body_model()
-        A = np.array(m["A"](x0, np.zeros(3), J))
-        B = np.array(m["B"](x0, np.zeros(3), J))
-        sys = control.ss(A, B, np.eye(7), np.zeros((7, 3)))
-    return Linearization(sign, A, B, sys, closed_loop)
-
-
-# --------------------------------------------------------------------------
-# terminal-cost LQ, general closed form
-# --------------------------------------------------------------------------
-def _van_loan(A, G, T):
-    """int_0^T e^{A s} G e^{A^T s} ds and e^{A T}, by one matrix exponential."""
-    n = A.shape[0]
-    M = np.zeros((2 * n, 2 * n))
-    M[:n, :n] = -A
-    M[:n, n:] = G
-    M[n:, n:] = A.T
-    F = sla.expm(M * T)
-    Phi = F[n:, n:].T
-    return Phi @ F[:n, n:], Phi
-
-
-@dataclass(frozen=True)
-class TerminalLQ:
-    """Solution of ``min 1/2 z_f^T Q_f z_f + 1/2 int u^T R u`` for ``z_dot = A z + B u``."""
-
-    z_f: np.ndarray
-    cost: float
-    W: np.ndarray  #: the R^-1-weighted reachability Gramian over [t0, tf]
-    Phi: np.ndarray  #: Phi(tf, t0)
-    nu: np.ndarray  #: Q_f z_f = lambda(tf); u(t) = -R^-1 B^T Phi(tf, t)^T nu
-
-
-def terminal_lq(A, B, Qf, R, z0, t_final) -> TerminalLQ:
-    """General terminal-cost LQ closed form (see the module docstring)."""
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    Qf = np.asarray(Qf, dtype=float)
-    R = np.asarray(R, dtype=float)
-    z0 = np.asarray(z0, dtype=float)
-    T = positive(t_final, "t_final")
-    W, Phi = _van_loan(A, B @ np.linalg.solve(R, B.T), T)
-    n = A.shape[0]
-    Hz = np.eye(n) + W @ Qf
-    if np.linalg.matrix_rank(Hz) < n:
-        raise ToolboxInputError("Q", "I + W Q_f is rank-deficient; the LQ problem has no unique stationary point")
-    z_f = np.linalg.solve(Hz, Phi @ z0)
-    nu = Qf @ z_f
-    cost = 0.5 * z_f @ Qf @ z_f + 0.5 * nu @ W @ nu
-    return TerminalLQ(z_f, float(cost), W, Phi, nu)
-
-
 def _weights(Q, R):
     if Q is None:
         Qt = np.eye(3)
@@ -320,19 +179,15 @@ def _weights(Q, R):
     return Qt, Rm
 
 
-def h_matrix(inertia, t_final, Q=None, R=None) -> np.ndarray:
-    """H of (5.34): ``I + (tf^3/12) J^-1 R^-1 J^-1 Q~``; raises if rank(H) < 3."""
+def h_matrix(inertia, t_final, Q=None, R=None, *, sign: int = 1) -> np.ndarray:
+    """H of (5.34), ``I + W_ee Q~`` with the Gramian of the symbolic linearization; raises if rank(H) < 3.
+
+    For the rigid body ``W_ee = (tf^3/12) J^-1 R^-1 J^-1`` (module docstring), the same for both equilibria.
+    """
     J = _inertia(inertia, "inertia")
     tf = positive(t_final, "t_final")
     Qt, Rm = _weights(Q, R)
-    Ji = np.linalg.inv(J)
-    H = np.eye(3) + tf**3 / 12.0 * Ji @ np.linalg.inv(Rm) @ Ji @ Qt
-    s = np.linalg.svd(H, compute_uv=False)
-    if s[-1] <= 1e-12 * s[0]:
-        raise ToolboxInputError("Q", f"H (5.34) is rank-deficient (rank {int(np.sum(s > 1e-12 * s[0]))} < 3, "
-                                     f"singular values {s}); choose Q, R, t_final with rank(H) = 3")
-    return H
-
+    return lq_terms(J, tf, Qt, Rm, _sign(sign)).H
 
 def initial_errors(q, w, reading: ErrorReading) -> tuple[np.ndarray, np.ndarray]:
     """(e0+, e0-) for the two directions of rotation under ``reading``."""
@@ -345,40 +200,31 @@ def initial_errors(q, w, reading: ErrorReading) -> tuple[np.ndarray, np.ndarray]
     return 0.5 * theta * k, 0.5 * (theta - 2.0 * math.pi) * k
 
 
-def terminal_errors(e0_plus, e0_minus, w0, H, t_final):
-    """e_f+- of (5.33): ``H^-1 [e0+- + (tf/2) w0]``."""
-    c = 0.5 * t_final * np.asarray(w0, dtype=float)
-    return np.linalg.solve(H, e0_plus + c), np.linalg.solve(H, e0_minus + c)
-
-
-def closed_loop_prediction(e0, w0, inertia, kp, kd, t_final) -> tuple[float, float]:
-    """Linearized PD+ prediction of (int tau^T tau, int e^T e) over [0, tf] from (e0, w0)."""
-    J = _inertia(inertia, "inertia")
-    Ji = np.linalg.inv(J)
-    A = np.zeros((6, 6))
-    A[:3, 3:] = 0.5 * np.eye(3)
-    A[3:, :3] = -0.5 * kp * Ji
-    A[3:, 3:] = -kd * Ji
-    K = np.hstack((0.5 * kp * np.eye(3), kd * np.eye(3)))
-    z0 = np.concatenate((e0, w0))
-    # A is Hurwitz for kp, kd > 0 (PD+ linearization), so the finite-horizon Gramian is
-    # X - e^{A^T T} X e^{A T} with A^T X + X A = -Qc; this avoids the cancellation of the
-    # Van Loan form, whose -A^T block grows like e^{|Re lambda| T}.
-    Phi = sla.expm(A * float(t_final))
-    E = np.zeros((6, 6))
-    E[:3, :3] = np.eye(3)
+def terminal_errors(e0_plus, e0_minus, w0, lq_plus: LQTerms, lq_minus: LQTerms):
+    """e_f+- of (5.33): ``H^-1 (Phi z0)_e`` (``= H^-1 [e0+- + (tf/2) w0]`` for the rigid body)."""
+    w0 = np.asarray(w0, dtype=float)
     out = []
-    for Qc in (K.T @ K, E):
-        X = sla.solve_continuous_lyapunov(A.T, -Qc)
-        G = X - Phi.T @ X @ Phi
-        out.append(float(z0 @ G @ z0))
+    for e0, lq in ((e0_plus, lq_plus), (e0_minus, lq_minus)):
+        out.append(np.linalg.solve(lq.H, lq.Phi[:3, :3] @ e0 + lq.Phi[:3, 3:] @ w0))
     return out[0], out[1]
+
+
+def closed_loop_prediction(e0, w0, inertia, kp, kd, t_final, *, sign: int = 1) -> tuple[float, float]:
+    """Linearized PD+ prediction of (int tau^T tau, int e^T e) over [0, tf] from (e0, w0).
+
+    The linearization is that of the symbolic layer at equilibrium ``sign``, in the rotated error e.
+    """
+    J = _inertia(inertia, "inertia")
+    G_tau, G_eps = closed_loop_gramians(_key(J), float(kp), float(kd), float(t_final), _sign(sign))
+    z0 = np.concatenate((e0, w0))
+    return float(z0 @ G_tau @ z0), float(z0 @ G_eps @ z0)
 
 
 def rule_options(inertia, kp, kd, t_final, error_reading, model, theta, Q, R):
     """Validated options of the optimal rule, shared by the scalar and batched forms.
 
-    Returns (J, kp, kd, tf, reading, model, theta, Q~, R, H) with H of (5.34).
+    Returns (J, kp, kd, tf, reading, model, theta, Q~, R, (lq+, lq-)) with the :class:`LQTerms`
+    of both equilibria (H of (5.34) among them).
     """
     J = _inertia(inertia, "inertia")
     kp = positive(kp, "kp")
@@ -390,7 +236,7 @@ def rule_options(inertia, kp, kd, t_final, error_reading, model, theta, Q, R):
     if not 0.0 <= th <= 1.0:
         raise ToolboxInputError("theta", f"must satisfy 0 <= theta <= 1, got {th}")
     Qt, Rm = _weights(Q, R)
-    return J, kp, kd, tf, reading, mdl, th, Qt, Rm, h_matrix(J, tf, Qt, Rm)
+    return J, kp, kd, tf, reading, mdl, th, Qt, Rm, (lq_terms(J, tf, Qt, Rm, 1), lq_terms(J, tf, Qt, Rm, -1))
 
 
 def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: float = 2.0,
@@ -416,14 +262,13 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
     ``P_plus``/``P_minus`` and ``Jeps_plus``/``Jeps_minus``.
     """
     q, w = error_state(q0, w0, q_d)
-    J, kp, kd, tf, reading, mdl, th, Qt, Rm, H = rule_options(inertia, kp, kd, t_final, error_reading, model, theta,
-                                                               Q, R)
+    J, kp, kd, tf, reading, mdl, th, Qt, Rm, lq = rule_options(inertia, kp, kd, t_final, error_reading, model,
+                                                                theta, Q, R)
     e0p, e0m = initial_errors(q, w, reading)
-    efp, efm = terminal_errors(e0p, e0m, w, H, tf)
+    efp, efm = terminal_errors(e0p, e0m, w, *lq)
     # optimal LQ costs (5.25) from the Gramian form: 1/2 e^T Q e + 1/2 nu^T W_ee nu
-    Ji = np.linalg.inv(J)
-    Wee = tf**3 / 12.0 * Ji @ np.linalg.inv(Rm) @ Ji
-    costs = [0.5 * e @ Qt @ e + 0.5 * (Qt @ e) @ Wee @ (Qt @ e) for e in (efp, efm)]
+    costs = [0.5 * e @ Qt @ e + 0.5 * (Qt @ e) @ t.W_ee @ (Qt @ e) for e, t in zip((efp, efm), lq)]
+    H = lq[0].H
     eta = float(q[0])
     ev = {
         "eta": eta, "error_reading": reading.value, "model": mdl.value, "t_final": tf, "kp": kp, "kd": kd,
@@ -439,8 +284,8 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
         else:
             choice, why = (1 if a < b else -1), "|e_f|"
     else:
-        pp, jp = closed_loop_prediction(e0p, w, J, kp, kd, tf)
-        pm, jm = closed_loop_prediction(e0m, w, J, kp, kd, tf)
+        pp, jp = closed_loop_prediction(e0p, w, J, kp, kd, tf, sign=1)
+        pm, jm = closed_loop_prediction(e0m, w, J, kp, kd, tf, sign=-1)
         ev.update(P_plus=pp, P_minus=pm, Jeps_plus=jp, Jeps_minus=jm)
         sp, sm = th * pp + (1 - th) * jp, th * pm + (1 - th) * jm
         if sp == sm:
