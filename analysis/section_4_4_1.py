@@ -26,6 +26,45 @@ from toolbox.sim.hybrid import check_solution, simulate_hybrid_attitude
 
 from ._common import provenance, row
 
+FINDINGS = """Why Table 4.1 is not reproduced (cause in the thesis's set-up or tabulation, not found in ours).
+
+Energy balance.  For the sliding law (3.17)/(4.15) with constant h, V = 1/2 s^T J s + kq (1 - h eta~)
+obeys dV/dt = -kw s^T s - kq gamma |eps~|^2/4 exactly, and s = w + gamma h eps~/2 (regulation) gives
+int s^T s = J_w + 2 gamma h (eta(0) - eta(T)) + gamma^2 J_q/4, because eps~^T w = -2 d(eta~)/dt.  So
+every jump-free run that settles satisfies, whatever its path,
+
+    kw (J_w + 2 gamma h (eta(0) - h) + gamma^2 J_q/4) + kq gamma J_q/4 = V(0) = 1/2 w0^T J w0 + kq (1 - h).
+
+Our runs satisfy it to 1e-4.  The printed (J_q, J_w) do not, with the stated gains, inertia and
+w0 = a v: Fig. 4.2 hybrid (no jump, as the text says; h = +1) gives 3.40 against V(0) = 4.50
+(-24 %); Fig. 4.2 continuous at the negative equilibrium 8.48 against 6.50 (+30 %); Fig. 4.4
+continuous (-) 29.40 against 26.50 (+11 %); Fig. 4.5 continuous (+) 22.28 against 24.50 (-9 %).
+No trajectory of the stated closed loop has the printed functionals, and no single inertia
+fits the two Fig. 4.2 rows (they need w0^T J w0 / a^2 = 3.02 and 5.76 against v^T J v = 4.00).
+
+Readings tried (independent re-implementation, RK45 at 1e-9, all 18 values): horizon 20, 30, 60 or
+100 s (no change: every run has settled by 20 s); kq x2 (best, rms 23 %, max 43 %), kw x2, gamma x2
+or x0.5, J x1.5 or x2; T_e^T e_q read as eps~ (no 1/2); without the J w_r_dot - S(Jw) w_r terms;
++S(Jw) w_r; S(w) J w_r; functionals int e_q^T e_q = 2(1 - h eta~), int s^T s, int |tau|.  None puts
+all rows within 5 %.  Section 2.8.1 noise cannot explain the J_p excess: it grows with a^2 (about
++4 at a = 1.5, +22 to +32 at a = 3.5), that is with the initial kinetic energy, while white
+measurement noise adds about 1e-3 per second with these gains.  Table 4.2's hybrid sliding row has
+the same problem (see analysis.table_4_2), while PD+ reproduces to 0.2 %: the difference is
+specific to the thesis's sliding-surface runs.  Cause not found."""
+
+
+def energy_balance(J_q: float, J_w: float, a: float, kw: float, h: int, kq: float = 1.0, gamma: float = 1.0,
+                   body=None) -> tuple[float, float]:
+    """(left side, V(0)) of the jump-free energy balance of :data:`FINDINGS` for q0 = [1, 0, 0, 0], w0 = a v.
+
+    ``kw (J_w + 2 gamma h (1 - h) + gamma^2 J_q/4) + kq gamma J_q/4`` against
+    ``V(0) = 1/2 w0^T J w0 + kq (1 - h)``; from dV/dt = -kw s^T s - kq gamma |eps~|^2/4 along (3.17)/(4.15).
+    """
+    J = (body or RigidBody()).J_B
+    w0 = a * V_DIR
+    lhs = kw * (J_w + 2.0 * gamma * h * (1.0 - h) + gamma**2 * J_q / 4.0) + kq * gamma * J_q / 4.0
+    return float(lhs), float(0.5 * w0 @ J @ w0 + kq * (1.0 - h))
+
 V_DIR = np.array([3.0, -4.0, 5.0]) / np.linalg.norm([3.0, -4.0, 5.0])
 CASES = {  # figure: (a, kw, equilibrium the text implies for the continuous law)
     "Fig. 4.2": (1.5, 2.0, -1),
@@ -80,9 +119,20 @@ def run(t_final: float = 60.0, sigma: float = 0.1) -> dict:
         s_rule = rule_4_39([1.0, 0.0, 0.0, 0.0], a * V_DIR)  # eps~(t0) = 0, so etadot~(t0) = 0
         for name, tr in (("hybrid", hyb), ("continuous", cont[s_text])):
             th = THESIS[(name, fig)]
-            extra = "" if name == "hybrid" else f"equilibrium {'+' if s_text > 0 else '-'} (text); (4.39) picks {'+' if s_rule > 0 else '-'}"
+            extra = "" if name == "hybrid" else f"equilibrium {'+' if s_text > 0 else '-'} (text); (4.39) picks {'+' if s_rule > 0 else '-'}; "
+            jump_free = name == "continuous" or hyb.jumps == 0
+            if jump_free:
+                h = s_text if name == "continuous" else 1
+                lhs, V0 = energy_balance(th[0], th[1], a, kw, h)
+                why = (f"the printed J_q, J_w break the energy balance of the stated loop: {lhs:.2f} against "
+                       f"V(0) = {V0:.2f} ({100 * (lhs / V0 - 1):+.0f} %), ours meets it; no path gives them; "
+                       "cause not found, readings tried in FINDINGS")
+            else:
+                why = ("the thesis's runs of this table break the energy balance of the stated loop where it can be "
+                       "checked (jump-free rows, 9-30 %); not checkable across jumps; cause not found, readings tried "
+                       "in FINDINGS")
             for k, key in enumerate(("J_q", "J_w", "J_p")):
-                rows.append(row(f"Table 4.1 {name} ({fig}) {key}", th[k], getattr(tr, key), extra))
+                rows.append(row(f"Table 4.1 {name} ({fig}) {key}", th[k], getattr(tr, key), extra + why))
         other = cont[-s_text]
         rows.append(row(f"{fig} continuous other equilibrium J_p", None, other.J_p,
                         f"J_q = {other.J_q:.3f}, J_w = {other.J_w:.3f}"))
@@ -96,7 +146,7 @@ def run(t_final: float = 60.0, sigma: float = 0.1) -> dict:
             "hybrid lower J_q/J_w and higher J_p than continuous-negative at 1.5 v). The Table 4.1 magnitudes "
             "differ by 20-40 %; the same functionals reproduce Table 4.2 (PD+) to 0.2 %, so the difference is in "
             "the Section 4.4.1 set-up, which the text does not fully state.")
-    return {"name": "section-4.4.1", "rows": rows, "runs": runs, "note": note,
+    return {"name": "section-4.4.1", "rows": rows, "runs": runs, "note": note, "findings": FINDINGS,
             "provenance": provenance(t_final=t_final, sigma=sigma)}
 
 
