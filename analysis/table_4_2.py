@@ -40,6 +40,33 @@ THESIS_43 = {"Sliding surface": (4.058, 0.7776, 10.840), "PD+": (3.874, 0.561, 2
 KEYS = ("J_q", "J_w", "J_p")
 
 
+def sliding_energy_balance(J_q: float, J_w: float, q0=Q0, w0=W0, kq: float = 1.0, kw: float = 2.0,
+                           gamma: float = 1.0, body=None) -> tuple[float, float]:
+    """(left side, V(0)) of the energy balance of a jump-free sliding run (4.15) that settles at eta~ = h.
+
+    Along (4.15) with constant h, V = 1/2 s^T J s + kq (1 - h eta~) has dV/dt = -kw s^T s - kq gamma |eps~|^2/4,
+    and s = w + gamma h eps~/2 with eps~^T w = -2 d(eta~)/dt gives
+    ``kw (J_w + 2 gamma h (eta~(0) - h) + gamma^2 J_q/4) + kq gamma J_q/4 = V(0)`` on any path
+    (h = sign eta~(0), the initial h of the hybrid law).
+    """
+    J = (body or RigidBody()).J_B
+    q0, w0 = np.asarray(q0, float), np.asarray(w0, float)
+    h = 1.0 if q0[0] >= 0 else -1.0
+    s0 = w0 + gamma * h * q0[1:4] / 2.0
+    V0 = 0.5 * s0 @ J @ s0 + kq * (1.0 - h * q0[0])
+    lhs = kw * (J_w + 2.0 * gamma * h * (q0[0] - h) + gamma**2 * J_q / 4.0) + kq * gamma * J_q / 4.0
+    return float(lhs), float(V0)
+
+
+def _sliding_note() -> str:
+    lhs, V0 = sliding_energy_balance(*THESIS_42["Sliding surface"][:2])
+    return (f"; the printed J_q, J_w give {lhs:.3f} in the energy balance of a jump-free run of (4.15) against "
+            f"V(0) = {V0:.3f} ({100 * (lhs / V0 - 1):+.0f} %): no jump-free path of the stated "
+            "loop has them (ours meets the balance to 1e-6). Tried: horizon 100 s or 5896 s (settled), T_e^T e_q "
+            "read as eps~, without the feed-forward terms, S(w) J w_r, +S(Jw) w_r (J_q 2.2-3.5, J_p 3.6-11.8). "
+            "Same defect as Table 4.1 (analysis.section_4_4_1.FINDINGS); cause not found")
+
+
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
         record_every: int = 100, quick: bool = False, disturbances: bool = True) -> dict:
     """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed."""
@@ -53,8 +80,9 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
         assert check_solution(tr.system, tr.solution).ok
         runs[(name, "noise-free")] = tr
         for k, key in enumerate(KEYS):
+            why = _sliding_note() if name == "Sliding surface" else ""
             rows.append(row(f"Table 4.2 {name} {key}", THESIS_42[name][k], getattr(tr, key),
-                            f"{tr.jumps} jumps {list(tr.jump_kinds)}"))
+                            f"{tr.jumps} jumps {list(tr.jump_kinds)}{why}"))
         if disturbances:
             from ._section_3_5 import orbital_disturbance
 
@@ -63,9 +91,10 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             assert check_solution(trd.system, trd.solution).ok
             runs[(name, "orbital torques")] = trd
             for k, key in enumerate(KEYS):
+                why = _sliding_note() if name == "Sliding surface" else ""
                 rows.append(row(f"Table 4.2 {name} {key} (with orbital torques)", THESIS_42[name][k],
                                 getattr(trd, key), "Section 2.8.1 gravity gradient + drag at r_c, J2/drag orbit; "
-                                f"{trd.jumps} jumps"))
+                                f"{trd.jumps} jumps{why}"))
         if not noise:
             continue
         vals = {key: [] for key in KEYS}
