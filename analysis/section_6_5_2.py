@@ -28,6 +28,21 @@ from toolbox.sim.noise import MeasurementNoise
 
 from ._common import provenance, row, thesis_q
 
+FINDINGS = """Why the follower of Figure 6.4 does not switch (no hysteresis sigma > 0 can make it).
+
+The follower jumps when its criterion c_f = h_f (k_q eta~_f - gamma/2 eps~_f^T J_f e_fhw) of (6.14)
+reaches -sigma_f.  Along the noise-free run (h_f = -1 from eta~_f(t0) = -0.866) c_f never falls
+below +0.776 (at t = 2.13 s, eta~_f = -0.906): a switch would need sigma_f < -0.78, and (6.14)
+requires sigma > 0.  Before its first jump the follower's path does not depend on sigma_f, so
+this holds for every sigma_f > 0 (checked: sigma_f = 0.1, 0.05, 0.02, 0.01, 0.005, 0.001, with
+the leader's sigma 0.1 or the same sigma for both: never a follower jump, always one leader jump).
+The Section 2.8.1 noise moves c_f by about k_q 0.05 + gamma/2 |J| 0.01 ~ 0.07, far from the 0.88
+needed; the noisy census agrees.  Readings of the Section 6.5.2 initial state tried: relative q
+and w (as implemented; min c_f 0.776), q_i,fb and w_i,fb absolute (0.945), q_i,fb absolute with
+relative w (0.949), relative q with w_i,fb absolute (0.740): no switch in any.  In our runs
+eta~_f stays within [-1, -0.866]; the thesis's figure has h_f switch at eta~_f ~ -0.6, a
+follower path we do not obtain from the stated data.  Cause not found; sigma is not tuned."""
+
 
 def rotation(T: float = 60.0, noise: bool = False, seed: int = 0, record_every: int = 5):
     """Figure 6.4: noise-free (RK45, event-located) or with the Section 2.8.1 noise (RK4 at 0.01 s)."""
@@ -68,17 +83,19 @@ def run(quick: bool = False) -> dict:
     nf = census["jumps_follower"]
     rows = [row("Fig 6.4 leader jumps (noise-free)", None, s["jumps_leader"], "high initial rates provoke switching"),
             row("Fig 6.4 follower jumps (noise-free)", 1, s["jumps_follower"],
-                "thesis shows h_f switching -1 -> +1; sigma not stated"),
+                "thesis shows h_f switching -1 -> +1; the follower criterion (6.14) stays >= +0.78, so no "
+                "sigma > 0 gives a switch (FINDINGS); cause not found"),
             row("Fig 6.4 final relative attitude error (noise-free)", None, s["final_relative_attitude_error"], ""),
             row("Fig 6.4 leader jumps (noise, seed 0)", None, sn["jumps_leader"], "RK4 0.01 s, Section 2.8.1 noise"),
             row("Fig 6.4 follower jumps (noise, seed 0)", 1, sn["jumps_follower"],
-                "follower jump times: " + (", ".join(f"{v:.2f} s" for v in sn["jump_times_follower"]) or "none")),
+                "follower jump times: " + (", ".join(f"{v:.2f} s" for v in sn["jump_times_follower"]) or "none")
+                + "; the noise moves the criterion (6.14) by ~0.07, a switch needs ~0.88 (FINDINGS); cause not found"),
             row("Fig 6.4 final relative attitude error (noise)", None, sn["final_relative_attitude_error"],
                 "bounded by the noise, not zero"),
             row(f"Fig 6.4 follower switches, {len(nf)} noise seeds (mean)", 1, float(np.mean(nf)),
-                f"per seed: {nf}"),
+                f"per seed: {nf}; no sigma > 0 makes the follower switch (FINDINGS); cause not found"),
             row("Fig 6.5 final |p~| [m] (noise)", None, tr.summary()["final_position_error"], "settles close to the origin")]
-    return {"rows": rows, "rotation": rot, "rotation_noise": rot_noise, "census": census, "translation": tr,
+    return {"rows": rows, "findings": FINDINGS, "rotation": rot, "rotation_noise": rot_noise, "census": census, "translation": tr,
             "provenance": provenance(quick=quick)}
 
 
