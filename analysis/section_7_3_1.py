@@ -16,6 +16,22 @@ from __future__ import annotations
 import numpy as np
 
 from analysis._common import provenance, row
+
+FINDINGS = """Why the follower's boresight reaches the Earth at 12 s here and at about 8 s in the thesis.
+
+The follower starts with its boresight (body z) along the orbit normal, 90 deg from nadir; the
+Earth's limb seen from 600 km is 65.7 deg from nadir, so the boresight must turn 24.3 deg = 0.424 rad
+toward nadir.  Under the 0.05 N m per-axis limit the fastest any law can do it is a bang-bang turn
+about the pitch axis (a turn about a diagonal axis gains torque but loses the same in the direction
+that moves the boresight toward nadir): t = sqrt(2 x 0.424 / (0.05/4.33)) = 8.6 s.  The thesis's
+"first eight seconds" is at that bound, so its follower turned almost straight at full torque.  The
+12 s row is the first sample of the 2 s output grid with an intersection; on a 0.1 s grid the limb
+is reached at 10.8 s.  Our 3+3DOF PD+ (k_p = 1, k_d = 2 as stated) saturates all three axes at
+t0 (tau = [-0.05, -0.05, 0.05] N m): the desired attitude of Section 7.1 also turns about the
+boresight, and the x and z torques spent on that do not bring the boresight down.  Readings
+(investigation only, nothing tuned): without saturation 7.1 s; k_d = 0.5: 8.8 s; k_p = 10: 8.0 s.
+The law's exact form (Kristiansen 2008) and the saturation (per axis or on the norm) are the likely
+difference; which one is not found."""
 from toolbox.guidance.pointing import case_from_dict, simulate_pointing
 
 SCENARIO = {
@@ -46,7 +62,9 @@ def run(quick: bool = False) -> dict:
     after = tr.t >= min(3500.0, 0.8 * t_final)
     rows = [
         row("follower boresight misses the Earth until [s]", 8.0, first_hit,
-            "first sample (2 s grid) with an intersection; limb reached under 0.05 N m saturation"),
+            "first sample (2 s grid) with an intersection, 10.8 s on a 0.1 s grid; any law within 0.05 N m per "
+            "axis needs >= 8.6 s, the thesis's ~8 s is that bound, our PD+ spends torque turning about the "
+            "boresight (FINDINGS); cause not found"),
         row("translational transient: |p - p_d| < 1% of initial after [s]", 3000.0, settle,
             "thesis: references 'transient in the first 3000 s'"),
         row("max footprint distance after 100 s [m]", None, float(np.nanmax(d[tr.t >= 100.0])),
@@ -59,7 +77,7 @@ def run(quick: bool = False) -> dict:
             "circular orbit: the reference is constant in F^l once p is constant"),
         row("final |p - p_d| [m]", None, float(e[-1]), ""),
     ]
-    return {"rows": rows, "trajectory": tr, "t_final": t_final,
+    return {"rows": rows, "findings": FINDINGS, "trajectory": tr, "t_final": t_final,
             "provenance": provenance(quick=quick, solver=tr.solver)}
 
 
