@@ -32,6 +32,32 @@ from toolbox.sim.noise import MeasurementNoise
 
 from ._common import provenance, row, thesis_q
 
+FINDINGS = """Table 6.2: the initial state is not stated, and no reading tried reproduces the table.
+
+Searched: Section 6.5.1 prints one initial state (the Table 6.1 one used here), Table 6.2's caption
+says only "including disturbances on leader spacecraft", and Figure 6.3's caption says "during
+station keeping including measurement noise and periodic disturbances on leader spacecraft"; no
+other state, gain set or horizon is given for it.  Readings tried, (J_q, J_p) of (6.29)-(6.30) at
+100 s, sync then track, against 4.452/3.190 and 5.189/6.341 (leader disturbance as printed):
+
+* Table 6.1 state, PD+ (1, 2), noise-free (the rows): 8.41/0.96 and 11.43/0.88;
+* the same state with the sliding pair of the second simulation (Figure 6.2: k_q = 1, k_w = 2,
+  gamma = 1): 3.84/3.95 and 4.77/3.25 noise-free; with the Section 2.8.1 noise 3.85/4.59 and
+  4.78/3.59 (ball), 3.84/4.26 and 4.78/3.41 (box); unchanged with the Chapter 6 reference
+  instead of the set point;
+* station keeping, both bodies at the identity and at rest: PD+ 0.001/0.001 and 0.59/0.0003,
+  sliding 0.000/0.000 and 0.07/0.000;
+* Table 6.1 attitudes at rest: PD+ 9.14/0.45 and 10.49/0.20, sliding 3.90/3.66 and 4.72/1.41;
+* follower at the leader's attitude with the Table 6.1 rates: PD+ 1.75/0.81 and 0.70/1.43;
+  at rest: 0.16/0.13 and 0.60/0.24;
+* each with the rate coupling of (6.6)/(6.7) rotated or unrotated (J_q within 1-2 %).
+
+Over one orbit the sliding pair with noise gives 3.88/41.7 and 8.20/23.1 (ball), 3.86/22.5 and
+8.19/12.9 (box), against 4.529/13.151 and 8.448/14.52.  The sliding pair comes closest in J_q
+(-14 % and -8 % at 100 s), but no reading has the thesis's J_p ordering (synchronizing below
+tracking at 100 s).  Cause not found; the qualitative result (the tracking follower's J_q keeps
+growing over the orbit, the synchronizing one's does not) is reproduced."""
+
 QL0 = thesis_q([-0.3772, -0.4329, 0.6645, 0.4783])
 QF0 = 0.5 * np.ones(4)
 WL0, WF0 = (0.1, -0.3, 0.2), (0.2, -0.3, 0.1)
@@ -44,7 +70,8 @@ TABLE_6_2 = {("sync", 100.0): (4.452, 3.190), ("track", 100.0): (5.189, 6.341),
 
 def table_6_1() -> list[dict]:
     rows = []
-    for mode, rot, note in (("sync", True, "(6.6) as printed, R^fb_lb e_lw"),
+    for mode, rot, note in (("sync", True, "(6.6) as printed, R^fb_lb e_lw; the thesis's values come from the "
+                                           "unrotated coupling k_fd e_lw (next rows, within 0.1 %)"),
                             ("sync", False, "(6.6) with k_fd e_lw unrotated: matches the thesis"),
                             ("track", True, "follower runs (3.14) on its own error")):
         tr = simulate_sync(SyncLoop(follower_mode=mode, rotate_coupling=rot), QL0, WL0, QF0, WF0, 100.0, n_samples=201)
@@ -69,12 +96,15 @@ def table_6_2(quick: bool = False) -> tuple[list[dict], dict]:
             k = int(np.argmin(np.abs(tr.t - T)))
             th = TABLE_6_2[(mode, T)]
             lab = "100 s" if T == 100.0 else "1 orbit"
-            note = "initial state of Table 6.2 not stated; Table 6.1 state used" + ("; noise-free (quick)" if quick else "")
+            note = ("initial state of Table 6.2 not stated; Table 6.1 state used" + ("; noise-free (quick)" if quick else "")
+                    + "; five initial states, PD+ and sliding pairs, both noise distributions tried, none fits "
+                    "(FINDINGS); cause not found")
             rows.append(row(f"Table 6.2 {mode} ({lab}) J_q", th[0], J[k], note))
             rows.append(row(f"Table 6.2 {mode} ({lab}) J_p", th[1], Jp[k], note))
     margin = runs["track"].x[-1, 22] / runs["sync"].x[-1, 22]
     rows.append(row("Table 6.2 J_q(track)/J_q(sync), 1 orbit", 8.448 / 4.529, margin,
-                    "tracking follower does not synchronize (Fig. 6.3)"))
+                    "tracking follower does not synchronize (Fig. 6.3); the magnitudes differ because the Table 6.2 "
+                    "initial state is not stated (FINDINGS); cause not found"))
     return rows, runs
 
 
@@ -159,4 +189,4 @@ def run(quick: bool = False) -> dict:
     r2, runs = table_6_2(quick)
     rows += r2
     rows += output_feedback_rows(quick)
-    return {"rows": rows, "runs": runs, "provenance": provenance(quick=quick)}
+    return {"rows": rows, "findings": FINDINGS, "runs": runs, "provenance": provenance(quick=quick)}
