@@ -20,10 +20,10 @@ from analysis._common import provenance, row
 FINDINGS = """Why the follower's boresight reaches the Earth at 12 s here and at about 8 s in the thesis.
 
 The follower starts with its boresight (body z) along the orbit normal, 90 deg from nadir; the
-Earth's limb seen from 600 km is 65.7 deg from nadir, so the boresight must turn 24.3 deg = 0.424 rad
-toward nadir.  Under the 0.05 N m per-axis limit the fastest any law can do it is a bang-bang turn
+Earth's limb seen from 600 km is asin(R_e/(R_e + h)) = 66.1 deg from nadir, so the boresight must
+turn 23.9 deg = 0.418 rad toward nadir.  Under the 0.05 N m per-axis limit the fastest any law can do it is a bang-bang turn
 about the pitch axis (a turn about a diagonal axis gains torque but loses the same in the direction
-that moves the boresight toward nadir): t = sqrt(2 x 0.424 / (0.05/4.33)) = 8.6 s.  The thesis's
+that moves the boresight toward nadir): t = sqrt(2 x 0.418 / (0.05/4.33)) = 8.5 s.  The thesis's
 "first eight seconds" is at that bound, so its follower turned almost straight at full torque.  The
 12 s row is the first sample of the 2 s output grid with an intersection; on a 0.1 s grid the limb
 is reached at 10.8 s.  Our 3+3DOF PD+ (k_p = 1, k_d = 2 as stated) saturates all three axes at
@@ -63,7 +63,7 @@ def run(quick: bool = False) -> dict:
     rows = [
         row("follower boresight misses the Earth until [s]", 8.0, first_hit,
             "first sample (2 s grid) with an intersection, 10.8 s on a 0.1 s grid; any law within 0.05 N m per "
-            "axis needs >= 8.6 s, the thesis's ~8 s is that bound, our PD+ spends torque turning about the "
+            "axis needs >= 8.5 s, the thesis's ~8 s is that bound, our PD+ spends torque turning about the "
             "boresight (FINDINGS); cause not found"),
         row("translational transient: |p - p_d| < 1% of initial after [s]", 3000.0, settle,
             "thesis: references 'transient in the first 3000 s'"),

@@ -1,0 +1,132 @@
+"""Every ``toolbox reproduce`` row more than 5 % from the thesis carries a note saying why.
+
+Each study runs in quick mode; those that take more than about ten seconds are marked slow.  The
+second half checks the numbers behind the notes of Section 4.4.1, Table 4.2, Figure 6.4, Section
+7.3.1 and Table 6.3, so that a note cannot silently go stale.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from toolbox.reproduce import STUDIES, run_study
+
+FAST = ["table-3.2", "table-3.5", "section-4.4.1", "section-4.4.3", "cart-5.1", "table-5.1", "table-5.2"]
+SLOW = ["table-3.3", "table-3.4", "table-3.6", "table-3.7", "table-3.8", "table-4.2", "table-5.1-baseline",
+        "section-2.8.2", "section-6.5.1", "section-6.5.2", "table-6.3", "table-6.4", "section-7.3.1",
+        "section-7.3.2", "section-8.5.1", "section-8.5.2"]
+LIMIT = 0.05  # |rel_diff| above which a row must say why
+
+
+def unexplained(result: dict) -> list[str]:
+    """Labels of rows with |rel_diff| > 5 % and an empty note."""
+    return [r["label"] for r in result["rows"]
+            if r["rel_diff"] is not None and abs(r["rel_diff"]) > LIMIT and not str(r.get("note", "")).strip()]
+
+
+def test_every_registered_study_is_checked():
+    assert sorted(FAST + SLOW) == sorted(STUDIES)
+
+
+def test_unexplained_finds_an_empty_note():
+    rows = [{"label": "a", "rel_diff": 0.2, "note": ""}, {"label": "b", "rel_diff": 0.2, "note": "why"},
+            {"label": "c", "rel_diff": 0.01, "note": ""}, {"label": "d", "rel_diff": None, "note": ""},
+            {"label": "e", "rel_diff": -0.06, "note": "  "}]
+    assert unexplained({"rows": rows}) == ["a", "e"]
+
+
+@pytest.mark.parametrize("study", FAST)
+def test_fast_study_rows_are_explained(study):
+    res = run_study(study, quick=True)
+    assert res["rows"]
+    assert unexplained(res) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("study", SLOW)
+def test_slow_study_rows_are_explained(study):
+    res = run_study(study, quick=True)
+    assert res["rows"]
+    assert unexplained(res) == []
+
+
+# ---------------------------------------------------------------------------
+# the numbers behind the notes
+# ---------------------------------------------------------------------------
+def test_section_4_4_1_energy_balance():
+    """Jump-free runs of (3.17)/(4.15) meet kw int s^T s + kq gamma J_q/4 = V(0); the printed Table 4.1 does not."""
+    from analysis import section_4_4_1 as m
+
+    res = m.run()
+    rows = {r["label"]: r["measured"] for r in res["rows"]}
+    thesis = m.THESIS
+    cases = [("hybrid", "Fig. 4.2", 1.5, 2.0, 1, -0.244), ("continuous", "Fig. 4.2", 1.5, 2.0, -1, 0.304),
+             ("continuous", "Fig. 4.4", 3.5, 2.0, -1, 0.109), ("continuous", "Fig. 4.5", 3.5, 1.0, 1, -0.091)]
+    for name, fig, a, kw, h, printed_off in cases:
+        ours = m.energy_balance(rows[f"Table 4.1 {name} ({fig}) J_q"], rows[f"Table 4.1 {name} ({fig}) J_w"], a, kw, h)
+        # ours: an identity along the solution, RK45 at 1e-9 (1e-4 relative)
+        assert ours[0] == pytest.approx(ours[1], rel=1e-4), (name, fig)
+        th = m.energy_balance(thesis[(name, fig)][0], thesis[(name, fig)][1], a, kw, h)
+        # the printed pair is off by the percentage the note states (rounded to 0.1 %)
+        assert th[0] / th[1] - 1 == pytest.approx(printed_off, abs=1e-3), (name, fig)
+    assert rows["Fig. 4.2 hybrid jumps (thesis: none)"] == 0  # the Fig. 4.2 hybrid row is jump-free
+
+
+def test_table_4_2_sliding_energy_balance():
+    from analysis import table_4_2 as m
+    from toolbox.control.hybrid import law_spec
+    from toolbox.sim.hybrid import simulate_hybrid_attitude
+    from toolbox.attitude.dynamics import RigidBody
+
+    tr = simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-sliding", dict(kq=1, kw=2, gamma=1, sigma=0.1)),
+                                  m.Q0, m.W0, 100.0)
+    assert tr.jumps == 0
+    lhs, V0 = m.sliding_energy_balance(tr.J_q, tr.J_w)
+    assert lhs == pytest.approx(V0, rel=1e-5)  # identity along our run (settled by 100 s)
+    lhs_t, _ = m.sliding_energy_balance(*m.THESIS_42["Sliding surface"][:2])
+    assert lhs_t == pytest.approx(2.087, abs=1e-3) and V0 == pytest.approx(1.709, abs=1e-3)  # the note's numbers
+
+
+def test_figure_6_4_follower_criterion_never_near_the_jump_set():
+    """min over the noise-free run of c_f = h_f (k_q eta~_f - gamma/2 eps~_f^T J e_fhw) is +0.776 (FINDINGS)."""
+    from analysis import section_6_5_2 as m
+
+    run = m.rotation(60.0)
+    d = np.array([run.system.jump_distance(t, x)[1] for t, x in zip(run.t, run.x)])
+    c_f = d - run.system.gf.sigma
+    assert run.jumps_of(23) == 0 and run.jumps_of(22) == 1
+    # on the 3001-sample grid; the note rounds to 0.776 / "stays >= +0.78" is its 2-digit form
+    assert c_f.min() == pytest.approx(0.776, abs=2e-3)
+
+
+def test_section_7_3_1_acquisition_bound():
+    """Bang-bang about pitch from the orbit normal to the limb at 600 km: 8.5 s (FINDINGS)."""
+    from toolbox.orbit.constants import R_EARTH
+
+    limb = math.asin(R_EARTH / (R_EARTH + 600e3))  # angle of the limb from nadir
+    assert math.degrees(limb) == pytest.approx(66.1, abs=0.05)
+    turn = math.pi / 2 - limb
+    t_min = math.sqrt(2.0 * turn / (0.05 / 4.33))  # 0.05 N m about the J_y = 4.33 kg m^2 axis
+    assert t_min == pytest.approx(8.5, abs=0.05)
+
+
+def test_table_6_3_j2_holding_cost():
+    """int (m |a_J2|)^2 dt over one orbit of the Section 2.8.1 orbit is 1.07e4 N^2 s (FINDINGS)."""
+    from scipy.integrate import solve_ivp
+
+    from toolbox.orbit.constants import MU_EARTH, R_EARTH
+    from toolbox.orbit.perturbations import j2_acceleration
+
+    rp, ra = R_EARTH + 600e3, R_EARTH + 750e3
+    a, e, inc = (rp + ra) / 2, (ra - rp) / (ra + rp), math.radians(71.0)
+    v = math.sqrt(MU_EARTH * (1 + e) / rp)
+    T = 2 * math.pi * math.sqrt(a**3 / MU_EARTH)
+
+    def f(t, x):
+        r = x[0:3]
+        return np.r_[x[3:6], -MU_EARTH * r / np.linalg.norm(r) ** 3, (100.0 * np.linalg.norm(j2_acceleration(r))) ** 2]
+
+    sol = solve_ivp(f, (0.0, T), [rp, 0, 0, 0, v * math.cos(inc), v * math.sin(inc), 0.0], rtol=1e-10, atol=1e-6)
+    # the note's 1.07e4, to its 3 digits
+    assert sol.y[6, -1] == pytest.approx(1.07e4, rel=5e-3)
