@@ -63,4 +63,8 @@ def run(quick: bool = False, seeds: int | None = None) -> dict:
         out["rows"].append(row(f"Exponential PD+ {key}, exponent on eps~^T eps~ (noise-free)", thesis_value,
                                variant[key], note))
     out["exp_eps_variant"] = variant
+    for r in out["rows"]:
+        if r["label"].startswith("Exponential PD+ J_") and abs(r["rel_diff"]) > 0.05:
+            r["note"] += ("; (3.20) as printed: its gain kp exp(k1 e_q^T e_q) = 3.5 kp at t0; the thesis's values come "
+                          "back within 0.5 % with the exponent on eps~^T eps~ (rows 'exponent on eps~^T eps~')")
     return out

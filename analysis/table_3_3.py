@@ -24,4 +24,21 @@ def run(quick: bool = False, seeds: int | None = None) -> dict:
     rows, raw = functional_rows(CONTROLLERS, THESIS, ORBIT_PERIOD, n, distribution="box", noise_free=False)
     out["rows"] += rows
     out["raw_box_noise"] = raw
+    for r in out["rows"]:
+        if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
+            r["note"] += "; " + _reason(r["label"])
     return out
+
+
+def _reason(label: str) -> str:
+    """Why a Table 3.3 row differs by more than 5 % (module docstring)."""
+    if label.startswith("Exponential"):
+        why = ("carries the (3.20) exponent offset of Table 3.2 (the thesis's run matches the exponent on "
+               "eps~^T eps~, analysis.table_3_2)")
+        return why + (", plus the noise-driven J_p" if "J_p" in label and "noise-free" not in label else "")
+    if "J_p" in label:
+        if "noise-free" in label:
+            return "noise-free nothing accrues after convergence; the thesis's one-orbit J_p is mostly noise-driven"
+        return "noise uniform in the ball; per-component box noise gives static J_p within 3 % (box rows)"
+    return ("the thesis's increments over the orbit (J_q +0.29, J_w +0.08 above Table 3.2) are about 20x what white "
+            "measurement noise gives with these gains; reported, not explained")

@@ -100,6 +100,21 @@ def mild_rows(laws: dict, thesis: dict, t_final: float, runs: int, seed: int) ->
     return rows, theta
 
 
+def explain_rows(rows: list) -> None:
+    """Append to the note of every row more than 5 % off why it is (the draw of the random attitudes)."""
+    for r in rows:
+        if r["rel_diff"] is None or abs(r["rel_diff"]) <= 0.05:
+            continue
+        if "inferred mild draw" in r["label"]:
+            r["note"] += ("; one number of the draw is calibrated, this value is a prediction of it and is not tuned "
+                          "further; the draw's shape is not stated")
+        elif r["label"].startswith("E[1 - |eta0|]"):
+            r["note"] += "; the thesis's draw was much milder than Haar-uniform (static J_w fixes this mean exactly)"
+        else:
+            r["note"] += ("; Haar-uniform attitudes: the thesis's draw was much milder (its static J_w implies "
+                          "E[1 - |eta0|] of about 0.21 against Haar's 0.58; see the 'inferred mild draw' rows)")
+
+
 def _controllers(gains: str) -> dict:
     static, expo = GAINS[gains]
     return {"static": controller_from_dict({"law": "pd+", **static, "equilibrium": "shortest"}),
@@ -116,6 +131,7 @@ def run(runs: int = 10000, seed: int = 34, q: str = "uniform", sensitivity: bool
     rows += mild
     out = {"table": "3.4", "runs": runs, "seed": seed, "q": q, "equilibrium": "shortest", "gains": gains,
            "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
+    explain_rows(rows)
     if sensitivity:
         alt = "uniform-angle" if q != "uniform-angle" else "uniform"
         other = run_campaign(spec(runs, seed, alt, gains), **kw)

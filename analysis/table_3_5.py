@@ -27,5 +27,10 @@ THESIS = {"Static PD+": (0.839, 4.147, 0.468), "Variable PD+": (0.833, 4.151, 0.
 
 
 def run(quick: bool = False, seeds: int | None = None) -> dict:
-    return study("table-3.5", "Table 3.5: static vs variable-gain PD+, 50 s", CONTROLLERS, THESIS, 50.0,
-                 seeds or (3 if quick else 20), q0=Q0_352)
+    res = study("table-3.5", "Table 3.5: static vs variable-gain PD+, 50 s", CONTROLLERS, THESIS, 50.0,
+                seeds or (3 if quick else 20), q0=Q0_352)
+    for r in res["rows"]:
+        if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05 and "noise +" in r["label"]:
+            r["note"] += ("; the ball-uniform noise adds more J_p in 50 s than the thesis's noise did (its value is "
+                          "within 1 % of our noise-free one); Tables 3.3 and 4.3 point to a per-component box noise")
+    return res

@@ -34,7 +34,7 @@ from __future__ import annotations
 from toolbox.batch import run_campaign
 from toolbox.batch.spec import controller_from_dict
 
-from .table_3_4 import identity_rows, mild_rows, rows_from
+from .table_3_4 import explain_rows, identity_rows, mild_rows, rows_from
 
 THESIS = {  # Table 3.7, columns J_p | J_q | J_w
     "static": {"J_p": 3.6435, "J_q": 1.6795, "J_w": 1.1596},
@@ -70,6 +70,7 @@ def run(runs: int = 10000, seed: int = 37, q: str = "uniform", sensitivity: bool
     rows += mild
     out = {"table": "3.7", "runs": runs, "seed": seed, "q": q, "t_final": t_final, "equilibrium": "shortest",
            "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
+    explain_rows(rows)
     if sensitivity:
         alt = "uniform-angle" if q != "uniform-angle" else "uniform"
         other = run_campaign(spec(runs, seed, alt, t_final), **kw)

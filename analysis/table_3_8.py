@@ -61,8 +61,13 @@ def run(t_short: float = 15.0, t_orbit: float = 5896.0, seeds=(0, 1), sigma_nois
             for k, key in enumerate(KEYS):
                 m, sd = mean_sd(vals[key])
                 th = thesis[name][k] if (label == "Table 3.8" or tf == 5896.0) else None
-                rows.append(row(f"{label} {name} {key} (noise {sigma_noise})", th, m,
-                                f"mean of {len(seeds)} seeds, sd {sd:.3g}, t_f = {tf} s"))
+                r = row(f"{label} {name} {key} (noise {sigma_noise})", th, m,
+                        f"mean of {len(seeds)} seeds, sd {sd:.3g}, t_f = {tf} s")
+                if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
+                    r["note"] += ("; ball-uniform noise, a new sample each 0.01 s step, reaches the torque through "
+                                  "the high observer gain l_d: J_p grows far faster than the thesis's (module "
+                                  "docstring); the thesis's noise reached the law much more weakly; cause not found")
+                rows.append(r)
     return {"name": "table-3.8-3.9", "rows": rows, "runs": runs,
             "note": "Noise-free Table 3.8 reproduces; the noise effect on J_p is model-dependent (see docstring).",
             "provenance": provenance(t_short=t_short, t_orbit=t_orbit, seeds=list(seeds), sigma_noise=sigma_noise)}

@@ -67,6 +67,27 @@ def _sliding_note() -> str:
             "Same defect as Table 4.1 (analysis.section_4_4_1.FINDINGS); cause not found")
 
 
+_SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 digits (0.556, 4.438 against 4.439), so "
+               "its switch to the sliding mode came where nothing more accrued; ours (partition (4.22), hysteresis (4.23) "
+               "as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86); cause not found")
+
+
+def _reason(label: str) -> str:
+    """Why a Table 4.2/4.3 row other than the sliding Table 4.2 rows differs by more than 5 %."""
+    if label.startswith("Table 4.2 Sliding"):
+        return ""  # the energy-balance note is already there
+    if "Supervisor" in label:
+        why = _SUPERVISOR
+    elif "Sliding" in label:
+        why = "; carries the Table 4.2 sliding-surface offset (energy balance, see the Table 4.2 rows)"
+    else:
+        why = ""
+    if label.startswith("Table 4.3") and "J_p" in label:
+        why += ("; with the box noise PD+ comes within 0.2 % (box rows), so the ball-uniform noise's J_p is too high"
+                if "box" not in label else "; box noise, one realisation (the thesis's cannot be recreated)")
+    return why
+
+
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
         record_every: int = 100, quick: bool = False, disturbances: bool = True) -> dict:
     """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed."""
@@ -122,6 +143,9 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
             rows.append(row(f"Table 4.3 {name} {key}, box noise", th, getattr(trb, key),
                             f"noise per component U(-sigma/2, sigma/2), seed {seeds[0]}; {trb.jumps} jumps"))
+    for r in rows:
+        if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
+            r["note"] += _reason(r["label"])
     note = ("Noise-free PD+ reproduces Table 4.2 to 0.2 % and, with noise, Table 4.3's J_q/J_w to 1 %. The hybrid "
             "sliding run differs (J_q 3.51 vs 4.04); no simple reading of the gains recovers 4.040/0.774/5.021. The "
             "supervisor follows (4.22)-(4.23) and ends in the sliding region near eta = -1. With noise (5896 s, "
