@@ -44,7 +44,7 @@ def run(t_final: float = 10.0, seeds=(0, 1, 2, 3, 4)) -> dict:
     assert check_solution(tr.system, tr.solution).ok
     runs["noise-free"] = tr
     th = tr.jump_times_of("h")
-    rows.append(row("Fig. 4.9 h switch time, noise-free (s)", 1.0, th[0] if len(th) else np.nan, "thesis 'about 1 s'"))
+    rows.append(row("Fig. 4.9 h switch time, noise-free (s)", 1.0, th[0] if len(th) else np.nan, "thesis 'about 1 s', read off Figure 4.9: 1.05 s is within that precision"))
     rows.append(row("Fig. 4.9 observer resets, noise-free", None, len(tr.jump_times_of("reset")),
                     f"min eta_eb = {eta_eb(tr).min():.4f} vs threshold 0.9"))
     h_t, r_t = [], []

@@ -193,6 +193,9 @@ def run(quick: bool = False, runs=None, seed: int = 1, q: str = "uniform", threa
                     f"(|dP| < 1 %) as hits {100 * s['hit_rate_ties_0.01']:.1f} %; {rules[name][1]}")
             if name == "statistical":
                 note += f"; thesis {thesis} % ({q} q)"
+                if abs(100.0 * s["hit_rate"] / thesis - 1.0) > 0.05:
+                    note += ("; not reproduced: neither uniform-angle attitudes nor counting near ties closes the gap "
+                             "(FINDINGS); cause not found")
             rows.append(row(f"{label}: {name} hit rate [%]", th, 100.0 * s["hit_rate"], note))
             rows.append(row(f"{label}: {name} regret mean [%]", None, 100.0 * s["regret_mean"],
                             f"mean of P_chosen/P_best - 1; misses alone {100 * s['regret_mean_of_misses']:.2f} %"))
