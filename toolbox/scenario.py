@@ -305,7 +305,8 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     kind = d.get("kind", "attitude")
     if kind != "attitude":
         if kind in KIND_HANDLERS:
-            raise ToolboxInputError("kind", f"a {kind!r} scenario is simulated by simulate_any(), not as an attitude loop")
+            raise ToolboxInputError("kind", f"a {kind!r} scenario is not an attitude loop; toolbox simulate and "
+                                           "toolbox report take it as it is")
         raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
     for section, allowed in _SECTIONS.items():
         if allowed is not None and section in d:

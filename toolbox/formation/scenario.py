@@ -109,7 +109,7 @@ from ..sim.disturbance import Disturbance
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 
-__all__ = ["simulate_synchronization", "simulate_formation"]
+__all__ = ["simulate_synchronization", "simulate_formation", "synchronization_run", "formation_run"]
 
 _TOP = {"kind", "name", "description"}
 
@@ -231,6 +231,24 @@ def _pair_common(raw, F):
 
 def simulate_synchronization(raw: dict) -> dict:
     """``kind = "synchronization"``: Section 6.2 (format in the module docstring)."""
+    return synchronization_run(raw)[1]
+
+
+def synchronization_run(raw: dict):
+    """Validate and simulate a ``kind = "synchronization"`` scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed scenario (format in the module docstring).
+
+    Returns
+    -------
+    tuple
+        ``(trajectory, summary)``: a :class:`~toolbox.formation.sync.SyncTrajectory` (or an
+        :class:`~toolbox.formation.output_feedback.OutputFeedbackSyncTrajectory` with
+        ``feedback = "output"``) and the summary ``toolbox simulate --json`` prints.
+    """
     from .sync import SyncLoop, simulate_sync
 
     _top(raw, {"controller", "leader", "follower", "reference", "relative_reference", "disturbance", "noise",
@@ -277,7 +295,7 @@ def simulate_synchronization(raw: dict) -> dict:
                        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
                        T, solver=solver, dt=dt, rtol=rtol, atol=atol)
     out = {"kind": "synchronization", "law": law, **tr.summary()}
-    return out
+    return tr, out
 
 
 def _output_feedback_sync(raw, c, law, L, F):
@@ -314,7 +332,7 @@ def _output_feedback_sync(raw, c, law, L, F):
         loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
         T, solver=solver, dt=dt, rtol=rtol, atol=atol)
-    return {"kind": "synchronization", "law": law, **tr.summary()}
+    return tr, {"kind": "synchronization", "law": law, **tr.summary()}
 
 
 # ---------------------------------------------------------------------------
@@ -349,7 +367,7 @@ def _translation(raw):
         b = theorem_6_4_bound(case.m_f, gains.K_p, gains.K_d, gains.gamma, alpha)
         out["theorem_6_4_delta"] = b["delta"]
         out["theorem_6_4_radius"] = b["radius"]
-    return out
+    return out, tr
 
 
 def _rotation(raw):
@@ -392,11 +410,30 @@ def _rotation(raw):
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
         h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
         record_every=10 if noise is not None or solver == "RK4" else 1)
-    return run.summary(), keys
+    return run.summary(), run
 
 
 def simulate_formation(raw: dict) -> dict:
     """``kind = "formation"``: Sections 6.3-6.4 (format in the module docstring)."""
+    return formation_run(raw)[1]
+
+
+def formation_run(raw: dict):
+    """Validate and simulate a ``kind = "formation"`` scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed scenario (format in the module docstring).
+
+    Returns
+    -------
+    tuple
+        ``(runs, summary)``: ``runs`` maps ``"rotation"`` to the
+        :class:`~toolbox.formation.rotational.FormationAttitudeRun` and ``"translation"`` to the
+        :class:`~toolbox.formation.translational.TranslationalTrajectory` the mode simulates; the
+        summary is what ``toolbox simulate --json`` prints.
+    """
     if not isinstance(raw, dict):
         raise ToolboxInputError("scenario", "must be a TOML table")
     mode = raw.get("mode", "translation")
@@ -418,12 +455,16 @@ def simulate_formation(raw: dict) -> dict:
     _check("leader", raw.get("leader", {}), lk)
     _check("follower", raw.get("follower", {}), fk)
     out = {"kind": "formation", "mode": mode}
+    runs = {}
     if mode == "translation":
-        out.update(_translation(raw))
+        summary, runs["translation"] = _translation(raw)
+        out.update(summary)
     elif mode == "rotation":
-        out.update(_rotation(raw)[0])
+        summary, runs["rotation"] = _rotation(raw)
+        out.update(summary)
     else:
-        rot, _ = _rotation(raw)
+        rot, runs["rotation"] = _rotation(raw)
         out.update({f"rotation.{k}": v for k, v in rot.items()})
-        out.update({f"translation.{k}": v for k, v in _translation(raw).items()})
-    return out
+        summary, runs["translation"] = _translation(raw)
+        out.update({f"translation.{k}": v for k, v in summary.items()})
+    return runs, out

@@ -50,7 +50,7 @@ from .kepler import elements_from_altitudes, elements_to_state, propagate_kepler
 from .perturbations import Perturbation, PerturbationModel, Spacecraft
 
 __all__ = ["orbit_from_dict", "perturbations_from_dict", "attitude_disturbance", "simulate_scenario",
-           "SECTION_2_8_1_ORBIT"]
+           "relative_orbit_run", "SECTION_2_8_1_ORBIT"]
 
 #: Section 2.8.1: perigee 600 km, apogee 750 km, i = 71 deg, RAAN = argp = 0.
 SECTION_2_8_1_ORBIT = {"perigee_altitude": 600e3, "apogee_altitude": 750e3, "inclination": 71.0,
@@ -231,6 +231,24 @@ _MODELS = {"true-anomaly", "leader-orbit", "follower-body"}
 
 def simulate_scenario(raw: dict) -> dict:
     """Validate and simulate a ``kind = "relative-orbit"`` scenario; returns the CLI summary."""
+    return relative_orbit_run(raw)[1]
+
+
+def relative_orbit_run(raw: dict, n_samples: int = 201):
+    """Validate and simulate a ``kind = "relative-orbit"`` scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed scenario (format in the module docstring).
+    n_samples : int
+        Output samples of the trajectory; the integration and the summary do not depend on it.
+
+    Returns
+    -------
+    tuple
+        ``(RelativeTrajectory, summary)``, the summary being what ``toolbox simulate --json`` prints.
+    """
     from .relative import RelativeOrbitCase, simulate_relative
 
     for k in raw:
@@ -277,7 +295,7 @@ def simulate_scenario(raw: dict) -> dict:
 
     case = RelativeOrbitCase(orbit, tuple(rho0), tuple(rho_dot0), leader, follower,
                              pert if perturb_leader else PerturbationModel(), pert)
-    traj = simulate_relative(case, t_final, model=model, control=control, reference=reference, n_samples=201,
+    traj = simulate_relative(case, t_final, model=model, control=control, reference=reference, n_samples=n_samples,
                              rtol=rtol)
     out = {
         "kind": "relative-orbit",
@@ -291,5 +309,5 @@ def simulate_scenario(raw: dict) -> dict:
     if law is not None:
         out.update({"law": law, "J_pos": float(traj.J_pos[-1]), "J_vel": float(traj.J_vel[-1]),
                     "J_pow": float(traj.J_pow[-1])})
-    return out
+    return traj, out
 
