@@ -625,6 +625,7 @@ def write_report(file, out_dir) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .plots._style import DPI
     from .scenario import parse_toml
 
     raw = parse_toml(file) if file else None
@@ -633,7 +634,7 @@ def write_report(file, out_dir) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     figures = []
     for name, fig in rep.figures:
-        fig.savefig(out / name, dpi=110, bbox_inches="tight")
+        fig.savefig(out / name, dpi=DPI)
         plt.close(fig)
         figures.append(out / name)
     md = out / "report.md"

@@ -13,7 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["figure", "finish", "legend", "flow_intervals", "jump_indices", "hybrid_plot", "mark_jumps"]
+#: Resolution of the written PNGs [dots per inch].
+DPI = 100
+
+__all__ = ["DPI", "figure", "finish", "legend", "flow_intervals", "jump_indices", "hybrid_plot", "mark_jumps"]
 
 
 def figure(nrows: int, ncols: int = 1, height: float = 2.2, width: float = 9.0, sharex: bool = True):
@@ -68,10 +71,13 @@ def finish(fig, path=None):
     """
     for ax in fig.axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    # fixed margins in inches (a layout engine would draw the figure once more): the left one
+    # holds the tick and axis labels, the right quarter the legends
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=0.9 / w, right=1.0 - 2.3 / w, bottom=0.55 / h, top=1.0 - 0.35 / h, hspace=0.18)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110, bbox_inches="tight")
+        fig.savefig(path, dpi=DPI)
     return fig
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._style import figure, finish, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
+from ._style import DPI, figure, finish, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
 
 __all__ = ["plot_relative_orbit", "plot_synchronization", "plot_formation_rotation", "plot_formation_translation",
            "plot_pointing", "plot_reconfiguration"]
@@ -244,13 +244,14 @@ def plot_reconfiguration(result, title: str = "", path=None):
     from ..guidance.reconfiguration import plot_trajectories_3d
 
     n = result.case.n
-    fig = plt.figure(figsize=(9.0, 10.0))
-    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+    fig = plt.figure(figsize=(9.0, 9.0))
+    ax3 = fig.add_axes((0.02, 0.47, 0.62, 0.5), projection="3d")
     plot_trajectories_3d(result, ax=ax3, title=title or f"{result.case.avoidance.value} avoidance")
+    handles, labels = ax3.get_legend_handles_labels()
     ax3.get_legend().remove()
-    ax3.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.05, 1.0))
+    fig.legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(0.77, 0.95))
     t = result.t
-    axd = fig.add_subplot(4, 1, 3)
+    axd = fig.add_axes((0.1, 0.27, 0.65, 0.18))
     for i in range(n):
         axd.plot(t, result.distance(0, i + 1), label=f"leader - follower {i + 1}")
     pairs = result.pair_minima()
@@ -261,7 +262,7 @@ def plot_reconfiguration(result, title: str = "", path=None):
     axd.axhline(result.case.d, color="k", lw=0.8, ls=":", label=f"d = {result.case.d:g} m")
     axd.set_ylabel("distance [m]")
     legend(axd)
-    axf = fig.add_subplot(4, 1, 4, sharex=axd)
+    axf = fig.add_axes((0.1, 0.06, 0.65, 0.18), sharex=axd)
     for i in range(n):
         axf.plot(t, np.linalg.norm(result.force[:, i], axis=1), label=f"follower {i + 1}")
     axf.set_ylabel(r"$\|f_{af}\|$ [N]")
@@ -269,7 +270,6 @@ def plot_reconfiguration(result, title: str = "", path=None):
     legend(axf)
     for a in (axd, axf):
         a.grid(True, alpha=0.3)
-    fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110, bbox_inches="tight")
+        fig.savefig(path, dpi=DPI)
     return fig
