@@ -118,7 +118,8 @@ class _Doc:
             elif b[0] == "t":
                 out += [_md_table(b[1], b[2]), ""]
             else:
-                out += [f"![{b[2]}]({b[1]})", "", f"*{b[2]}*", ""]
+                alt = b[2].replace("[", "(").replace("]", ")")
+                out += [f"![{alt}]({b[1]})", "", f"*{b[2]}*", ""]
         return "\n".join(out)
 
     def html(self) -> str:
@@ -293,8 +294,8 @@ def _attitude_report(raw: dict, source: str) -> Report:
         rows += [(f"initial {k}", _value_text(v)) for k, v in state.items()]
         _law_section(rep, rows)
         tr = sc.simulate(**dense)
-        label = (f"{spec.law.value} {HYBRID_EQUATIONS.get(spec.law.value, '')}; "
-                 + " ".join(f"{k}={v}" for k, v in _gain_rows(spec.gains)))
+        scalars = " ".join(f"{k}={v}" for k, v in _gain_rows(spec.gains) if "[" not in v)
+        label = f"{spec.law.value} {HYBRID_EQUATIONS.get(spec.law.value, '')}; {scalars}"
         rep.trajectories[label] = tr
         rep.doc.heading("Jumps")
         if tr.jumps:

@@ -299,15 +299,15 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
 
     if not isinstance(d, dict):
         raise ToolboxInputError("scenario", "must be a TOML table")
-    for key in d:
-        if key not in _SECTIONS and key not in _TOP_KEYS:
-            raise ToolboxInputError(key, f"unknown section or key; expected one of {sorted(set(_SECTIONS) | _TOP_KEYS)}")
     kind = d.get("kind", "attitude")
     if kind != "attitude":
         if kind in KIND_HANDLERS:
             raise ToolboxInputError("kind", f"a {kind!r} scenario is not an attitude loop; toolbox simulate and "
                                            "toolbox report take it as it is")
         raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
+    for key in d:
+        if key not in _SECTIONS and key not in _TOP_KEYS:
+            raise ToolboxInputError(key, f"unknown section or key; expected one of {sorted(set(_SECTIONS) | _TOP_KEYS)}")
     for section, allowed in _SECTIONS.items():
         if allowed is not None and section in d:
             _check_keys(section, d[section], allowed)
