@@ -170,6 +170,11 @@ def _gain_rows(obj, prefix: str = "") -> list:
     return rows
 
 
+def _gain_text(obj) -> str:
+    """'kp=1 kd=2': the scalar gains of a gains dataclass, for figure titles."""
+    return " ".join(f"{k}={v}" for k, v in _gain_rows(obj) if "[" not in v and v not in ("inf", "False", "True"))
+
+
 def _summary_value(v) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._doc import Report, _Doc, _gain_rows, _header, _law_section, _summary_section, _value_text, figure_samples
+from ._doc import Report, _Doc, _gain_rows, _gain_text, _header, _law_section, _summary_section, _value_text, figure_samples
 
 _RELATIVE_MODELS = {"true-anomaly": "(2.52)", "leader-orbit": "(2.62)", "follower-body": "(2.73)"}
 _TRANSLATION_EQUATIONS = {"sliding": "(6.19)-(6.21)", "i2-exp": "(6.23)", "scalar-exp": "(6.31)"}
@@ -51,7 +51,9 @@ def _synchronization_report(raw: dict, source: str) -> Report:
     rows.append(("follower mode", str(getattr(loop, "follower_mode", ""))))
     _law_section(rep, rows)
     rep.trajectories["synchronization"] = tr
-    rep.add_figure("synchronization.png", plot_synchronization(tr, title=f"{summary['law']}: {summary.get('equations', '')}"),
+    rep.add_figure("synchronization.png", plot_synchronization(tr, title=(
+        f"{summary['law']}: {summary.get('equations', '')}; leader {_gain_text(loop.leader_gains)}, "
+        f"follower {_gain_text(loop.follower_gains)}")),
                    "Synchronization errors (6.1)-(6.4), the leader's tracking error and both torques (cf. Figures 6.2-6.3).")
     return rep
 
@@ -79,7 +81,8 @@ def _formation_report(raw: dict, source: str) -> Report:
     if "rotation" in runs:
         run = runs["rotation"]
         rep.trajectories["rotation"] = run
-        rep.add_figure("formation_rotation.png", plot_formation_rotation(run, title="leader (4.15)-(4.17), follower (6.13)-(6.15)"),
+        rep.add_figure("formation_rotation.png", plot_formation_rotation(run, title=(
+            f"leader (4.15)-(4.17) {_gain_text(run.system.gl)}; follower (6.13)-(6.15) {_gain_text(run.system.gf)}")),
                        "Leader and relative attitude errors, rate errors, h_l and h_f, running J_p; lines break at the "
                        "jumps (open circle before, filled after).")
     if "translation" in runs:
@@ -87,7 +90,9 @@ def _formation_report(raw: dict, source: str) -> Report:
         law = tr.gains.law.value
         rep.trajectories["translation"] = tr
         rep.add_figure("formation_translation.png",
-                       plot_formation_translation(tr, title=f"{law} {_TRANSLATION_EQUATIONS.get(law, '')}"),
+                       plot_formation_translation(tr, title=(
+                           f"{law} {_TRANSLATION_EQUATIONS.get(law, '')}; "
+                           + " ".join(f"{k}={v}" for k, v in _gain_rows(tr.gains) if k != "law"))),
                        "Position error, relative velocity, control force and running J_pow (2.125) in the leader orbit frame.")
     return rep
 
@@ -127,7 +132,10 @@ def _pointing_report(raw: dict, source: str) -> Report:
              *((f"translation gain {k}", v) for k, v in _gain_rows(case.translation))]
     _law_section(rep, rows)
     rep.trajectories["pointing"] = traj
-    rep.add_figure("pointing.png", plot_pointing(traj, title=f"{case.reference.value} pointing"),
+    rep.add_figure("pointing.png", plot_pointing(traj, title=(
+        f"{case.reference.value} pointing; attitude "
+        + (f"{att.law.value} {att.equation} {_gain_text(att.gains)}" if hasattr(att, "law") else "hybrid-formation")
+        + f"; translation {_gain_text(case.translation)}")),
                    "Leader and follower attitude and rate errors, footprint distance, relative position error and "
                    "force (cf. Figures 7.4-7.9).")
     return rep
