@@ -215,6 +215,22 @@ def test_figures_are_sampled_densely(name):
         assert len(tr.t) >= _needed(t_final)
 
 
+@pytest.mark.parametrize("name", ["pd_plus", "hybrid_sliding"])
+def test_long_noisy_runs_are_decimated_for_the_figures_only(name):
+    """RK4 at 0.01 s over 500 s: every second step is drawn, the functionals are the summary's."""
+    from toolbox.report import build_report
+
+    raw = _raw(name)
+    raw["noise"] = {"seed": 2}
+    raw["simulation"]["t_final"] = 500.0
+    rep = build_report(raw, "x")
+    tr = next(iter(rep.trajectories.values()))
+    assert _needed(500.0) <= len(tr.t) <= 25_001 + 2 * getattr(tr, "jumps", 0)
+    assert tr.t[-1] == 500.0
+    for key in ("J_q", "J_w", "J_p"):
+        assert tr.functionals[key] == rep.summary[key], key
+
+
 def test_the_adaptive_solver_alone_would_draw_corners():
     """Without the report's output grid, a PD+ run stores only its own steps: too few to draw."""
     from toolbox.scenario import load_scenario

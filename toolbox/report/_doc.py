@@ -15,10 +15,18 @@ import math
 import numpy as np
 
 def figure_samples(t_final: float) -> int:
-    """Number of output samples for the figures of a run of ``t_final`` seconds.
+    """Number of output samples for the figures of a run.
 
-    At least 20 per simulated second and at least 1,000, at most 20,001 (so a long run
-    stays drawable); the uniform grid ``linspace(0, t_final, n)`` always contains t_final.
+    Parameters
+    ----------
+    t_final : float
+        Simulated time [s].
+
+    Returns
+    -------
+    int
+        At least 20 per simulated second and at least 1,001, at most 20,001 so that a long run
+        stays drawable; ``linspace(0, t_final, n)`` always contains t_final.
     """
     return int(min(max(1001, math.ceil(20.0 * t_final) + 1), 20001))
 

@@ -28,13 +28,27 @@ def _adaptive(sc) -> bool:
     return sc.solver in ("DOP853", "RK45") or (sc.solver == "auto" and sc.loop.noise is None)
 
 
+def _output_options(sc) -> dict:
+    """Options that sample a run of ``sc`` for the figures without changing its integration.
+
+    Adaptive solvers get a uniform ``t_eval`` grid of :func:`figure_samples` points (their steps
+    do not depend on it); the fixed-step RK4 records every step, decimated by ``record_every``
+    only beyond :func:`figure_samples` steps.
+    """
+    n = figure_samples(sc.t_final)
+    if _adaptive(sc):
+        return {"t_eval": np.linspace(0.0, sc.t_final, n)}
+    steps = int(round(sc.t_final / sc.dt))
+    return {"record_every": max(1, steps // (n - 1))}
+
+
 def _attitude_report(raw: dict, source: str) -> Report:
     from ..plots import plot_comparison, plot_hybrid_states, plot_response
     from ..scenario import scenario_from_dict, simulate_any
 
     sc = scenario_from_dict(raw, source=source)
     summary = simulate_any(raw, source=source)
-    dense = {"t_eval": np.linspace(0.0, sc.t_final, figure_samples(sc.t_final))} if _adaptive(sc) else {}
+    dense = _output_options(sc)
     rep = Report(_Doc(f"Design report: {sc.name}"))
     _header(rep, raw, source, "attitude")
     J = sc.loop.body.J_B
