@@ -172,6 +172,52 @@ def test_relative_orbit_report_with_a_controller():
     assert len(fig.axes) == 4 and fig.axes[3].get_ylabel().startswith("running (2.125)")
 
 
+def _hybrid_pointing(raw):
+    raw["controller"] = {"attitude_law": "hybrid-formation", "kq": 5.0, "kw": 10.0, "gamma": 1.0, "sigma": 0.1,
+                         "kp_translation": 0.5, "kd_translation": 0.5, "gamma_translation": 1.0}
+    raw["simulation"]["t_final"] = 20.0
+
+
+def _output_sync(raw):
+    raw["follower"]["feedback"] = "output"
+    del raw["follower"]["rotate_coupling"]
+    raw["noise"] = {"sigma_q": 0.05, "sigma_w": 0.0, "seed": 1}
+    raw["simulation"]["t_final"] = 20.0
+
+
+def _every_step(dt):
+    return lambda t_final: min(_needed(t_final), round(t_final / dt) + 1)
+
+
+VARIANTS = {  # example, change, fewest samples a trajectory of the report may have
+    # adaptive hybrid pointing records the solver's steps, at most max_step = 0.5 s apart
+    "hybrid-formation pointing": ("pointing_target", _hybrid_pointing, lambda t_final: t_final / 0.5),
+    "output-feedback synchronization with noise": ("synchronization", _output_sync, _needed),
+    "noisy formation rotation": ("formation_rotation", lambda r: r.update(noise={"enabled": True, "seed": 0}), _needed),
+    # the translational RK4 steps 0.1 s (Section 6.5.2): every step is recorded
+    "noisy 6dof formation": ("formation_6dof", lambda r: r.update(noise={"enabled": True, "seed": 0}), _every_step(0.1)),
+    "noisy nadir pointing": ("pointing_nadir", lambda r: (r.update(noise={"seed": 0}),
+                                                          r["simulation"].update(t_final=20.0)), _needed),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_report_of_kind_variants_keeps_the_summary(variant):
+    """Noise, output feedback and hybrid pointing: the report's summary is simulate's, its figures dense."""
+    from toolbox.report import build_report
+    from toolbox.report._doc import _jsonable
+    from toolbox.scenario import simulate_any
+
+    name, change, fewest = VARIANTS[variant]
+    raw = _raw(name)
+    change(raw)
+    rep = build_report(copy.deepcopy(raw), "x")
+    assert _same(_jsonable(rep.summary), _jsonable(simulate_any(copy.deepcopy(raw))))
+    assert rep.figures
+    for tr in rep.trajectories.values():
+        assert len(tr.t) >= fewest(float(tr.t[-1])), (variant, len(tr.t))
+
+
 # --------------------------------------------------------------------------- check and campaign
 @pytest.mark.parametrize("name", _pending(NAMES, PENDING_CHECK, "toolbox check does not take this scenario file yet"))
 def test_example_checks(name):

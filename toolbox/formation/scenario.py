@@ -208,6 +208,11 @@ def _top(raw, allowed_sections, kind):
 
 
 # ---------------------------------------------------------------------------
+def _sampling(T, dt, samples):
+    """``record_every`` of a fixed-step run recording about ``samples`` samples ({} for the default)."""
+    return {} if samples is None else {"record_every": max(1, int(round(T / dt)) // int(samples))}
+
+
 def _equilibrium(section, t):
     v = t.get("equilibrium", "shortest")
     if v not in ("+", "-", "shortest"):
@@ -234,13 +239,16 @@ def simulate_synchronization(raw: dict) -> dict:
     return synchronization_run(raw)[1]
 
 
-def synchronization_run(raw: dict):
+def synchronization_run(raw: dict, samples: int | None = None):
     """Validate and simulate a ``kind = "synchronization"`` scenario.
 
     Parameters
     ----------
     raw : dict
         The parsed scenario (format in the module docstring).
+    samples : int, optional
+        Fixed-step solver only: record about this many samples (every step at most; default
+        every 10th step); the integration and the summary do not depend on it.
 
     Returns
     -------
@@ -266,7 +274,7 @@ def synchronization_run(raw: dict):
     L = _check("leader", raw.get("leader", {}), common | gain_keys)
     F = _check("follower", raw.get("follower", {}), common | gain_keys | {"mode", "rotate_coupling"})
     if output:
-        return _output_feedback_sync(raw, c, law, L, F)
+        return _output_feedback_sync(raw, c, law, L, F, samples)
     for sec, t in (("leader", L), ("follower", F)):
         if t.get("feedback", "state") != "state":
             v = t["feedback"]
@@ -279,6 +287,7 @@ def synchronization_run(raw: dict):
         return SlidingGains(_num(section, t, "kq", 1.0), _num(section, t, "kw", 2.0), _num(section, t, "gamma", 1.0))
 
     mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
+    sampling = _sampling(T, dt, samples)
     loop = SyncLoop(
         leader=_body("leader", L), follower=_body("follower", F), law=law,
         leader_gains=gains("leader", L), follower_gains=gains("follower", F), follower_mode=mode,
@@ -293,12 +302,12 @@ def synchronization_run(raw: dict):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     tr = simulate_sync(loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
                        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-                       T, solver=solver, dt=dt, rtol=rtol, atol=atol)
+                       T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
     out = {"kind": "synchronization", "law": law, **tr.summary()}
     return tr, out
 
 
-def _output_feedback_sync(raw, c, law, L, F):
+def _output_feedback_sync(raw, c, law, L, F, samples):
     """``[follower] feedback = "output"``: future work 9.2.2 (:mod:`toolbox.formation.output_feedback`)."""
     from ..control.observer import OutputFeedbackGains
     from .output_feedback import OutputFeedbackSyncLoop, simulate_output_feedback_sync
@@ -318,6 +327,7 @@ def _output_feedback_sync(raw, c, law, L, F):
                                                              _num(section, t, "lp", 40.0), _num(section, t, "ld", 25.0)))
 
     mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
+    sampling = _sampling(T, dt, samples)
     if noise is not None and solver not in ("auto", "RK4"):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     loop = OutputFeedbackSyncLoop(
@@ -331,12 +341,12 @@ def _output_feedback_sync(raw, c, law, L, F):
     tr = simulate_output_feedback_sync(
         loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-        T, solver=solver, dt=dt, rtol=rtol, atol=atol)
+        T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
     return tr, {"kind": "synchronization", "law": law, **tr.summary()}
 
 
 # ---------------------------------------------------------------------------
-def _translation(raw):
+def _translation(raw, samples=None):
     from ..orbit.scenario import orbit_from_dict, perturbations_from_dict
     from .translational import TranslationalCase, TranslationalGains, simulate_translational, theorem_6_4_bound
 
@@ -360,7 +370,8 @@ def _translation(raw):
         m_l=_num("leader", L, "mass", 100.0), disturbance=dist, perturbations=pert,
         noise=_bool("noise", nz, "enabled", False), seed=seed))
     T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 3000.0, 0.1)
-    tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10))
+    tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10),
+                                **_sampling(T, dt, samples))
     out = {"law": gains.law.value, **tr.summary()}
     if gains.law.value == "sliding" and pert.is_empty:
         alpha = float(np.linalg.norm(np.abs(dist[0:3]) + np.abs(dist[3:6])))
@@ -370,7 +381,7 @@ def _translation(raw):
     return out, tr
 
 
-def _rotation(raw):
+def _rotation(raw, samples=None):
     from .rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
 
     keys = {"inertia", "mass", "q", "w", "normalize", "kq", "kw", "gamma", "sigma", "h0"}
@@ -409,7 +420,7 @@ def _rotation(raw):
         _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
         h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
-        record_every=10 if noise is not None or solver == "RK4" else 1)
+        **(_sampling(T, dt, samples) or {"record_every": 10 if noise is not None or solver == "RK4" else 1}))
     return run.summary(), run
 
 
@@ -418,13 +429,17 @@ def simulate_formation(raw: dict) -> dict:
     return formation_run(raw)[1]
 
 
-def formation_run(raw: dict):
+def formation_run(raw: dict, samples: int | None = None):
     """Validate and simulate a ``kind = "formation"`` scenario.
 
     Parameters
     ----------
     raw : dict
         The parsed scenario (format in the module docstring).
+    samples : int, optional
+        Fixed-step solver only: record about this many samples (every step at most; default
+        every 10th step; jumps are always recorded); the integration and the summary do not
+        depend on it.
 
     Returns
     -------
@@ -457,14 +472,14 @@ def formation_run(raw: dict):
     out = {"kind": "formation", "mode": mode}
     runs = {}
     if mode == "translation":
-        summary, runs["translation"] = _translation(raw)
+        summary, runs["translation"] = _translation(raw, samples)
         out.update(summary)
     elif mode == "rotation":
-        summary, runs["rotation"] = _rotation(raw)
+        summary, runs["rotation"] = _rotation(raw, samples)
         out.update(summary)
     else:
-        rot, runs["rotation"] = _rotation(raw)
+        rot, runs["rotation"] = _rotation(raw, samples)
         out.update({f"rotation.{k}": v for k, v in rot.items()})
-        summary, runs["translation"] = _translation(raw)
+        summary, runs["translation"] = _translation(raw, samples)
         out.update({f"translation.{k}": v for k, v in summary.items()})
     return runs, out

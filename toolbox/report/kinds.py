@@ -5,7 +5,15 @@ from __future__ import annotations
 from ._doc import Report, _Doc, _gain_rows, _gain_text, _header, _law_section, _summary_section, _value_text, figure_samples
 
 _RELATIVE_MODELS = {"true-anomaly": "(2.52)", "leader-orbit": "(2.62)", "follower-body": "(2.73)"}
+#: Samples a fixed-step run records for the figures (every step when it has fewer): at least
+#: 1,000 per run, and so at least min(20 per second, 1,000).
+_FIXED_STEP_SAMPLES = 2000
 _TRANSLATION_EQUATIONS = {"sliding": "(6.19)-(6.21)", "i2-exp": "(6.23)", "scalar-exp": "(6.31)"}
+
+def _sparse(t) -> bool:
+    """Fewer samples than min(20 per second, 1,000): the figures need a denser record."""
+    return len(t) < min(20.0 * float(t[-1]), 1000.0)
+
 
 def _relative_orbit_report(raw: dict, source: str) -> Report:
     from ..orbit.scenario import relative_orbit_run
@@ -39,6 +47,8 @@ def _synchronization_report(raw: dict, source: str) -> Report:
     from ..plots import plot_synchronization
 
     tr, summary = synchronization_run(raw)
+    if _sparse(tr.t):  # a fixed-step run records every 10th step; its summary reads those samples
+        tr, _ = synchronization_run(raw, samples=_FIXED_STEP_SAMPLES)
     rep = Report(_Doc(f"Design report: {raw.get('name', source)}"))
     _header(rep, raw, source, "synchronization")
     _summary_section(rep, summary)
@@ -63,6 +73,8 @@ def _formation_report(raw: dict, source: str) -> Report:
     from ..plots import plot_formation_rotation, plot_formation_translation
 
     runs, summary = formation_run(raw)
+    if any(_sparse(run.t) for run in runs.values()):  # the summary keeps the scenario's own samples
+        runs, _ = formation_run(raw, samples=_FIXED_STEP_SAMPLES)
     rep = Report(_Doc(f"Design report: {raw.get('name', source)}"))
     _header(rep, raw, source, f"formation, mode {summary['mode']}")
     _summary_section(rep, summary)
@@ -121,7 +133,7 @@ def _pointing_report(raw: dict, source: str) -> Report:
     att = case.attitude
     ref_eq = "Section 7.1, (7.1)-(7.8)" if case.reference.value == "nadir" else "Section 7.2, (7.10)-(7.37)"
     rows = [("reference", f"{case.reference.value} ({ref_eq})")]
-    if hasattr(att, "law"):
+    if not case.hybrid:
         rows += [("attitude law", f"{att.law.value} {att.equation}, equilibrium {att.equilibrium}"),
                  *((f"attitude gain {k}", v) for k, v in _gain_rows(att.gains)),
                  ("torque limit [N m]", _value_text(att.torque_limit))]
@@ -134,7 +146,7 @@ def _pointing_report(raw: dict, source: str) -> Report:
     rep.trajectories["pointing"] = traj
     rep.add_figure("pointing.png", plot_pointing(traj, title=(
         f"{case.reference.value} pointing; attitude "
-        + (f"{att.law.value} {att.equation} {_gain_text(att.gains)}" if hasattr(att, "law") else "hybrid-formation")
+        + (f"{att.law.value} {att.equation} {_gain_text(att.gains)}" if not case.hybrid else "hybrid-formation")
         + f"; translation {_gain_text(case.translation)}")),
                    "Leader and follower attitude and rate errors, footprint distance, relative position error and "
                    "force (cf. Figures 7.4-7.9).")
