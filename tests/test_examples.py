@@ -56,6 +56,11 @@ def _close_figures():
     plt.close("all")
 
 
+def _needed(t_final: float) -> int:
+    """The fewest samples a figure of a t_final-second run may draw: min(20 per second, 1,000)."""
+    return int(min(20 * t_final, 1000))
+
+
 def _path(name: str) -> Path:
     return EXAMPLES_DIR / f"{name}.toml"
 
@@ -240,10 +245,6 @@ def test_pending_lists_name_existing_examples():
 
 
 # --------------------------------------------------------------------------- figures
-def _needed(t_final: float) -> int:
-    return int(min(20 * t_final, 1000))
-
-
 @pytest.mark.parametrize("name", ["pd_plus", "hybrid_sliding", "relative_orbit_true_anomaly", "pointing_nadir"])
 def test_figures_are_sampled_densely(name):
     """A line of the first figure holds at least min(20 per second, 1000) points."""
