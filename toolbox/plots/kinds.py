@@ -179,7 +179,7 @@ def plot_formation_translation(traj, title: str = "", path=None):
 
 
 def plot_pointing(traj, title: str = "", path=None):
-    """Attitude and rate errors of leader and follower, footprint distance, position error, force (Chapter 7).
+    """Attitude and rate errors, footprint distance, position error, force and, for hybrid runs, h (Chapter 7).
 
     Parameters
     ----------
@@ -195,7 +195,8 @@ def plot_pointing(traj, title: str = "", path=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure(5)
+    hybrid = getattr(traj, "hybrid", None) is not None
+    fig, ax = figure(6 if hybrid else 5)
     t = traj.t
     jumps = len(flow_intervals(t)) > 1
     for who in ("leader", "follower"):
@@ -214,6 +215,11 @@ def plot_pointing(traj, title: str = "", path=None):
     ax[2].set_ylabel("footprint distance [m]")
     _components(ax[3], t, traj.position_error, r"$\tilde p$", "m")
     _components(ax[4], t, traj.force, "F", "N")
+    if hybrid:
+        hybrid_plot(ax[5], t, traj.h[:, 0], label=r"$h_l$ leader")
+        hybrid_plot(ax[5], t, 0.9 * traj.h[:, 1], label=r"$0.9\,h_f$ follower (offset to stay visible)")
+        ax[5].set_ylabel("h [-]")
+        ax[5].set_ylim(-1.3, 1.3)
     ax[-1].set_xlabel("time [s]")
     if jumps:
         mark_jumps(ax, t[jump_indices(t)])
