@@ -248,7 +248,8 @@ def synchronization_run(raw: dict, samples: int | None = None):
         The parsed scenario (format in the module docstring).
     samples : int, optional
         Fixed-step solver only: record about this many samples (every step at most; default
-        every 10th step); the integration and the summary do not depend on it.
+        every 10th step).  The integration does not depend on it; the summary's statistics over
+        the samples (``min_eta_eb_*`` with output feedback) do.
 
     Returns
     -------
