@@ -77,7 +77,7 @@ def finish(fig, path=None):
     fig.subplots_adjust(left=0.9 / w, right=1.0 - 2.3 / w, bottom=0.55 / h, top=1.0 - 0.35 / h, hspace=0.18)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=DPI)
+        fig.savefig(path, dpi=DPI, bbox_inches="tight")
     return fig
 
 

@@ -277,5 +277,5 @@ def plot_reconfiguration(result, title: str = "", path=None):
     for a in (axd, axf):
         a.grid(True, alpha=0.3)
     if path is not None:
-        fig.savefig(path, dpi=DPI)
+        fig.savefig(path, dpi=DPI, bbox_inches="tight")
     return fig

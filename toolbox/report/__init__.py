@@ -108,7 +108,7 @@ def write_report(file, out_dir) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     figures = []
     for name, fig in rep.figures:
-        fig.savefig(out / name, dpi=DPI)
+        fig.savefig(out / name, dpi=DPI, bbox_inches="tight")  # outside legends stay whole
         plt.close(fig)
         figures.append(out / name)
     md = out / "report.md"
