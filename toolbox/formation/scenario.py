@@ -109,7 +109,7 @@ from ..sim.disturbance import Disturbance
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 
-__all__ = ["simulate_synchronization", "simulate_formation"]
+__all__ = ["simulate_synchronization", "simulate_formation", "synchronization_run", "formation_run"]
 
 _TOP = {"kind", "name", "description"}
 
@@ -208,6 +208,11 @@ def _top(raw, allowed_sections, kind):
 
 
 # ---------------------------------------------------------------------------
+def _sampling(T, dt, samples):
+    """``record_every`` of a fixed-step run recording about ``samples`` samples ({} for the default)."""
+    return {} if samples is None else {"record_every": max(1, int(round(T / dt)) // int(samples))}
+
+
 def _equilibrium(section, t):
     v = t.get("equilibrium", "shortest")
     if v not in ("+", "-", "shortest"):
@@ -231,6 +236,28 @@ def _pair_common(raw, F):
 
 def simulate_synchronization(raw: dict) -> dict:
     """``kind = "synchronization"``: Section 6.2 (format in the module docstring)."""
+    return synchronization_run(raw)[1]
+
+
+def synchronization_run(raw: dict, samples: int | None = None):
+    """Validate and simulate a ``kind = "synchronization"`` scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed scenario (format in the module docstring).
+    samples : int, optional
+        Fixed-step solver only: record about this many samples (every step at most; default
+        every 10th step).  The integration does not depend on it; the summary's statistics over
+        the samples (``min_eta_eb_*`` with output feedback) do.
+
+    Returns
+    -------
+    tuple
+        ``(trajectory, summary)``: a :class:`~toolbox.formation.sync.SyncTrajectory` (or an
+        :class:`~toolbox.formation.output_feedback.OutputFeedbackSyncTrajectory` with
+        ``feedback = "output"``) and the summary ``toolbox simulate --json`` prints.
+    """
     from .sync import SyncLoop, simulate_sync
 
     _top(raw, {"controller", "leader", "follower", "reference", "relative_reference", "disturbance", "noise",
@@ -248,7 +275,7 @@ def simulate_synchronization(raw: dict) -> dict:
     L = _check("leader", raw.get("leader", {}), common | gain_keys)
     F = _check("follower", raw.get("follower", {}), common | gain_keys | {"mode", "rotate_coupling"})
     if output:
-        return _output_feedback_sync(raw, c, law, L, F)
+        return _output_feedback_sync(raw, c, law, L, F, samples)
     for sec, t in (("leader", L), ("follower", F)):
         if t.get("feedback", "state") != "state":
             v = t["feedback"]
@@ -261,6 +288,7 @@ def simulate_synchronization(raw: dict) -> dict:
         return SlidingGains(_num(section, t, "kq", 1.0), _num(section, t, "kw", 2.0), _num(section, t, "gamma", 1.0))
 
     mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
+    sampling = _sampling(T, dt, samples)
     loop = SyncLoop(
         leader=_body("leader", L), follower=_body("follower", F), law=law,
         leader_gains=gains("leader", L), follower_gains=gains("follower", F), follower_mode=mode,
@@ -275,12 +303,12 @@ def simulate_synchronization(raw: dict) -> dict:
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     tr = simulate_sync(loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
                        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-                       T, solver=solver, dt=dt, rtol=rtol, atol=atol)
+                       T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
     out = {"kind": "synchronization", "law": law, **tr.summary()}
-    return out
+    return tr, out
 
 
-def _output_feedback_sync(raw, c, law, L, F):
+def _output_feedback_sync(raw, c, law, L, F, samples):
     """``[follower] feedback = "output"``: future work 9.2.2 (:mod:`toolbox.formation.output_feedback`)."""
     from ..control.observer import OutputFeedbackGains
     from .output_feedback import OutputFeedbackSyncLoop, simulate_output_feedback_sync
@@ -300,6 +328,7 @@ def _output_feedback_sync(raw, c, law, L, F):
                                                              _num(section, t, "lp", 40.0), _num(section, t, "ld", 25.0)))
 
     mode, dist, noise, (T, solver, dt, rtol, atol) = _pair_common(raw, F)
+    sampling = _sampling(T, dt, samples)
     if noise is not None and solver not in ("auto", "RK4"):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     loop = OutputFeedbackSyncLoop(
@@ -313,12 +342,12 @@ def _output_feedback_sync(raw, c, law, L, F):
     tr = simulate_output_feedback_sync(
         loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-        T, solver=solver, dt=dt, rtol=rtol, atol=atol)
-    return {"kind": "synchronization", "law": law, **tr.summary()}
+        T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
+    return tr, {"kind": "synchronization", "law": law, **tr.summary()}
 
 
 # ---------------------------------------------------------------------------
-def _translation(raw):
+def _translation(raw, samples=None):
     from ..orbit.scenario import orbit_from_dict, perturbations_from_dict
     from .translational import TranslationalCase, TranslationalGains, simulate_translational, theorem_6_4_bound
 
@@ -342,17 +371,18 @@ def _translation(raw):
         m_l=_num("leader", L, "mass", 100.0), disturbance=dist, perturbations=pert,
         noise=_bool("noise", nz, "enabled", False), seed=seed))
     T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 3000.0, 0.1)
-    tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10))
+    tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10),
+                                **_sampling(T, dt, samples))
     out = {"law": gains.law.value, **tr.summary()}
     if gains.law.value == "sliding" and pert.is_empty:
         alpha = float(np.linalg.norm(np.abs(dist[0:3]) + np.abs(dist[3:6])))
         b = theorem_6_4_bound(case.m_f, gains.K_p, gains.K_d, gains.gamma, alpha)
         out["theorem_6_4_delta"] = b["delta"]
         out["theorem_6_4_radius"] = b["radius"]
-    return out
+    return out, tr
 
 
-def _rotation(raw):
+def _rotation(raw, samples=None):
     from .rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
 
     keys = {"inertia", "mass", "q", "w", "normalize", "kq", "kw", "gamma", "sigma", "h0"}
@@ -391,12 +421,35 @@ def _rotation(raw):
         _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
         h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
-        record_every=10 if noise is not None or solver == "RK4" else 1)
-    return run.summary(), keys
+        **(_sampling(T, dt, samples) or {"record_every": 10 if noise is not None or solver == "RK4" else 1}))
+    return run.summary(), run
 
 
 def simulate_formation(raw: dict) -> dict:
     """``kind = "formation"``: Sections 6.3-6.4 (format in the module docstring)."""
+    return formation_run(raw)[1]
+
+
+def formation_run(raw: dict, samples: int | None = None):
+    """Validate and simulate a ``kind = "formation"`` scenario.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed scenario (format in the module docstring).
+    samples : int, optional
+        Fixed-step solver only: record about this many samples (every step at most; default
+        every 10th step; jumps are always recorded); the integration and the summary do not
+        depend on it.
+
+    Returns
+    -------
+    tuple
+        ``(runs, summary)``: ``runs`` maps ``"rotation"`` to the
+        :class:`~toolbox.formation.rotational.FormationAttitudeRun` and ``"translation"`` to the
+        :class:`~toolbox.formation.translational.TranslationalTrajectory` the mode simulates; the
+        summary is what ``toolbox simulate --json`` prints.
+    """
     if not isinstance(raw, dict):
         raise ToolboxInputError("scenario", "must be a TOML table")
     mode = raw.get("mode", "translation")
@@ -418,12 +471,16 @@ def simulate_formation(raw: dict) -> dict:
     _check("leader", raw.get("leader", {}), lk)
     _check("follower", raw.get("follower", {}), fk)
     out = {"kind": "formation", "mode": mode}
+    runs = {}
     if mode == "translation":
-        out.update(_translation(raw))
+        summary, runs["translation"] = _translation(raw, samples)
+        out.update(summary)
     elif mode == "rotation":
-        out.update(_rotation(raw)[0])
+        summary, runs["rotation"] = _rotation(raw, samples)
+        out.update(summary)
     else:
-        rot, _ = _rotation(raw)
+        rot, runs["rotation"] = _rotation(raw, samples)
         out.update({f"rotation.{k}": v for k, v in rot.items()})
-        out.update({f"translation.{k}": v for k, v in _translation(raw).items()})
-    return out
+        summary, runs["translation"] = _translation(raw, samples)
+        out.update({f"translation.{k}": v for k, v in summary.items()})
+    return runs, out
