@@ -74,6 +74,46 @@ TEXT_MIN = {
 }
 
 
+FINDINGS = """Table 8.1, followers 2-4: why their J_pow is 10-30 % below the thesis's.
+
+Full runs (200 s, RK4 0.01 s, 27 N per axis), J_pow / 1e4 N^2 s against the table:
+
+* static spheres, d = 10 m: noise-free 2.051 / 4.216 / 2.225 / 0.984 / 2.680; noise seeds 0, 1, 2:
+  follower 2 4.270 / 4.277 / 4.272, follower 3 2.282 / 2.294 / 2.292, follower 4 1.051 / 1.051 /
+  1.047 (thesis 2.125 / 5.406 / 2.721 / 1.311 / 2.629);
+* dynamic spheres, d = 10 m: noise-free 2.051 / 4.539 / 1.668 / 0.772 / 2.492; seeds 0-2: follower 2
+  4.685 / 4.659 / 4.677, follower 3 1.823 / 1.816 / 1.824, follower 4 0.864 / 0.868 / 0.859
+  (thesis 2.114 / 5.223 / 2.273 / 1.162 / 2.537).
+
+The noise realisation moves each value by less than 1 %, and the noise as a whole by 3-7 %, so
+neither explains the gap.  Follower 1, who meets no obstacle, is within 0.5 % and follower 5
+within 5 %: the formation task, the per-axis saturation reading and the noise level fit.  The
+thesis's followers 2-4 spend 0.26e4-1.14e4 N^2 s more, that is 1-5 s more of three-axis
+saturation (3 x 27^2 = 2187 N^2), all of it while avoiding: the avoidance phase costs more there.
+The Euclidean-norm saturation reading lowers every J_pow by 20-40 % (wrong way).  What is left
+is the avoidance task itself ((8.25) spheres, the task switch, the NSB projection (8.30)), whose
+details the text does not pin; cause not found."""
+
+
+def _reason(label: str, measured: float, thesis) -> str:
+    """Why a Section 8.5.1 row differs by more than 5 %."""
+    if label.startswith("Table 8.1"):
+        return ("; the noise realisation (< 1 %) and the noise (3-7 %) do not explain it, follower 1 (no obstacle) "
+                "reproduces: the thesis's avoidance phase costs more (FINDINGS); cause not found")
+    if label.startswith("escape bound"):
+        return ("; an upper bound on what any law keeps, compared with d: above d only near bang-bang braking "
+                "reaches it, below d no law keeps d")
+    if "anti-windup" in label:
+        return "; a toolbox variant, compared with the ~5 m the thesis's wound-up loop reaches"
+    if label.startswith("min distance") and thesis is not None:
+        if "dynamic" in label:
+            if measured >= thesis:
+                return "; the thesis states a lower bound ('never below'), which this run meets"
+            return "; below d: the escape-bound rows show no 27 N-per-axis law keeps d from the sphere entry"
+        return "; the thesis's value is read off its figure ('about'); the pair and time are ours"
+    return ""
+
+
 def make_case(config: str, saturation: str, *, quick: bool = False, noise: bool = True, seed: int = 0,
               anti_windup: bool = False) -> ReconfigurationCase:
     mode, d = CONFIGS[config]
@@ -137,8 +177,12 @@ def run(quick: bool = False, keep_runs: bool = False) -> dict:
                         "dyn10<=static": bool(Js["dynamic-10"][i] <= Js["static-10"][i])} for i in involved}
     thesis_order = {i + 1: {"dyn5<dyn10": TABLE_8_1["dynamic-5"][i] < TABLE_8_1["dynamic-10"][i],
                             "dyn10<=static": TABLE_8_1["dynamic-10"][i] <= TABLE_8_1["static-10"][i]} for i in range(5)}
+    for r in rows:
+        if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
+            r["note"] += _reason(r["label"], r["measured"], r["thesis"])
     out = {
         "rows": rows,
+        "findings": FINDINGS,
         "J_pow": {f"{c}|{s}": [float(x) for x in runs[(c, s)].J_pow[-1]] for c in CONFIGS for s in ("none", "axis")},
         "J_pow_norm_saturation": {c: [float(x) for x in v] for c, v in norm_J.items()},
         "min_distance": {f"{k[0]}|{k[1]}": float(runs[k].min_distance) for k in TEXT_MIN},
