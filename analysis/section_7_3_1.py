@@ -66,7 +66,8 @@ def run(quick: bool = False) -> dict:
             "axis needs >= 8.5 s, the thesis's ~8 s is that bound, our PD+ spends torque turning about the "
             "boresight (FINDINGS); cause not found"),
         row("translational transient: |p - p_d| < 1% of initial after [s]", 3000.0, settle,
-            "thesis: references 'transient in the first 3000 s'"),
+            "thesis: references 'transient in the first 3000 s', read off Figure 7.2 without a criterion; the 1 % "
+            "criterion is ours, and the last 1 % of the approach is slow"),
         row("max footprint distance after 100 s [m]", None, float(np.nanmax(d[tr.t >= 100.0])),
             "noise-free, DOP853 rtol 1e-11; thesis: 'both measuring points coincide'"),
         row("final footprint distance [m]", None, float(d[-1]), ""),

@@ -55,6 +55,40 @@ def campaign_spec(n_runs: int, t_final: float, seed: int) -> dict:
                               "m_f": 100.0}}
 
 
+def sliding_energy_balance(J_pos: float, J_vel: float, k_p: float = 0.1, k_d: float = 10.0, gamma: float = 1e-3,
+                           m: float = 100.0, rho_sd: float = 50.0, rho_dot_sd: float = 5.0,
+                           p_d=(10.0, 20.0, -30.0)) -> tuple[float, float]:
+    """(left side, E[V(0)]) of the exact energy balance of (6.19) without disturbance, for mean functionals.
+
+    V = 1/2 m s^T s + 1/2 k_p p~^T p~ (B.277) has dV/dt = -k_d s^T s - gamma k_p p~^T p~, and
+    s = p~_dot + gamma p~ gives int s^T s = J_vel + gamma (|p~(T)|^2 - |p~(0)|^2) + gamma^2 J_pos, so a
+    settled run has ``k_d (J_vel - gamma |p~(0)|^2 + gamma^2 J_pos) + gamma k_p J_pos = V(0)``.  Averaged
+    over p(0) ~ N(0, rho_sd^2 I), p_dot(0) ~ N(0, rho_dot_sd^2 I): E|p~(0)|^2 = 3 rho_sd^2 + |p_d|^2.
+    """
+    e2 = 3.0 * rho_sd**2 + float(np.dot(p_d, p_d))
+    V0 = 0.5 * m * (3.0 * rho_dot_sd**2 + gamma**2 * e2) + 0.5 * k_p * e2
+    lhs = k_d * (J_vel - gamma * e2 + gamma**2 * J_pos) + gamma * k_p * J_pos
+    return float(lhs), float(V0)
+
+
+def _notes(rows: list, means: dict) -> None:
+    th, V0 = sliding_energy_balance(THESIS["(6.19)"][0], THESIS["(6.19)"][1])
+    ours, _ = sliding_energy_balance(means["(6.19)"]["J_pos"], means["(6.19)"]["J_vel"])
+    draw = (f"; the exact energy balance of (6.19) turns the printed J_pos, J_vel into E[V(0)] = {th:.0f} against "
+            f"{V0:.0f} for the stated draw (ours {ours:.0f}, sampling): the thesis's initial states carried about "
+            f"{th / V0:.1f}x the stated energy (e.g. a velocity sd near {5.0 * ((th - 445.0) / (V0 - 445.0)) ** 0.5:.1f} "
+            "m/s instead of 5), so the absolute means cannot match; cause not found")
+    for r in rows:
+        if r["rel_diff"] is None or abs(r["rel_diff"]) <= 0.05:
+            continue
+        if r["label"].startswith("Table 6.4"):
+            r["note"] += draw
+        elif r["label"].startswith("J_pow reduction"):
+            r["note"] += "; the claim holds, its size depends on the initial-state draw (see the mean rows)"
+        else:
+            r["note"] += "; the thesis calls the J_pos change marginal, ours is not; cause not found"
+
+
 def run(quick: bool = False, n_runs: int = 10_000, t_final: float = 1000.0, seed: int = 0) -> dict:
     """Table 6.4 on the campaign engine (:func:`toolbox.batch.run_translational_campaign`)."""
     from toolbox.batch import run_translational_campaign
@@ -71,6 +105,7 @@ def run(quick: bool = False, n_runs: int = 10_000, t_final: float = 1000.0, seed
     dpos = means["(6.23)"]["J_pos"] / means["(6.31)"]["J_pos"] - 1.0
     rows.append(row("J_pow reduction (6.23) vs (6.31)", 1.0 - 3.76 / 5.48, cut, "thesis claims > 30%"))
     rows.append(row("J_pos change (6.23) vs (6.31)", 1.29 / 1.25 - 1.0, dpos, "thesis: marginal increase"))
+    _notes(rows, means)
     return {"rows": rows, "means": means,
             "provenance": provenance(quick=quick, n_runs=n, t_final=t_final, seed=seed, wall_s=res["wall_s"],
                                      integrator="RK4 step doubling, h <= 0.5 s", campaign=res["provenance"])}

@@ -130,3 +130,23 @@ def test_table_6_3_j2_holding_cost():
     sol = solve_ivp(f, (0.0, T), [rp, 0, 0, 0, v * math.cos(inc), v * math.sin(inc), 0.0], rtol=1e-10, atol=1e-6)
     # the note's 1.07e4, to its 3 digits
     assert sol.y[6, -1] == pytest.approx(1.07e4, rel=5e-3)
+
+
+def test_table_6_4_sliding_energy_balance():
+    """(6.19) without disturbance: k_d int s^T s + gamma k_p J_pos = V(0) - V(T) along a run (B.277)-(B.280)."""
+    from analysis import table_6_4 as m
+    from toolbox.formation.translational import TranslationalCase, TranslationalGains, simulate_translational
+
+    p0, v0, p_d = np.array([40.0, -30.0, 60.0]), np.array([3.0, -4.0, 2.0]), np.array([10.0, 20.0, -30.0])
+    g = TranslationalGains("sliding", K_p=0.1, K_d=10.0, gamma=1e-3)
+    tr = simulate_translational(TranslationalCase(rho0=p0, rho_dot0=v0, rho_d=p_d), g, 3000.0, n_samples=301)
+    f = tr.functionals()
+    e0, eT = p0 - p_d, tr.p_err[-1]
+    s0, sT = v0 + 1e-3 * e0, tr.s[-1]
+    V = lambda s, e: 0.5 * 100.0 * s @ s + 0.5 * 0.1 * e @ e
+    lhs = 10.0 * (f["J_vel"] + 1e-3 * (eT @ eT - e0 @ e0) + 1e-6 * f["J_pos"]) + 1e-4 * f["J_pos"]
+    # an identity along the solution (DOP853 at 1e-10): 1e-6 relative
+    assert lhs == pytest.approx(V(s0, e0) - V(sT, eT), rel=1e-6)
+    # the note's numbers: the printed (6.19) means give 8972 against E[V(0)] = 4195 for the stated draw
+    th, V0 = m.sliding_energy_balance(*m.THESIS["(6.19)"][:2])
+    assert th == pytest.approx(8972.1, abs=0.1) and V0 == pytest.approx(4195.4, abs=0.1)
