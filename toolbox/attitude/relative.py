@@ -57,7 +57,7 @@ __all__ = [
 ]
 
 
-def _as_body(b, name) -> RigidBody:
+def _as_body(b) -> RigidBody:
     return b if isinstance(b, RigidBody) else RigidBody(b)
 
 
@@ -134,7 +134,7 @@ def relative_torque(q, tau_l, tau_f, leader, follower) -> np.ndarray:
     leader, follower : RigidBody or inertia
         The two bodies (``J_l``, ``J_f``).
     """
-    Jl, Jf = _as_body(leader, "leader"), _as_body(follower, "follower")
+    Jl, Jf = _as_body(leader), _as_body(follower)
     R = _R_fb_lb(q)
     return vector(tau_f, "tau_f", 3) - Jf.J_B @ (R @ (Jl.J_inv @ vector(tau_l, "tau_l", 3)))
 
@@ -144,7 +144,7 @@ def coriolis_matrix(q, omega, omega_l, follower) -> np.ndarray:
 
     Skew-symmetric, so ``omega^T C_r(omega) omega = 0``.
     """
-    Jf = _as_body(follower, "follower").J_B
+    Jf = _as_body(follower).J_B
     W = _R_fb_lb(q) @ vector(omega_l, "omega_l", 3)
     SW = _skew(W)
     return Jf @ SW + SW @ Jf - _skew(Jf @ (vector(omega, "omega", 3) + W))
@@ -155,7 +155,7 @@ def nonlinear_term(q, omega_l, leader, follower) -> np.ndarray:
 
     It does not depend on the relative rate ``omega`` (the thesis's argument notwithstanding).
     """
-    Jl, Jf = _as_body(leader, "leader"), _as_body(follower, "follower")
+    Jl, Jf = _as_body(leader), _as_body(follower)
     R = _R_fb_lb(q)
     wl = vector(omega_l, "omega_l", 3)
     W = R @ wl
@@ -175,7 +175,7 @@ def relative_acceleration(q, omega, omega_l, upsilon, leader, follower) -> np.nd
         Total relative torque ``Upsilon_d + Upsilon_a`` (2.89) [N m].
     leader, follower : RigidBody or inertia
     """
-    Jf = _as_body(follower, "follower")
+    Jf = _as_body(follower)
     Cr = coriolis_matrix(q, omega, omega_l, Jf)
     nr = nonlinear_term(q, omega_l, leader, Jf)
     return Jf.J_inv @ (vector(upsilon, "upsilon", 3) - Cr @ vector(omega, "omega", 3) - nr)
@@ -213,7 +213,7 @@ def leader_relative_rhs(x, tau_l, tau_f, leader, follower) -> np.ndarray:
     ``tau_f`` in the follower body frame (total torques: actuator plus disturbance).
     """
     x = vector(x, "x", 10)
-    Jl, Jf = _as_body(leader, "leader"), _as_body(follower, "follower")
+    Jl, Jf = _as_body(leader), _as_body(follower)
     wl = x[7:10]
     tl = vector(tau_l, "tau_l", 3)
     ups = relative_torque(x[0:4], tl, tau_f, Jl, Jf)

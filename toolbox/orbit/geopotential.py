@@ -16,6 +16,9 @@ Reading of the thesis (the OCR loses signs, hats and sub/superscripts):
   with ``C_n0 = -J_n``, the convention in which Table 2.1's coefficients are published (WGS 84,
   C_22 > 0: the equatorial bulge lies along the Greenwich meridian).  With a plus, C_22 would
   push the other way.
+* The legend under (2.94) calls C_nm "tesseral (n != m)" and S_nm "sectoral (n = m)", but
+  Table 2.1 gives both for every (n, m); we read them the usual way, as the cosine and sine
+  coefficients of order m, tesseral for 0 < m < n and sectoral for m = n.
 * ``P_nm`` are the associated Legendre functions of (2.96) and Table 2.3,
   ``P_nm(u) = (1 - u^2)^{m/2} d^m P_n/du^m``, without the Condon-Shortley phase (Table 2.3 has
   ``P_11 = cos(phi)``, ``P_22 = 3 cos^2(phi)``) and without normalisation.
