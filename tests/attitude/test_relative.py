@@ -1,7 +1,6 @@
 """Relative attitude model (2.86)-(2.92) against two independently integrated rigid bodies (2.82)-(2.83)."""
 
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from toolbox.attitude.dynamics import RigidBody, rigid_body_rhs
