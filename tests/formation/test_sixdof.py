@@ -76,17 +76,19 @@ def test_6dof_scenario_is_the_pair_of_the_separate_runs():
 
 
 def test_each_block_is_blind_to_the_other_blocks_initial_state():
-    moved = copy.deepcopy(SIXDOF)
-    moved["follower"]["rho"] = [50.0, -300.0, 20.0]  # translation initial state only
-    moved["follower"]["w"] = [0.0, 0.0, 0.0]          # rotation initial state only
-    a, b = simulate_formation(SIXDOF), simulate_formation(moved)
-    rot_a = simulate_formation(_split(moved, "rotation"))
-    tr_a = simulate_formation(_split(SIXDOF, "translation"))
-    # the translation block of `moved` differs from SIXDOF's (it moved), the rotation block of moved
-    # equals the rotation-only run of moved, and SIXDOF's translation equals the translation-only run
-    assert b["translation.J_pos"] != a["translation.J_pos"]
-    assert b["rotation.J_q_follower"] == rot_a["J_q_follower"]
-    assert a["translation.J_pos"] == tr_a["J_pos"]
+    base = simulate_formation(SIXDOF)
+    rot_keys = [k for k in base if k.startswith("rotation.")]
+    tr_keys = [k for k in base if k.startswith("translation.")]
+    moved_rho = copy.deepcopy(SIXDOF)
+    moved_rho["follower"]["rho"] = [50.0, -300.0, 20.0]  # translation initial state only
+    a = simulate_formation(moved_rho)
+    assert a["translation.J_pos"] != base["translation.J_pos"]  # the translation did change ...
+    assert all(a[k] == base[k] for k in rot_keys)            # ... and the rotation block did not
+    moved_w = copy.deepcopy(SIXDOF)
+    moved_w["follower"]["w"] = [0.0, 0.0, 0.0]  # rotation initial state only
+    b = simulate_formation(moved_w)
+    assert b["rotation.J_p_follower"] != base["rotation.J_p_follower"]
+    assert all(b[k] == base[k] for k in tr_keys)
 
 
 def _runs():
