@@ -36,9 +36,9 @@ every jump-free run that settles satisfies, whatever its path,
     kw (J_w + 2 gamma h (eta(0) - h) + gamma^2 J_q/4) + kq gamma J_q/4 = V(0) = 1/2 w0^T J w0 + kq (1 - h).
 
 Here J_q = int |eps~|^2 and J_w = int |w|^2 (2.124), the reading under which Table 4.2's PD+ row
-reproduces to 0.2 %; with J_q = int e_q^T e_q = int 2 (1 - h eta~) instead, the printed J_q would
-be the larger of the two and the balance's J_q/4 terms smaller still.  Our runs satisfy it to
-1e-4.  The printed (J_q, J_w) do not, with the stated gains, inertia and
+reproduces to 0.2 %.  Had the thesis printed J_q = int e_q^T e_q = int 2 (1 - h eta~) instead,
+int |eps~|^2 would be at most that, so the left side could only be smaller, and the rows that fall
+short (Fig. 4.2 hybrid, Fig. 4.5 continuous) would fall shorter.  Our runs satisfy it to 1e-4.  The printed (J_q, J_w) do not, with the stated gains, inertia and
 w0 = a v: Fig. 4.2 hybrid (no jump, as the text says; h = +1) gives 3.40 against V(0) = 4.50
 (-24 %); Fig. 4.2 continuous at the negative equilibrium 8.48 against 6.50 (+30 %); Fig. 4.4
 continuous (-) 29.40 against 26.50 (+11 %); Fig. 4.5 continuous (+) 22.28 against 24.50 (-9 %).
