@@ -1,54 +1,14 @@
-"""Every ``toolbox reproduce`` row more than 5 % from the thesis carries a note saying why.
+"""The numbers behind the notes of Section 4.4.1, Table 4.2, Figure 6.4, Section 7.3.1 and Tables 6.3-6.4.
 
-Each study runs in quick mode; those that take more than about ten seconds are marked slow.  The
-second half checks the numbers behind the notes of Section 4.4.1, Table 4.2, Figure 6.4, Section
-7.3.1 and Table 6.3, so that a note cannot silently go stale.
+A row more than 5 % from the thesis must say why (tests/analysis/test_reproduce_baseline.py checks
+that on every study); these tests re-derive the numbers the notes quote, so a note cannot silently
+go stale.
 """
 
 import math
 
 import numpy as np
 import pytest
-
-from toolbox.reproduce import STUDIES, run_study
-
-FAST = ["table-3.2", "table-3.5", "section-4.4.1", "section-4.4.3", "cart-5.1", "table-5.1", "table-5.2"]
-SLOW = ["table-3.3", "table-3.4", "table-3.6", "table-3.7", "table-3.8", "table-4.2", "table-5.1-baseline",
-        "section-2.8.2", "section-6.5.1", "section-6.5.2", "table-6.3", "table-6.4", "section-7.3.1",
-        "section-7.3.2", "section-8.5.1", "section-8.5.2"]
-LIMIT = 0.05  # |rel_diff| above which a row must say why
-
-
-def unexplained(result: dict) -> list[str]:
-    """Labels of rows with |rel_diff| > 5 % and an empty note."""
-    return [r["label"] for r in result["rows"]
-            if r["rel_diff"] is not None and abs(r["rel_diff"]) > LIMIT and not str(r.get("note", "")).strip()]
-
-
-def test_every_registered_study_is_checked():
-    assert sorted(FAST + SLOW) == sorted(STUDIES)
-
-
-def test_unexplained_finds_an_empty_note():
-    rows = [{"label": "a", "rel_diff": 0.2, "note": ""}, {"label": "b", "rel_diff": 0.2, "note": "why"},
-            {"label": "c", "rel_diff": 0.01, "note": ""}, {"label": "d", "rel_diff": None, "note": ""},
-            {"label": "e", "rel_diff": -0.06, "note": "  "}]
-    assert unexplained({"rows": rows}) == ["a", "e"]
-
-
-@pytest.mark.parametrize("study", FAST)
-def test_fast_study_rows_are_explained(study):
-    res = run_study(study, quick=True)
-    assert res["rows"]
-    assert unexplained(res) == []
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("study", SLOW)
-def test_slow_study_rows_are_explained(study):
-    res = run_study(study, quick=True)
-    assert res["rows"]
-    assert unexplained(res) == []
 
 
 # ---------------------------------------------------------------------------

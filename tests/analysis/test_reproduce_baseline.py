@@ -1,10 +1,13 @@
-"""Every `toolbox reproduce` study, quick mode, against its recorded values.
+"""Every `toolbox reproduce` study, quick mode: its recorded values, and a reason for every gap.
 
 ``tests/data/reproduce_quick.json`` holds each study's measured values as they
 were before the toolbox's internals (schema, symbolic layer, integrators) were
 reorganised. A reorganisation must not move a result: each value is held to
 1e-9 relative. A bug fix that changes a value updates the file in the same
 commit, and the README says which value moved and why.
+
+Every row more than 5 % from the thesis carries a note saying why, or "cause
+not found" with the search that was made. Both checks share one run per study.
 """
 
 from __future__ import annotations
@@ -23,6 +26,13 @@ BASELINE = json.loads((Path(__file__).parents[1] / "data" / "reproduce_quick.jso
 SLOW = {"table-3.4", "table-3.7", "table-4.2", "table-6.4", "section-7.3.1"}
 
 REL = 1e-9
+LIMIT = 0.05  # |rel_diff| above which a row must say why
+
+
+def unexplained(result: dict) -> list[str]:
+    """Labels of rows with |rel_diff| > 5 % and an empty note."""
+    return [r["label"] for r in result["rows"]
+            if r["rel_diff"] is not None and abs(r["rel_diff"]) > LIMIT and not str(r.get("note", "")).strip()]
 
 
 def _close(a: float, b: float) -> bool:
@@ -38,8 +48,11 @@ def test_every_study_has_a_recorded_baseline():
 @pytest.mark.parametrize(
     "study", [pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s for s in sorted(BASELINE)]
 )
-def test_quick_mode_values_unchanged(study):
-    rows = run_study(study, quick=True)["rows"]
+def test_quick_mode_values_unchanged_and_explained(study):
+    res = run_study(study, quick=True)
+    rows = res["rows"]
+    assert rows
+    assert unexplained(res) == [], f"{study}: rows more than {LIMIT:.0%} off without a note"
     recorded = BASELINE[study]
     assert len(rows) == len(recorded), f"{study}: {len(rows)} rows, {len(recorded)} recorded"
     moved = [(r["label"], old, r["measured"]) for old, r in zip(recorded, rows) if not _close(old, r["measured"])]
@@ -50,3 +63,10 @@ def test_the_comparison_can_fail():
     assert _close(1.0, 1.0 + 1e-10)
     assert not _close(1.0, 1.0 + 1e-8)
     assert not _close(0.0, 1e-300)
+
+
+def test_unexplained_finds_an_empty_note():
+    rows = [{"label": "a", "rel_diff": 0.2, "note": ""}, {"label": "b", "rel_diff": 0.2, "note": "why"},
+            {"label": "c", "rel_diff": 0.01, "note": ""}, {"label": "d", "rel_diff": None, "note": ""},
+            {"label": "e", "rel_diff": -0.06, "note": "  "}]
+    assert unexplained({"rows": rows}) == ["a", "e"]
