@@ -24,6 +24,7 @@ from numba import njit
 
 from ..attitude.quaternion import _measured_q_s, _rotation_matrix
 from ..control._kernels import _disturbance_s, _law_torque_s, _reference_rate_s, _tracking_errors_s
+from .integrate import rk4_run
 
 NX = 14
 
@@ -108,8 +109,23 @@ def _stage_torque(x, k, orbit, J, mu, r_c):
 
 
 @njit(cache=True)
+def _engine_flow(t, x, k, stage, P):
+    """Model ``flow`` of :mod:`toolbox.sim.integrate`: (dx, tau) with noise sample k held and the
+    orbital torque at half-step 2 k + (0, 1, 1, 2)[stage] of the table."""
+    J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c, z4, z3 = P
+    n_q = z4
+    n_w = z3
+    if noise.shape[0] > 0:
+        kk = min(k, noise.shape[0] - 1)  # the final output (k = n) uses the last step's sample
+        n_q = noise[kk, 0:4]
+        n_w = noise[kk, 4:7]
+    tau_ext = _stage_torque(x, 2 * k + (stage + 1) // 2, orbit, J, mu, r_c)
+    return _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)
+
+
+@njit(cache=True)
 def _rk4_run(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c):
-    """Classical RK4 (the thesis's ODE4) over n steps of dt, recording every rec steps.
+    """Classical RK4 (the thesis's ODE4) over n steps of dt, recording every rec steps and the last.
 
     ``noise`` is (n, 7) (held over each step) or (0, 7) for none.  ``orbit`` is
     (2 n + 1, 6) or (0, 6): the centre of mass r_I and the surface force f_I at
@@ -118,42 +134,5 @@ def _rk4_run(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise
     stage.  Returns the recorded times, states and applied torques (torque at
     the recorded time, with that step's noise sample).
     """
-    nrec = (n + rec - 1) // rec + 1
-    T = np.empty(nrec)
-    X = np.empty((nrec, NX))
-    TAU = np.empty((nrec, 3))
-    x = x0.copy()
-    n_q = np.zeros(4)
-    n_w = np.zeros(3)
-    has_noise = noise.shape[0] > 0
-    i = 0
-    h2 = 0.5 * dt
-    for k in range(n):
-        t = t0 + k * dt
-        if has_noise:
-            n_q = noise[k, 0:4]
-            n_w = noise[k, 4:7]
-        k1, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, _stage_torque(x, 2 * k, orbit, J, mu, r_c), known,
-                           n_q, n_w)
-        if k % rec == 0:
-            T[i] = t
-            X[i] = x
-            TAU[i] = tau
-            i += 1
-        xa = x + h2 * k1
-        k2 = _rhs(t + h2, xa, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xa, 2 * k + 1, orbit, J, mu, r_c),
-                  known, n_q, n_w)
-        xb = x + h2 * k2
-        k3 = _rhs(t + h2, xb, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xb, 2 * k + 1, orbit, J, mu, r_c),
-                  known, n_q, n_w)
-        xc = x + dt * k3
-        k4 = _rhs(t + dt, xc, J, J_inv, law, p, c, s, ref, dist, _stage_torque(xc, 2 * k + 2, orbit, J, mu, r_c),
-                  known, n_q, n_w)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    t = t0 + n * dt
-    _, tau = _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, _stage_torque(x, 2 * n, orbit, J, mu, r_c), known,
-                      n_q, n_w)
-    T[i] = t
-    X[i] = x
-    TAU[i] = tau
-    return T, X, TAU
+    P = (J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c, np.zeros(4), np.zeros(3))
+    return rk4_run(_engine_flow, x0, t0, dt, n, rec, P, 3)

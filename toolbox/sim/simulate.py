@@ -37,6 +37,7 @@ from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
 from ._engine import NX, _rhs, _rhs_tau, _rk4_run
+from .integrate import python_rk4_run
 from .disturbance import Disturbance
 from .noise import MeasurementNoise
 from .reference import Reference
@@ -161,32 +162,21 @@ class ClosedLoop:
 
 
 def _rk4_python(x0, dt, n, rec, args, noise, extra):
-    """Classical RK4 identical to the compiled ``_rk4_run``, with a callable disturbance
-    evaluated at every stage (so a state-dependent torque, e.g. gravity gradient, is exact)."""
+    """The shared RK4 loop (:func:`toolbox.sim.integrate.python_rk4_run`) for a callable disturbance,
+    evaluated at every stage (so a state-dependent torque, e.g. gravity gradient, is exact); the
+    same stages and records as the compiled ``_rk4_run``."""
     J, J_inv, law, p, c, sf, ref, dist, known = args
     z4, z3 = np.zeros(4), np.zeros(3)
 
-    def f(t, x, n_q, n_w):
+    def flow(t, x, k, stage, P):
+        n_q, n_w = z4, z3
+        if len(noise):
+            kk = min(k, len(noise) - 1)
+            n_q, n_w = noise[kk, 0:4], noise[kk, 4:7]
         tau_ext = np.asarray(extra(t, x[0:4], x[4:7]), dtype=float)
         return _rhs_tau(t, x, J, J_inv, law, p, c, sf, ref, dist, tau_ext, known, n_q, n_w)
 
-    T, X, TAU = [], [], []
-    x = x0.copy()
-    n_q, n_w = z4, z3
-    for k in range(n):
-        t = k * dt
-        if len(noise):
-            n_q, n_w = noise[k, 0:4], noise[k, 4:7]
-        k1, tau = f(t, x, n_q, n_w)
-        if k % rec == 0:
-            T.append(t), X.append(x), TAU.append(tau)
-        k2 = f(t + dt / 2, x + dt / 2 * k1, n_q, n_w)[0]
-        k3 = f(t + dt / 2, x + dt / 2 * k2, n_q, n_w)[0]
-        k4 = f(t + dt, x + dt * k3, n_q, n_w)[0]
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    tau = f(n * dt, x, n_q, n_w)[1]
-    T.append(n * dt), X.append(x), TAU.append(tau)
-    return np.array(T), np.array(X), np.array(TAU)
+    return python_rk4_run(flow, x0, 0.0, dt, n, rec, None, 3)
 
 
 def simulate(
