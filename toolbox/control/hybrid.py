@@ -56,6 +56,7 @@ from numba import njit
 from .._validate import finite_float, positive
 from ..attitude.quaternion import _kinematics, _measured_q, _qconj, _qmul, _rotation_matrix
 from ..errors import ToolboxInputError
+from ..sim.integrate import hybrid_rk4_run
 from ._kernels import LAW_PD, LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s, _reference_rate
 from .gains import PDPlusGains, SlidingGains
 from .observer import ExpOutputFeedbackGains, HybridOutputFeedbackGains, OutputFeedbackGains, _of_law
@@ -500,110 +501,61 @@ def _hyb_jump(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w, tol):
 
 
 @njit(cache=True)
-def _hyb_rk4_run(x0, t0, dt, n, rec, kind, pA, pB, c, H, J, J_inv, ref, dist, known, noise, tol, jmax, zeno_n, jcap):
-    """Fixed-step RK4 (the thesis's ODE4) with hybrid (t, j) semantics, compiled.
+def _hyb_held(P, k):
+    """The noise sample (n_q, n_w) held over step k (zeros without noise)."""
+    noise = P[10]
+    if noise.shape[0] == 0:
+        return P[11], P[12]
+    kk = min(k, noise.shape[0] - 1)
+    return noise[kk, 0:4], noise[kk, 4:7]
 
-    At each step start t_k the jump condition is evaluated on the measured state
-    (noise sample k held over the step); while x is in D it jumps (jump priority),
-    recording the pre- and post-jump samples at the same t_k; then, if x is in C, one RK4
-    step flows with h and the noise held.  Records every ``rec``-th step plus every jump.
-    Termination codes: 0 tspan, 1 jspan, 2 outside C u D, 3 non-finite, 4 Zeno
-    (``zeno_n`` jumps at one t_k).  Returns (T, Jc, X, TAU, jump_code, nrec, cause, k_end).
+
+@njit(cache=True)
+def _hyb_model_flow(t, x, k, stage, P):
+    """``flow`` of :mod:`toolbox.sim.integrate`: (dx, tau) of :func:`_hyb_rhs_tau`, noise sample k held."""
+    kind, pA, pB, c, H, J, J_inv, ref, dist, known = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9]
+    n_q, n_w = _hyb_held(P, k)
+    return _hyb_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, P[12], known, n_q, n_w)
+
+
+@njit(cache=True)
+def _hyb_model_distance(t, x, k, P):
+    """``jump_distance`` = ``flow_distance`` (C is the closure of the complement of D): :func:`_hyb_dist`."""
+    n_q, n_w = _hyb_held(P, k)
+    return _hyb_dist(t, x, P[0], P[1], P[2], P[4], P[5], P[6], P[7], n_q, n_w)
+
+
+@njit(cache=True)
+def _hyb_model_jump(t, x, k, P, tol):
+    """``jump``: :func:`_hyb_jump` (x+ and the jump kind code)."""
+    n_q, n_w = _hyb_held(P, k)
+    return _hyb_jump(t, x, P[0], P[1], P[2], P[4], P[5], P[6], P[7], n_q, n_w, tol)
+
+
+@njit(cache=True)
+def _hyb_model_project(x, P):
+    """``project``: the observer estimate q_IE is a controller state, kept on S^3 (RK4 with the
+    noisy high-gain observer rate would otherwise drift off the unit sphere over 10^5 steps)."""
+    kind = P[0]
+    if kind == KIND_OF or kind == KIND_HOF:
+        nrm = math.sqrt(x[16] * x[16] + x[17] * x[17] + x[18] * x[18] + x[19] * x[19])
+        for m in range(16, 20):
+            x[m] = x[m] / nrm
+    return x
+
+
+@njit(cache=True)
+def _hyb_rk4_run(x0, t0, dt, n, rec, kind, pA, pB, c, H, J, J_inv, ref, dist, known, noise, tol, jmax, zeno_n, jcap):
+    """Fixed-step RK4 (the thesis's ODE4) with hybrid (t, j) semantics: the shared loop
+    :func:`toolbox.sim.integrate.hybrid_rk4_run` on this closed loop.
+
+    The jump condition is evaluated at each step start t_k on the measured state (noise sample
+    k held over the step); jumps have priority.  Returns (T, Jc, X, TAU, jump_code, cause, k_end)
+    with ``cause`` a :class:`toolbox.sim.integrate.Cause` code; ``jcap`` caps the recorded jumps.
     """
-    cap = (n + rec - 1) // rec + 2 + 2 * jcap
-    T = np.empty(cap)
-    JJ = np.empty(cap, dtype=np.int64)
-    X = np.empty((cap, x0.shape[0]))
-    TAU = np.empty((cap, 3))
-    JC = np.zeros(cap, dtype=np.int64)
-    x = x0.copy()
-    z3 = np.zeros(3)
-    n_q = np.zeros(4)
-    n_w = np.zeros(3)
-    has_noise = noise.shape[0] > 0
-    i = 0
-    j = 0
-    cause = 0
-    k = 0
-    for k in range(n + 1):
-        t = t0 + k * dt
-        if has_noise:
-            n_q = noise[k, 0:4]
-            n_w = noise[k, 4:7]
-        ok = True
-        for m in range(x.shape[0]):
-            if not math.isfinite(x[m]):
-                ok = False
-        if not ok:
-            cause = 3
-            break
-        _, tau = _hyb_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-        recorded = False
-        if k % rec == 0 or k == n:
-            T[i] = t
-            JJ[i] = j
-            X[i] = x
-            TAU[i] = tau
-            i += 1
-            recorded = True
-        if k == n:
-            break
-        njump = 0
-        stop = False
-        while True:
-            d = _hyb_dist(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w)
-            if min(d[0], d[1]) > tol:
-                break
-            if j >= jmax or i + 2 > cap:
-                cause = 1
-                stop = True
-                break
-            if not recorded:
-                T[i] = t
-                JJ[i] = j
-                X[i] = x
-                TAU[i] = tau
-                i += 1
-            x, code = _hyb_jump(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w, tol)
-            j += 1
-            _, tau = _hyb_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-            T[i] = t
-            JJ[i] = j
-            X[i] = x
-            TAU[i] = tau
-            JC[i] = code
-            i += 1
-            recorded = True
-            njump += 1
-            if njump >= zeno_n:
-                cause = 4
-                stop = True
-                break
-        if stop:
-            break
-        d = _hyb_dist(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w)
-        if min(d[0], d[1]) < -tol:  # not in C (and not in D, else it had jumped)
-            cause = 2
-            if not recorded:
-                T[i] = t
-                JJ[i] = j
-                X[i] = x
-                TAU[i] = tau
-                i += 1
-            break
-        h2 = 0.5 * dt
-        k1 = _hyb_rhs(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-        k2 = _hyb_rhs(t + h2, x + h2 * k1, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-        k3 = _hyb_rhs(t + h2, x + h2 * k2, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-        k4 = _hyb_rhs(t + dt, x + dt * k3, kind, pA, pB, c, H, J, J_inv, ref, dist, z3, known, n_q, n_w)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if kind == KIND_OF or kind == KIND_HOF:
-            # the estimate q_IE is a controller state: keep it on S^3 (RK4 with the noisy high-gain
-            # observer rate would otherwise drift off the unit sphere over 10^5 steps)
-            nrm = math.sqrt(x[16] * x[16] + x[17] * x[17] + x[18] * x[18] + x[19] * x[19])
-            for m in range(16, 20):
-                x[m] = x[m] / nrm
-    return T[:i], JJ[:i], X[:i], TAU[:i], JC[:i], i, cause, k
+    P = (kind, pA, pB, c, H, J, J_inv, ref, dist, known, noise, np.zeros(4), np.zeros(3))
+    return hybrid_rk4_run(_hyb_model_flow, _hyb_model_distance, _hyb_model_distance, _hyb_model_jump,
+                          _hyb_model_project, x0, t0, dt, n, rec, P, 3, tol, jmax, zeno_n, jcap)
 
 
 # ===========================================================================

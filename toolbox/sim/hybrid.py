@@ -42,6 +42,10 @@ The jump condition is evaluated at every step start t_k, on the *measured* state
 there is noise (the noise sample of step k is held over the step, as a sampled
 controller would see it); jumps happen at t_k, flows advance one step.  The (t, j)
 semantics and :func:`check_solution` are the same; jump times are then known to dt.
+The compiled models (the Chapter 4 attitude laws, the Section 6.3.1 formation, the hybrid
+pointing loop) run the one compiled loop :func:`toolbox.sim.integrate.hybrid_rk4_run`, whose
+:class:`~toolbox.sim.integrate.Cause` codes :class:`Termination` mirrors;
+:func:`fixed_step_solution` turns its output into a :class:`HybridSolution`.
 
 Scenario layer: what to call per law name
 -----------------------------------------
@@ -82,6 +86,7 @@ import numpy as np
 from .._validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..errors import SimulationError, ToolboxInputError
+from .integrate import Cause
 
 __all__ = [
     "HybridSystem",
@@ -95,15 +100,28 @@ __all__ = [
     "AttitudeHybridSystem",
     "HybridTrajectory",
     "simulate_hybrid_attitude",
+    "fixed_step_solution",
 ]
 
 
 class Termination(str, Enum):
+    """How a hybrid run ended; member for member the :class:`toolbox.sim.integrate.Cause` codes."""
+
     TSPAN = "tspan"  # reached tf
     JSPAN = "jspan"  # reached jmax
     OUTSIDE = "outside"  # the state left C u D
     NONFINITE = "nonfinite"  # NaN/inf state
     ZENO = "zeno"  # too many jumps in too little time
+
+    @property
+    def cause(self) -> Cause:
+        """The integer code of the compiled loops."""
+        return Cause[self.name]
+
+    @classmethod
+    def from_cause(cls, code) -> "Termination":
+        """The member of a :class:`toolbox.sim.integrate.Cause` code returned by a compiled loop."""
+        return cls[Cause(int(code)).name]
 
 
 class Priority(str, Enum):
@@ -503,6 +521,27 @@ def _simulate_fixed(system, x, t0, tf, j0, jmax, prio, dt, zeno):
     )
 
 
+def fixed_step_solution(T, JJ, X, cause, *, t_final, dt, n, k_end, jmax, jcap, zeno_jumps, record_every=1,
+                        noise_seed=None) -> HybridSolution:
+    """The :class:`HybridSolution` of a compiled :func:`toolbox.sim.integrate.hybrid_rk4_run` run.
+
+    ``cause`` is the loop's :class:`~toolbox.sim.integrate.Cause` code; the message says what it
+    means for this run (the same wording for every model).
+    """
+    term = Termination.from_cause(cause)
+    t_end = float(T[-1]) if len(T) else float("nan")
+    msgs = {
+        Termination.TSPAN: f"reached tf = {t_final}",
+        Termination.JSPAN: f"reached jmax = {jmax} (or the jump record capacity {jcap})",
+        Termination.OUTSIDE: f"state left C u D at t = {t_end:.6g}",
+        Termination.NONFINITE: f"non-finite state near t = {k_end * dt:.6g}; reduce dt",
+        Termination.ZENO: f"Zeno: {zeno_jumps} jumps at one sample time t = {t_end:.6g}",
+    }
+    return HybridSolution(t=T, j=JJ, x=X, termination=term, message=msgs[term], priority=Priority.JUMPS,
+                          solver={"solver": "RK4", "dt": dt, "steps": int(n), "record_every": int(record_every),
+                                  "noise_seed": noise_seed})
+
+
 # ---------------------------------------------------------------------------
 # attitude hybrid systems
 # ---------------------------------------------------------------------------
@@ -785,22 +824,13 @@ def simulate_hybrid_attitude(
         if system.dist_extra is not None:
             raise ToolboxInputError("disturbance.torque", "a Python torque callable is not supported by the compiled RK4 loop")
         jcap = int(min(jmax, 50000))
-        T, JJ, X, TAU, JC, nrec, cause, kend = _hc._hyb_rk4_run(
+        T, JJ, X, TAU, JC, cause, kend = _hc._hyb_rk4_run(
             x0, 0.0, dt, n, int(record_every), system.kind, system.pA, system.pB, system.c, system.H, system.J,
             system.J_inv, system.ref, system.dist, system.known, ns, system.event_tol, int(jmax), int(zeno.jumps), jcap,
         )
-        causes = [Termination.TSPAN, Termination.JSPAN, Termination.OUTSIDE, Termination.NONFINITE, Termination.ZENO]
-        term = causes[int(cause)]
-        msgs = {
-            Termination.TSPAN: f"reached tf = {t_final}",
-            Termination.JSPAN: f"reached jmax = {jmax} (or the jump record capacity {jcap})",
-            Termination.OUTSIDE: f"state left C u D at t = {T[-1]:.6g}",
-            Termination.NONFINITE: f"non-finite state near t = {kend * dt:.6g}; reduce dt",
-            Termination.ZENO: f"Zeno: {zeno.jumps} jumps at one sample time t = {T[-1]:.6g}",
-        }
-        sol = HybridSolution(t=T, j=JJ, x=X, termination=term, message=msgs[term], priority=Priority.JUMPS,
-                             solver={"solver": "RK4", "dt": dt, "steps": n, "record_every": int(record_every),
-                                     "noise_seed": None if noise is None else noise.seed})
+        sol = fixed_step_solution(T, JJ, X, cause, t_final=t_final, dt=dt, n=n, k_end=kend, jmax=jmax, jcap=jcap,
+                                  zeno_jumps=zeno.jumps, record_every=record_every,
+                                  noise_seed=None if noise is None else noise.seed)
         kinds = tuple(_JUMP_KIND.get(int(c), "none") for c in JC[sol.jump_index])
         info = {"wall_s": _time.perf_counter() - t_start}
         return HybridTrajectory(solution=sol, tau=TAU, jump_kinds=kinds, law=law, system=system, info=info)
