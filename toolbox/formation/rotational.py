@@ -35,7 +35,7 @@ jumps, (t, j) hybrid time, :func:`toolbox.sim.hybrid.check_solution`).
 
 Measurement noise (Figure 6.4's caption: "including measurement noise"): with a
 :class:`toolbox.sim.noise.MeasurementNoise` the run takes the fixed-step path with the semantics
-of the engine's RK4 solver for the single-body laws (the compiled loop :func:`_formation_rk4`):
+of the engine's RK4 solver for the single-body laws (the shared loop of :mod:`toolbox.sim.integrate`):
 both controllers see ``q_m = (q + 0.05 b4)/|.|`` and ``omega_m = omega + 0.01 b3`` per body
 (leader seed s, follower s + 1), the noise sample k is held over [t_k, t_k + dt), the jump sets
 (4.17)/(6.14) are evaluated at t_k on the measured state and jumps happen at t_k.  The system keeps
@@ -60,7 +60,8 @@ from ..control._kernels import LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s,
 from ..control.gains import SlidingGains
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
-from ..sim.hybrid import HybridSolution, HybridSystem, Priority, Termination, check_solution, simulate_hybrid
+from ..sim.hybrid import HybridSystem, Termination, ZenoGuard, check_solution, fixed_step_solution, simulate_hybrid
+from ..sim.integrate import hybrid_rk4_run, no_projection
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 
@@ -187,69 +188,59 @@ def _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
 
 
 @njit(cache=True)
+def _held(P, k):
+    """Noise samples (leader, follower) held over step k (zeros without noise)."""
+    noise = P[14]
+    if noise.shape[0] == 0:
+        return P[15], P[15]
+    kk = min(k, noise.shape[0] - 1)
+    return noise[kk, 0:7], noise[kk, 7:14]
+
+
+@njit(cache=True)
+def _model_flow(t, x, k, stage, P):
+    """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_flow` with the noise of step k held; no output row."""
+    nl, nf = _held(P, k)
+    dx = _flow(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], nl, nf)
+    return dx, P[16]
+
+
+@njit(cache=True)
+def _model_distance(t, x, k, P):
+    """``jump_distance`` = ``flow_distance``: (4.17) and (6.14) on the measured state (C = {min d >= 0})."""
+    nl, nf = _held(P, k)
+    return _dist(t, x, P[0], P[1], P[2], P[4], P[6], P[7], P[12], P[13], nl, nf)
+
+
+@njit(cache=True)
+def _model_jump(t, x, k, P, tol):
+    """``jump`` (4.16)/(6.15b): h_l -> -h_l and/or h_f -> -h_f where d_i <= tol; code 1 leader, 2 follower, 3 both."""
+    d = _model_distance(t, x, k, P)
+    xp = x.copy()
+    code = 0
+    if d[0] <= tol:
+        xp[22] = -x[22]
+        code += 1
+    if d[1] <= tol:
+        xp[23] = -x[23]
+        code += 2
+    return xp, code
+
+
+@njit(cache=True)
 def _formation_rk4(x0, dt, n, rec, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, sl, sf, noise, tol,
-                   jcap, zeno):
-    """Fixed-step RK4 (ODE4) with (t, j) semantics, as the engine's RK4 path for the attitude laws.
+                   jmax, zeno):
+    """Fixed-step RK4 (ODE4) with (t, j) semantics: the shared loop :func:`toolbox.sim.integrate.hybrid_rk4_run`.
 
     At each step start t_k the jump distances are evaluated on the state measured with noise
     sample k; h_l / h_f flip where d <= tol (jumps at t_k, pre- and post-jump states recorded);
-    the step then flows with sample k held.  Returns (T, J, X, nrec, cause, kend); cause 0 tspan,
-    1 jump-record capacity, 3 non-finite, 4 Zeno (``zeno`` jumps at one t).
+    the step then flows with sample k held.  Returns (T, J, X, jump_code, cause, k_end) with
+    ``cause`` a :class:`toolbox.sim.integrate.Cause` code.
     """
-    m = n // rec + 2 + 2 * jcap
-    T = np.empty(m)
-    JJ = np.empty(m, dtype=np.int64)
-    X = np.empty((m, 30))
-    x = x0.copy()
-    j = 0
-    T[0], JJ[0], X[0] = 0.0, 0, x
-    r = 1
-    last_is_x = True  # the current (t, j, x) is the last record
-    has_noise = noise.shape[0] > 0
-    z = np.zeros(7)
-    njumps = 0
-    for k in range(n + 1):
-        t = k * dt
-        nl = noise[k, 0:7] if has_noise else z
-        nf = noise[k, 7:14] if has_noise else z
-        if not np.all(np.isfinite(x)):
-            return T[:r], JJ[:r], X[:r], r, 3, k
-        at_t = 0
-        while True:
-            d = _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf)
-            if d[0] > tol and d[1] > tol:
-                break
-            if njumps >= jcap:
-                return T[:r], JJ[:r], X[:r], r, 1, k
-            if at_t >= zeno:
-                return T[:r], JJ[:r], X[:r], r, 4, k
-            if not last_is_x:
-                T[r], JJ[r], X[r] = t, j, x
-                r += 1
-            x = x.copy()
-            if d[0] <= tol:
-                x[22] = -x[22]
-            if d[1] <= tol:
-                x[23] = -x[23]
-            j += 1
-            njumps += 1
-            at_t += 1
-            T[r], JJ[r], X[r] = t, j, x
-            r += 1
-            last_is_x = True
-        if k == n:
-            break
-        k1 = _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
-        k2 = _flow(t + dt / 2, x + dt / 2 * k1, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
-        k3 = _flow(t + dt / 2, x + dt / 2 * k2, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
-        k4 = _flow(t + dt, x + dt * k3, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        last_is_x = False
-        if (k + 1) % rec == 0 or k + 1 == n:
-            T[r], JJ[r], X[r] = (k + 1) * dt, j, x
-            r += 1
-            last_is_x = True
-    return T[:r], JJ[:r], X[:r], r, 0, n
+    P = (pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, sl, sf, noise, np.zeros(7), np.empty(0))
+    T, JJ, X, _, C, cause, kend = hybrid_rk4_run(_model_flow, _model_distance, _model_distance, _model_jump,
+                                                 no_projection, x0, 0.0, dt, n, rec, P, 0, tol, jmax, zeno, jmax)
+    return T, JJ, X, C, cause, kend
 
 
 class FormationAttitudeSystem(HybridSystem):
@@ -390,7 +381,7 @@ class FormationAttitudeRun:
                 "final_relative_rate_error": float(np.linalg.norm(e_fw))}
 
 
-def _run_rk4(system, x0, T, dt, noise, record_every):
+def _run_rk4(system, x0, T, dt, noise, record_every, jmax, zeno):
     dt = positive(dt, "dt")
     n = int(round(T / dt))
     if n < 1 or abs(n * dt - T) > 1e-9 * max(1.0, T):
@@ -405,28 +396,23 @@ def _run_rk4(system, x0, T, dt, noise, record_every):
     else:
         ns = np.zeros((0, 14))
         system = system.with_noise(np.zeros((n + 1, 14)), dt)
-    jcap = 50000
     T_, J_, X_, _, cause, kend = _formation_rk4(
         x0, dt, n, int(record_every), system.pl, system.pf, system.Jl, system.Jl_inv, system.Jf, system.Jf_inv,
         system.ref, system.rref, system.dl, system.df, system.known, system.ff, system.gl.sigma, system.gf.sigma,
-        ns, system.event_tol, jcap, 100)
-    causes = {0: Termination.TSPAN, 1: Termination.JSPAN, 3: Termination.NONFINITE, 4: Termination.ZENO}
-    term = causes[int(cause)]
-    msgs = {Termination.TSPAN: f"reached tf = {T}", Termination.JSPAN: f"jump record capacity {jcap} reached",
-            Termination.NONFINITE: f"non-finite state near t = {kend * dt:.6g}; reduce dt",
-            Termination.ZENO: f"Zeno: 100 jumps at one sample time t = {T_[-1]:.6g}"}
-    sol = HybridSolution(t=T_, j=J_, x=X_, termination=term, message=msgs[term], priority=Priority.JUMPS,
-                         solver={"solver": "RK4", "dt": dt, "steps": n, "record_every": int(record_every),
-                                 "noise_seed": None if noise is None else noise.seed})
-    if term is Termination.NONFINITE:
-        raise SimulationError(f"simulate_formation_attitude: {msgs[term]}")
+        ns, system.event_tol, jmax, zeno.jumps)
+    sol = fixed_step_solution(T_, J_, X_, cause, t_final=T, dt=dt, n=n, k_end=kend, jmax=jmax, jcap=jmax,
+                              zeno_jumps=zeno.jumps, record_every=record_every,
+                              noise_seed=None if noise is None else noise.seed)
+    if sol.termination is Termination.NONFINITE:
+        raise SimulationError(f"simulate_formation_attitude: {sol.message}")
     return sol, system
 
 
 def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_rel0, w_rel0, t_final: float, *,
                                 h_l0=None, h_f0=None, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
                                 check: bool = True, noise: Optional[MeasurementNoise] = None, solver: str = "auto",
-                                dt: float = 0.01, record_every: int = 1) -> FormationAttitudeRun:
+                                dt: float = 0.01, record_every: int = 1, jmax: int = 50000,
+                                zeno: Optional[ZenoGuard] = None) -> FormationAttitudeRun:
     """Simulate the cascade from the leader's inertial state and the follower's *relative* state.
 
     ``q_rel0 = q_l^* (x) q_f`` and ``w_rel0 = omega_f - R^fb_lb omega_l`` at t0 (Section 6.5.2 gives
@@ -440,7 +426,9 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
     ``"RK45"`` or ``"RK4"``.  On the RK4 path jumps are decided at the step starts t_k on the state
     measured with noise sample k (held over the step), the engine's RK4 semantics of
     :mod:`toolbox.sim.hybrid`; ``record_every`` decimates flow samples (jumps always recorded).
-    The initial h uses the noise-free eta~(t0).
+    The initial h uses the noise-free eta~(t0).  ``jmax``: jspan limit (on the RK4 path also the jump
+    record capacity); ``zeno``: :class:`toolbox.sim.hybrid.ZenoGuard` (default 100 jumps within 1e-6 s;
+    on the RK4 path ``zeno.jumps`` jumps at one sample time).
     """
     ql0 = unit_quaternion(q_l0, "leader.q")
     qr0 = unit_quaternion(q_rel0, "follower.q")
@@ -474,11 +462,16 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45 or RK4")
     if noise is not None and solver != "RK4":
         raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    if isinstance(jmax, bool) or int(jmax) != jmax or jmax < 0:
+        raise ToolboxInputError("jmax", f"must be a nonnegative integer, got {jmax!r}")
+    zeno = zeno if zeno is not None else ZenoGuard()
+    if not isinstance(zeno, ZenoGuard):
+        raise ToolboxInputError("zeno", "must be a ZenoGuard")
     if solver == "RK4":
-        sol, system = _run_rk4(system, x0, T, dt, noise, record_every)
+        sol, system = _run_rk4(system, x0, T, dt, noise, record_every, int(jmax), zeno)
     else:
-        sol = simulate_hybrid(system, x0, (0.0, T), solver="RK45", rtol=rtol, atol=atol,
-                              t_eval=np.linspace(0.0, T, int(n_samples)))
+        sol = simulate_hybrid(system, x0, (0.0, T), (0, int(jmax)), solver="RK45", rtol=rtol, atol=atol,
+                              t_eval=np.linspace(0.0, T, int(n_samples)), zeno=zeno)
     if check:
         check_solution(system, sol, jump_tol=1e-12, raise_on_fail=True)
     return FormationAttitudeRun(system, sol)
