@@ -62,6 +62,7 @@ from ..attitude.quaternion import _kinematics, _measured_q, _qconj, _qmul, _rota
 from ..control._kernels import _law_torque
 from ..formation.rotational import _dist as _formation_dist
 from ..formation.rotational import _torques as _formation_torques
+from ..sim.integrate import hybrid_rk4_run, no_projection, rk4_run
 
 NX = 45
 IX_HL = 43
@@ -315,115 +316,62 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
 
 
 @njit(cache=True)
+def _held(P, k):
+    """Noise sample of step k (zeros without noise)."""
+    noise = P[8]
+    if noise.shape[0] == 0:
+        return P[9]
+    return noise[min(k, noise.shape[0] - 1)]
+
+
+@njit(cache=True)
+def _model_flow(t, x, k, stage, P):
+    """``flow`` of :mod:`toolbox.sim.integrate`: (dx, aux) of :func:`pointing_rhs`, noise sample k held."""
+    return pointing_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], _held(P, k))
+
+
+@njit(cache=True)
+def _model_distance(t, x, k, P):
+    """``jump_distance`` = ``flow_distance``: (d_l, d_f) of :func:`pointing_jump_distance` (C = {min d >= 0})."""
+    return pointing_jump_distance(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], _held(P, k))
+
+
+@njit(cache=True)
+def _model_jump(t, x, k, P, tol):
+    """``jump`` (4.16)/(6.15b): h_l -> -h_l and/or h_f -> -h_f where d_i <= tol; code 1 leader, 2 follower, 3 both."""
+    d = _model_distance(t, x, k, P)
+    xp = x.copy()
+    code = 0
+    if d[0] <= tol:
+        xp[IX_HL] = -x[IX_HL]
+        code += 1
+    if d[1] <= tol:
+        xp[IX_HF] = -x[IX_HF]
+        code += 2
+    return xp, code
+
+
+@njit(cache=True)
 def pointing_rk4(x0, dt, n, rec, fp, ip, J, J_inv, pl, cl, pf, cf, noise):
-    """Fixed-step RK4 (ODE4) with the noise held over each step; records every ``rec`` steps."""
-    nrec = n // rec + 1
-    T = np.empty(nrec)
-    X = np.empty((nrec, NX))
-    A = np.empty((nrec, NAUX))
-    x = x0.copy()
-    k = 0
-    z = np.zeros(NNOISE)
-    for i in range(n + 1):
-        t = i * dt
-        nzi = noise[i] if noise.shape[0] > 0 else z
-        if i % rec == 0:
-            T[k] = t
-            X[k] = x
-            A[k] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
-            k += 1
-        if i == n:
-            break
-        k1 = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k2 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k1, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k3 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k2, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k4 = pointing_rhs(t + dt, x + dt * k3, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return T[:k], X[:k], A[:k]
+    """Fixed-step RK4 (ODE4) with the noise held over each step; records every ``rec`` steps and the last.
+
+    The shared loop :func:`toolbox.sim.integrate.rk4_run`; returns (T, X, A).
+    """
+    P = (fp, ip, J, J_inv, pl, cl, pf, cf, noise, np.zeros(NNOISE))
+    return rk4_run(_model_flow, x0, 0.0, dt, n, rec, P, NAUX)
 
 
 @njit(cache=True)
 def pointing_hybrid_rk4(x0, dt, n, rec, fp, ip, J, J_inv, pl, cl, pf, cf, noise, tol, jmax, zeno_n):
-    """Fixed-step RK4 with the (t, j) semantics of :func:`toolbox.sim.hybrid._simulate_fixed`, compiled.
+    """Fixed-step RK4 with hybrid (t, j) semantics: the shared loop :func:`toolbox.sim.integrate.hybrid_rk4_run`.
 
     At each step start t_k the jump distances (4.17)/(6.14) are evaluated on the measured state
     (noise sample k, held over the step); while x is in D it jumps (h -> -h for each d_i <= tol,
     jump priority), the pre- and post-jump samples recorded at t_k; then one RK4 step flows.
-    Records every ``rec``-th step and every jump.  Returns (T, Jc, X, A, cause) with cause
-    0 tspan, 1 jspan, 2 outside C u D, 3 non-finite, 4 Zeno (``zeno_n`` jumps at one t_k).
+    Records every ``rec``-th step, the last and every jump.  Returns (T, Jc, X, A, cause, k_end)
+    with ``cause`` a :class:`toolbox.sim.integrate.Cause` code.
     """
-    cap = n // rec + 2 + 2 * jmax + 2
-    T = np.empty(cap)
-    JJ = np.empty(cap, dtype=np.int64)
-    X = np.empty((cap, NX))
-    A = np.empty((cap, NAUX))
-    x = x0.copy()
-    z = np.zeros(NNOISE)
-    i = 0
-    j = 0
-    cause = 0
-    for k in range(n + 1):
-        t = k * dt
-        nzi = noise[k] if noise.shape[0] > 0 else z
-        ok = True
-        for m in range(NX):
-            if not math.isfinite(x[m]):
-                ok = False
-        if not ok:
-            cause = 3
-            break
-        recorded = False
-        if k % rec == 0 or k == n:
-            T[i] = t
-            JJ[i] = j
-            X[i] = x
-            A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
-            i += 1
-            recorded = True
-        if k == n:
-            break
-        njump = 0
-        stop = False
-        while True:
-            d = pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)
-            if min(d[0], d[1]) > tol:
-                break
-            if j >= jmax:
-                cause = 1
-                stop = True
-                break
-            if not recorded:
-                T[i] = t
-                JJ[i] = j
-                X[i] = x
-                A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
-                i += 1
-            x = x.copy()
-            if d[0] <= tol:
-                x[IX_HL] = -x[IX_HL]
-            if d[1] <= tol:
-                x[IX_HF] = -x[IX_HF]
-            j += 1
-            T[i] = t
-            JJ[i] = j
-            X[i] = x
-            A[i] = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[1]
-            i += 1
-            recorded = True
-            njump += 1
-            if njump >= zeno_n:
-                cause = 4
-                stop = True
-                break
-        if stop:
-            break
-        d = pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)
-        if min(d[0], d[1]) < -tol:
-            cause = 2
-            break
-        k1 = pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k2 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k1, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k3 = pointing_rhs(t + 0.5 * dt, x + 0.5 * dt * k2, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        k4 = pointing_rhs(t + dt, x + dt * k3, fp, ip, J, J_inv, pl, cl, pf, cf, nzi)[0]
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return T[:i], JJ[:i], X[:i], A[:i], cause
+    P = (fp, ip, J, J_inv, pl, cl, pf, cf, noise, np.zeros(NNOISE))
+    T, JJ, X, A, _, cause, kend = hybrid_rk4_run(_model_flow, _model_distance, _model_distance, _model_jump,
+                                                 no_projection, x0, 0.0, dt, n, rec, P, NAUX, tol, jmax, zeno_n, jmax)
+    return T, JJ, X, A, cause, kend

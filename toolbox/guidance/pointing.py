@@ -135,7 +135,7 @@ from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix, from_rotation
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..formation.rotational import HybridSyncGains
-from ..sim.hybrid import HybridSolution, HybridSystem, Priority, Termination, check_solution, simulate_hybrid
+from ..sim.hybrid import HybridSolution, HybridSystem, Termination, check_solution, fixed_step_solution, simulate_hybrid
 from ..errors import SimulationError, ToolboxInputError
 from ..orbit.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
@@ -797,14 +797,13 @@ def simulate_pointing(
         info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if case.noise is None else case.noise.seed}
         if case.hybrid:
             system = PointingHybridSystem(case, max_step=max_step, noise=noise, dt=dt)
-            T, JJ, X, A, cause = K.pointing_hybrid_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, pl, cl, pf, cf, noise,
-                                                      system.event_tol, int(jmax), 100)
-            term = [Termination.TSPAN, Termination.JSPAN, Termination.OUTSIDE, Termination.NONFINITE,
-                    Termination.ZENO][cause]
-            if term in (Termination.NONFINITE, Termination.OUTSIDE):
-                raise SimulationError(f"hybrid RK4 run ended early ({term.value}) at t = {T[-1]}; reduce dt")
-            sol = HybridSolution(t=T, j=JJ, x=X, termination=term, message=term.value, priority=Priority.JUMPS,
-                                 solver={"solver": "RK4", "dt": dt})
+            T, JJ, X, A, cause, kend = K.pointing_hybrid_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, pl, cl, pf, cf,
+                                                            noise, system.event_tol, int(jmax), 100)
+            sol = fixed_step_solution(T, JJ, X, cause, t_final=t_final, dt=dt, n=n, k_end=kend, jmax=int(jmax),
+                                      jcap=int(jmax), zeno_jumps=100, record_every=int(rec),
+                                      noise_seed=info["noise_seed"])
+            if sol.termination in (Termination.NONFINITE, Termination.OUTSIDE):
+                raise SimulationError(f"hybrid RK4 run ended early ({sol.termination.value}): {sol.message}")
             return PointingTrajectory(case, T, X, A, info, sol, system)
         T, X, A = K.pointing_rk4(x0, dt, n, int(rec), fp, ip, J, J_inv, pl, cl, pf, cf, noise)
         if not np.all(np.isfinite(X[-1])):
