@@ -80,6 +80,7 @@ from ..control.gains import PDPlusGains
 from ..control.observer import OutputFeedbackGains, _of_law
 from ..errors import ToolboxInputError
 from ..sim.disturbance import Disturbance
+from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, integrate_pair
@@ -185,35 +186,29 @@ def _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
 
 
 @njit(cache=True)
+def _of_model_flow(t, x, k, stage, P):
+    """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_of_sync_rhs` with the noise of step k held; no output row."""
+    noise = P[16]
+    nl = P[17]
+    nf = P[17]
+    if noise.shape[0] > 0:
+        kk = min(k, noise.shape[0] - 1)
+        nl = noise[kk, 0:7]
+        nf = noise[kk, 7:14]
+    dx = _of_sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
+                      P[14], P[15], nl, nf)
+    return dx, P[18]
+
+
+@njit(cache=True)
 def _of_sync_rk4(x0, dt, n, rec, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, leader_of, couple,
                  noise):
-    """Fixed-step RK4 (ODE4); the noise sample of step k is held over the step; records every rec-th step."""
-    m = n // rec + 1
-    T = np.empty(m)
-    X = np.empty((m, 42))
-    x = x0.copy()
-    T[0] = 0.0
-    X[0] = x
-    j = 1
-    has_noise = noise.shape[0] > 0
-    z = np.zeros(7)
-    for k in range(n):
-        t = k * dt
-        nl = noise[k, 0:7] if has_noise else z
-        nf = noise[k, 7:14] if has_noise else z
-        k1 = _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, leader_of, couple, nl, nf)
-        k2 = _of_sync_rhs(t + dt / 2, x + dt / 2 * k1, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df,
-                          leader_of, couple, nl, nf)
-        k3 = _of_sync_rhs(t + dt / 2, x + dt / 2 * k2, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df,
-                          leader_of, couple, nl, nf)
-        k4 = _of_sync_rhs(t + dt, x + dt * k3, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df,
-                          leader_of, couple, nl, nf)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if (k + 1) % rec == 0 and j < m:
-            T[j] = (k + 1) * dt
-            X[j] = x
-            j += 1
-    return T[:j], X[:j]
+    """Fixed-step RK4 (ODE4), the noise sample of step k held over the step (the shared loop
+    :func:`toolbox.sim.integrate.rk4_run`); records every rec-th step and the last."""
+    P = (gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, leader_of, couple, noise, np.zeros(7),
+         np.empty(0))
+    T, X, _ = rk4_run(_of_model_flow, x0, 0.0, dt, n, rec, P, 0)
+    return T, X
 
 
 # ---------------------------------------------------------------------------

@@ -69,6 +69,7 @@ from ..control._kernels import LAW_PD, LAW_SLIDING, P_SIZE, _disturbance, _law_t
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
+from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 
@@ -228,31 +229,27 @@ def _sync_rhs(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, d
 
 
 @njit(cache=True)
+def _sync_model_flow(t, x, k, stage, P):
+    """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_sync_rhs` with the noise of step k held; no output row."""
+    noise = P[16]
+    nl = P[17]
+    nf = P[17]
+    if noise.shape[0] > 0:
+        kk = min(k, noise.shape[0] - 1)
+        nl = noise[kk, 0:7]
+        nf = noise[kk, 7:14]
+    dx = _sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
+                   P[14], P[15], nl, nf)
+    return dx, P[18]
+
+
+@njit(cache=True)
 def _sync_rk4(x0, dt, n, rec, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, noise):
-    """Fixed-step RK4 (ODE4) with noise held over each step; records every rec-th step."""
-    m = n // rec + 1
-    T = np.empty(m)
-    X = np.empty((m, 26))
-    x = x0.copy()
-    T[0] = 0.0
-    X[0] = x
-    j = 1
-    has_noise = noise.shape[0] > 0
-    z = np.zeros(7)
-    for k in range(n):
-        t = k * dt
-        nl = noise[k, 0:7] if has_noise else z
-        nf = noise[k, 7:14] if has_noise else z
-        k1 = _sync_rhs(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)
-        k2 = _sync_rhs(t + dt / 2, x + dt / 2 * k1, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)
-        k3 = _sync_rhs(t + dt / 2, x + dt / 2 * k2, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)
-        k4 = _sync_rhs(t + dt, x + dt * k3, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if (k + 1) % rec == 0 and j < m:
-            T[j] = (k + 1) * dt
-            X[j] = x
-            j += 1
-    return T[:j], X[:j]
+    """Fixed-step RK4 (ODE4) with noise held over each step (the shared loop
+    :func:`toolbox.sim.integrate.rk4_run`); records every rec-th step and the last."""
+    P = (law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, noise, np.zeros(7), np.empty(0))
+    T, X, _ = rk4_run(_sync_model_flow, x0, 0.0, dt, n, rec, P, 0)
+    return T, X
 
 
 # ---------------------------------------------------------------------------

@@ -61,6 +61,7 @@ from ..orbit.constants import MU_EARTH, R_EARTH
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
 from ..orbit.perturbations import PerturbationModel, Spacecraft
 from ..orbit.relative import inertial_from_relative
+from ..sim.integrate import rk4_run
 from ..sim.noise import uniform_ball
 
 __all__ = [
@@ -382,30 +383,21 @@ def _trans_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise):
 
 
 @njit(cache=True)
+def _trans_model_flow(t, x, k, stage, Q):
+    """``flow`` of :mod:`toolbox.sim.integrate`: (dx, F_a) of :func:`_trans_rhs_F`, noise sample k held."""
+    noise = Q[8]
+    nz = Q[10]
+    if noise.shape[0] > 0:
+        nz = noise[min(k, noise.shape[0] - 1)]
+    return _trans_rhs_F(t, x, Q[0], Q[1], Q[2], Q[3], Q[4], Q[5], Q[6], Q[7], Q[9], nz)
+
+
+@njit(cache=True)
 def _rk4_run(x0, dt, n, rec, P, m, mu, a, e, M0, p_d, dist, noise):
-    mrec = n // rec + 1
-    T = np.empty(mrec)
-    X = np.empty((mrec, 15))
-    x = x0.copy()
-    T[0] = 0.0
-    X[0] = x
-    j = 1
-    z3 = np.zeros(3)
-    z12 = np.zeros(12)
-    has = noise.shape[0] > 0
-    for k in range(n):
-        t = k * dt
-        nz = noise[k] if has else z12
-        k1 = _trans_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, z3, nz)
-        k2 = _trans_rhs(t + dt / 2, x + dt / 2 * k1, P, m, mu, a, e, M0, p_d, dist, z3, nz)
-        k3 = _trans_rhs(t + dt / 2, x + dt / 2 * k2, P, m, mu, a, e, M0, p_d, dist, z3, nz)
-        k4 = _trans_rhs(t + dt, x + dt * k3, P, m, mu, a, e, M0, p_d, dist, z3, nz)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if (k + 1) % rec == 0 and j < mrec:
-            T[j] = (k + 1) * dt
-            X[j] = x
-            j += 1
-    return T[:j], X[:j]
+    """Fixed-step RK4 (the shared loop :func:`toolbox.sim.integrate.rk4_run`); records every rec-th step and the last."""
+    Q = (P, m, mu, a, e, M0, p_d, dist, noise, np.zeros(3), np.zeros(12))
+    T, X, _ = rk4_run(_trans_model_flow, x0, 0.0, dt, n, rec, Q, 3)
+    return T, X
 
 
 @njit(cache=True, inline="always")
