@@ -61,7 +61,7 @@ from ..orbit.constants import MU_EARTH, R_EARTH
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
 from ..orbit.perturbations import PerturbationModel, Spacecraft
 from ..orbit.relative import inertial_from_relative
-from ..sim.integrate import rk4_run
+from ..sim.integrate import rk4_combine, rk4_run
 from ..sim.noise import uniform_ball
 
 __all__ = [
@@ -415,7 +415,7 @@ def _rk4_step_into(t, x, h, P, m, mu, a, e, M0, p_d, dist, z12, k1, k2, k3, k4, 
         xt[i] = x[i] + h * k3[i]
     _trans_rhs_into(t + h, xt, P, m, mu, a, e, M0, p_d, dist, 0.0, 0.0, 0.0, z12, k4)
     for i in range(15):
-        out[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        out[i] = rk4_combine(x[i], k1[i], k2[i], k3[i], k4[i], h)
 
 
 @njit(cache=True, parallel=True)

@@ -62,6 +62,7 @@ from .._validate import nonnegative, positive, vector
 from ..errors import SimulationError, ToolboxInputError
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, orbit_rate, orbit_rate_dot, true_from_mean_anomaly
 from ..orbit.perturbations import PerturbationModel, Spacecraft
+from ..sim.integrate import rk4_combine
 from ..sim.noise import uniform_ball
 from .nsb import AvoidanceMode, RigidMode, escape_bound, parse_enum
 
@@ -635,9 +636,9 @@ def _kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nudd, adist, noise
                     kV[st, i, c] = acc[c]
         for i in range(n):
             for c in range(3):
-                P[i, c] += dt / 6.0 * (kP[0, i, c] + 2.0 * kP[1, i, c] + 2.0 * kP[2, i, c] + kP[3, i, c])
-                V[i, c] += dt / 6.0 * (kV[0, i, c] + 2.0 * kV[1, i, c] + 2.0 * kV[2, i, c] + kV[3, i, c])
-            Jp[i] += dt / 6.0 * (kJ[0, i] + 2.0 * kJ[1, i] + 2.0 * kJ[2, i] + kJ[3, i])
+                P[i, c] = rk4_combine(P[i, c], kP[0, i, c], kP[1, i, c], kP[2, i, c], kP[3, i, c], dt)
+                V[i, c] = rk4_combine(V[i, c], kV[0, i, c], kV[1, i, c], kV[2, i, c], kV[3, i, c], dt)
+            Jp[i] = rk4_combine(Jp[i], kJ[0, i], kJ[1, i], kJ[2, i], kJ[3, i], dt)
 
 
 _MODE = {AvoidanceMode.STATIC: 0, AvoidanceMode.STATIC_VARIABLE: 1, AvoidanceMode.DYNAMIC: 2}
