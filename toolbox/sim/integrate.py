@@ -101,13 +101,47 @@ ZENO = int(Cause.ZENO)
 
 @njit(cache=True, inline="always")
 def rk4_combine(x, k1, k2, k3, k4, dt):
-    """RK4 update ``x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` (arrays or scalars)."""
+    """RK4 update from the four stage derivatives.
+
+    Parameters
+    ----------
+    x, k1, k2, k3, k4 : ndarray or float
+        State at the step start and the stage derivatives (same shape).
+    dt : float
+        Step.
+
+    Returns
+    -------
+    ndarray or float
+        ``x + dt/6 (k1 + 2 k2 + 2 k3 + k4)``, in that grouping.
+    """
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 @njit(cache=True, inline="always")
 def rk4_step(flow, t, x, k, dt, P, k1):
-    """One RK4 step of ``dt`` from (t, x) with the inputs of step k held; ``k1 = flow(t, x, k, 0, P)[0]``."""
+    """One RK4 step of ``dt`` from (t, x) with the inputs of step k held.
+
+    Parameters
+    ----------
+    flow : njit function
+        Model flow ``flow(t, x, k, stage, P) -> (dx, aux)`` (module docstring).
+    t, x : float, ndarray
+        Step start.
+    k : int
+        Step index passed to ``flow`` (held inputs).
+    dt : float
+        Step.
+    P : tuple
+        Model parameters.
+    k1 : ndarray
+        ``flow(t, x, k, 0, P)[0]``, already evaluated by the caller.
+
+    Returns
+    -------
+    ndarray
+        The state at t + dt.
+    """
     h = 0.5 * dt
     k2 = flow(t + h, x + h * k1, k, 1, P)[0]
     k3 = flow(t + h, x + h * k2, k, 2, P)[0]
@@ -123,10 +157,28 @@ def no_projection(x, P):
 
 @njit(cache=True, inline="always")
 def rk4_run(flow, x0, t0, dt, n, rec, P, naux):
-    """n RK4 steps of dt from (t0, x0); records step k when ``k % rec == 0`` and the final step n.
+    """n RK4 steps of dt from (t0, x0), recording step k when ``k % rec == 0`` and the final step n.
 
-    Returns ``(T, X, A)``: times, states and the ``aux`` rows (``naux`` wide) of
-    ``flow`` at the recorded samples.
+    Parameters
+    ----------
+    flow : njit function
+        Model flow ``flow(t, x, k, stage, P) -> (dx, aux)``.
+    x0 : ndarray
+        Initial state.
+    t0, dt : float
+        Initial time and step; t_k = t0 + k dt.
+    n, rec : int
+        Number of steps and record interval.
+    P : tuple
+        Model parameters.
+    naux : int
+        Length of ``aux``.
+
+    Returns
+    -------
+    T, X, A : ndarray
+        Recorded times, states and ``aux`` rows (``aux`` at the recorded time, with that
+        step's held inputs).
     """
     nrec = (n + rec - 1) // rec + 1
     T = np.empty(nrec)
@@ -161,9 +213,39 @@ def hybrid_rk4_run(flow, jump_distance, flow_distance, jump, project, x0, t0, dt
                    jcap):
     """Fixed-step RK4 with hybrid (t, j) semantics (module docstring), jump priority.
 
-    Returns ``(T, Jc, X, A, C, cause, k_end)``: times, jump counters, states, ``aux`` rows,
-    the jump code of each post-jump sample (0 elsewhere), the :class:`Cause` code and the
-    step at which the run ended.
+    Parameters
+    ----------
+    flow, jump_distance, flow_distance, jump, project : njit functions
+        The model (module docstring); ``project`` may be :func:`no_projection`.
+    x0 : ndarray
+        Initial state (j = 0).
+    t0, dt : float
+        Initial time and step; t_k = t0 + k dt.
+    n, rec : int
+        Number of steps and record interval (jumps are always recorded).
+    P : tuple
+        Model parameters.
+    naux : int
+        Length of ``aux``.
+    tol : float
+        Membership tolerance of D and C on the distances.
+    jmax : int
+        jspan limit: a jump that would make j exceed jmax ends the run (``JSPAN``).
+    zeno_n : int
+        Jumps at one t_k that end the run (``ZENO``).
+    jcap : int
+        Jumps the record has room for (beyond them the run ends with ``JSPAN``).
+
+    Returns
+    -------
+    T, Jc, X, A : ndarray
+        Times, jump counters, states and ``aux`` rows of the samples.
+    C : ndarray
+        Jump code of each post-jump sample (0 elsewhere).
+    cause : int
+        A :class:`Cause` code.
+    k_end : int
+        The step at which the run ended.
     """
     cap = (n + rec - 1) // rec + 2 + 2 * jcap
     T = np.empty(cap)
@@ -257,8 +339,18 @@ def _python_twins() -> dict:
 def python_rk4_run(flow, x0, t0, dt, n, rec, P, naux):
     """:func:`rk4_run` executed by the interpreter, for a ``flow`` that is a Python callable.
 
-    Same arguments, same stages and the same arithmetic as the compiled loop (so the same
-    numbers, to rounding of the model itself); ``flow`` must return NumPy arrays.
+    Parameters
+    ----------
+    flow : callable
+        ``flow(t, x, k, stage, P) -> (dx, aux)`` returning NumPy arrays.
+    x0, t0, dt, n, rec, P, naux
+        As :func:`rk4_run`.
+
+    Returns
+    -------
+    T, X, A : ndarray
+        As :func:`rk4_run`: the same stages and arithmetic, so the same numbers for the
+        same model.
     """
     run = _python_twins()["rk4_run"]
     return run(flow, np.asarray(x0, dtype=float), float(t0), float(dt), int(n), int(rec), P, int(naux))
