@@ -16,9 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from toolbox.attitude.dynamics import RigidBody
-from toolbox.attitude.quaternion import _qconj, _qmul
+from toolbox.core.quaternion import qconj as _qconj, qmul as _qmul
 from toolbox.control.hybrid import law_spec
-from toolbox.sim.hybrid import check_solution, simulate_hybrid_attitude
+from toolbox.sim.hybrid import check_solution
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.reference import Reference
 

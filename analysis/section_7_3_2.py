@@ -34,7 +34,7 @@ import numpy as np
 
 from analysis._common import provenance, row
 from analysis.section_7_3_1 import _axes, translational_figure
-from toolbox.attitude.quaternion import _qconj, _qmul
+from toolbox.core.quaternion import qconj as _qconj, qmul as _qmul
 from toolbox.guidance.pointing import case_from_dict, simulate_pointing
 
 _q = np.array([0.9437, 0.1277, 0.1449, -0.2685])

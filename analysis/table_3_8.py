@@ -19,7 +19,8 @@ import numpy as np
 
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import law_spec
-from toolbox.sim.hybrid import check_solution, simulate_hybrid_attitude
+from toolbox.sim.hybrid import check_solution
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.reference import Reference
 

@@ -85,7 +85,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import positive, unit_quaternion, vector
+from .validate import positive, unit_quaternion, vector
 from .errors import ToolboxInputError
 
 __all__ = ["Scenario", "load_scenario", "scenario_from_dict", "simulate_any", "parse_toml", "DEFAULT_SCENARIO", "KIND_HANDLERS"]
@@ -118,7 +118,7 @@ KIND_HANDLERS = {
     "relative-orbit": "toolbox.orbit.scenario:simulate_scenario",
     "synchronization": "toolbox.formation.scenario:simulate_synchronization",
     "formation": "toolbox.formation.scenario:simulate_formation",
-    "reconfiguration": "toolbox.guidance.reconfiguration:simulate_scenario",
+    "reconfiguration": "toolbox.guidance.reconfiguration_scenario:simulate_scenario",
     "pointing": "toolbox.guidance.pointing:simulate_scenario",
 }
 KINDS = {"attitude", *KIND_HANDLERS}
@@ -198,7 +198,7 @@ class Scenario:
         opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol)
         opts.update(overrides)
         if self.hybrid is not None:
-            from .sim.hybrid import simulate_hybrid_attitude
+            from .sim.hybrid_attitude import simulate_hybrid_attitude
 
             spec, state = self.hybrid
             opts.pop("sign", None)

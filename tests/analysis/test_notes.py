@@ -36,7 +36,7 @@ def test_section_4_4_1_energy_balance():
 def test_table_4_2_sliding_energy_balance():
     from analysis import table_4_2 as m
     from toolbox.control.hybrid import law_spec
-    from toolbox.sim.hybrid import simulate_hybrid_attitude
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
     from toolbox.attitude.dynamics import RigidBody
 
     tr = simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-sliding", dict(kq=1, kw=2, gamma=1, sigma=0.1)),

@@ -26,7 +26,8 @@ from toolbox.attitude.dynamics import (
     orbit_relative_rate,
     rigid_body_rhs,
 )
-from toolbox.attitude.quaternion import _kinematics, _rotation_matrix, qconj, qmul, rotation_matrix
+from toolbox.attitude.quaternion import qconj, qmul, rotation_matrix
+from toolbox.core.quaternion import kinematics as _kinematics, rotation_matrix as _rotation_matrix
 from toolbox.control.gains import PDPlusGains
 from toolbox.control.law import Controller
 from toolbox.sim.simulate import ClosedLoop, simulate

@@ -13,7 +13,6 @@ import pytest
 from hypothesis import assume, given, strategies as st
 
 from toolbox.attitude.quaternion import (
-    _kinematics,
     error_quaternion,
     from_angle_axis,
     from_euler,
@@ -26,6 +25,7 @@ from toolbox.attitude.quaternion import (
     to_angle_axis,
     to_euler,
 )
+from toolbox.core.quaternion import kinematics as _kinematics
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 coord = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -256,7 +256,7 @@ def test_error_quaternion_definition(q_d, q):
 
 def test_measured_quaternion_normalises_only_a_perturbed_measurement():
     # Section 2.8.1: q_m = (q + n_q)/|q + n_q|; without noise the integrated state itself
-    from toolbox.attitude.quaternion import _measured_q
+    from toolbox.core.quaternion import measured_q as _measured_q
 
     q = np.array([0.6, 0.48, 0.64, 0.0]) * (1.0 + 3e-9)  # slightly off S^3, as after integration
     np.testing.assert_array_equal(_measured_q(q, np.zeros(4)), q)

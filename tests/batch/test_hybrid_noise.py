@@ -8,8 +8,9 @@ from toolbox.attitude.dynamics import RigidBody
 from toolbox.batch import HybridLoop, simulate_batch
 from toolbox.batch._kernels import noise_stream, run_keys
 from toolbox.batch.distributions import initial_states
-from toolbox.control.hybrid import _hyb_dist, law_spec
-from toolbox.sim.hybrid import simulate_hybrid_attitude
+from toolbox.control.hybrid import law_spec
+from toolbox.control.hybrid_kernels import hybrid_jump_distance
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.simulate import ClosedLoop, simulate
 
@@ -45,9 +46,12 @@ def test_hybrid_matches_single_run_rk4(name, gains, states):
 
 
 def test_jump_distance_scalar_forms_match_hyb_dist(states):
-    """The inline scalar jump distances used by the batch equal _hyb_dist (4.10)/(4.17)."""
-    from toolbox.control._kernels import _tracking_errors_s
-    from toolbox.control.hybrid import _jump_distance_s, _sliding_criterion_s
+    """The inline scalar jump distances used by the batch equal hybrid_jump_distance (4.10)/(4.17)."""
+    from toolbox.core.laws import tracking_errors_s as _tracking_errors_s
+    from toolbox.control.hybrid import (
+        jump_distance_s as _jump_distance_s,
+        sliding_criterion_s as _sliding_criterion_s,
+    )
 
     J = RigidBody().J_B
     for name in ("hybrid-pd+", "hybrid-sliding"):
@@ -56,7 +60,7 @@ def test_jump_distance_scalar_forms_match_hyb_dist(states):
             x = np.zeros(24)
             x[0:4], x[4:7], x[7], x[14] = states["q0"][i], states["w0"][i], 1.0, (-1.0) ** i
             ref = np.zeros(9)
-            d = _hyb_dist(0.0, x, kind, pA, pB, H, J, np.linalg.inv(J), ref, np.zeros(4), np.zeros(3))[0]
+            d = hybrid_jump_distance(0.0, x, kind, pA, pB, H, J, np.linalg.inv(J), ref, np.zeros(4), np.zeros(3))[0]
             q = x[0:4] / np.sqrt(x[0:4] @ x[0:4])
             e, ex, ey, ez, _, _, _, w0, w1, w2, _, _, _ = _tracking_errors_s(*q, 1.0, 0.0, 0.0, 0.0, *x[4:7], *([0.0] * 6))
             crit = e if name == "hybrid-pd+" else _sliding_criterion_s(pA[0], pA[8], J, e, ex, ey, ez, w0, w1, w2)

@@ -29,7 +29,7 @@ def states():
 
 @pytest.mark.parametrize("name", list(LOOPS))
 def test_matches_single_run_rk4(name, states):
-    """Same RK4 arithmetic as toolbox.sim._engine: functionals agree to 1e-12 relative."""
+    """Same RK4 arithmetic as toolbox.sim.engine: functionals agree to 1e-12 relative."""
     loop = LOOPS[name]
     idx = [0, 1, 77, 299]
     r = simulate_batch(loop, states["q0"], states["w0"], 10.0, dt=0.01, record=[77])

@@ -9,11 +9,11 @@ import pytest
 
 from toolbox.conditions import Bounds, certify
 from toolbox.conditions.linearized import closed_loop_model, law_setup, linearized_certificate
-from toolbox.control._kernels import _lyapunov
+from toolbox.core.laws import lyapunov as _lyapunov
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
 from toolbox.control.law import Controller
 from toolbox.symbolic import pd_plus_model
-from toolbox.sim._engine import NX, _rhs
+from toolbox.sim.engine import NX, rhs as _rhs
 from toolbox.sim.simulate import ClosedLoop, simulate
 
 B = Bounds(w_d=0.01, w_d_dot=0.001, disturbance=0.001, delta_w=1.0)

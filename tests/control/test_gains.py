@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, strategies as st
 from scipy.integrate import quad
 
-from toolbox.control._kernels import LAW_PD, LAW_SLIDING, P_SIZE
+from toolbox.core.laws import LAW_PD, LAW_SLIDING, P_SIZE
 from toolbox.control.gains import (
     DecayFunction,
     ExpGains,

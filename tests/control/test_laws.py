@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import cumulative_simpson
 
 from toolbox.attitude.quaternion import from_euler, qconj, qmul, rotation_matrix, skew
-from toolbox.control._kernels import _law_torque
+from toolbox.core.laws import law_torque as _law_torque
 from toolbox.control.equilibrium import select_sign
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
 from toolbox.control.law import Controller

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from toolbox.attitude.dynamics import RigidBody
-from toolbox.attitude.quaternion import _qconj, _qmul, _rotation_matrix
+from toolbox.core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from toolbox.formation.rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
 from toolbox.formation.scenario import simulate_formation
 from toolbox.formation.sixdof import SixDofRun, body_frame_force

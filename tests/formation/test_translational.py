@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 
 from toolbox.errors import ToolboxInputError
-from toolbox.formation.translational import (TranslationalCase, TranslationalGains, _model_terms, batch_translational,
-                                             simulate_translational, theorem_6_4_bound)
+from toolbox.formation.translational import (
+    TranslationalCase,
+    TranslationalGains,
+    batch_translational,
+    simulate_translational,
+    theorem_6_4_bound,
+)
+from toolbox.formation.translational_kernels import _model_terms
 from toolbox.orbit.relative import euclidean_matrices
 
 

@@ -11,7 +11,7 @@ import copy
 import numpy as np
 import pytest
 
-from toolbox.attitude.quaternion import _qconj, _qmul, _rotation_matrix
+from toolbox.core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from toolbox.errors import ToolboxInputError
 from toolbox.guidance.pointing import HybridFormationLaw, case_from_dict, simulate_pointing, simulate_scenario
 

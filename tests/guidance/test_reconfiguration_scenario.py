@@ -7,7 +7,7 @@ import tomllib
 import pytest
 
 from toolbox.errors import ToolboxInputError
-from toolbox.guidance.reconfiguration import simulate_scenario
+from toolbox.guidance.reconfiguration_scenario import simulate_scenario
 
 TOML = """
 kind = "reconfiguration"
@@ -106,7 +106,8 @@ def test_bad_variants_name_the_field(raw, edit, field):
 
 
 def test_f_max_alone_means_the_thesis_per_axis_limit(raw):
-    from toolbox.guidance.reconfiguration import Saturation, case_from_dict
+    from toolbox.guidance.reconfiguration import Saturation
+    from toolbox.guidance.reconfiguration_scenario import case_from_dict
 
     r = copy.deepcopy(raw)
     r["controller"] = {"f_max": 27.0}

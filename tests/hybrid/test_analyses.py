@@ -90,7 +90,7 @@ def test_table_4_3_pd_plus_with_box_noise_over_the_orbit():
     # Table 4.3's J_p = 22.78 within 1 % (the ball gives 42.6), and J_q, J_w within 1 %
     from toolbox.attitude.dynamics import RigidBody
     from toolbox.control.hybrid import law_spec
-    from toolbox.sim.hybrid import simulate_hybrid_attitude
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
     from toolbox.sim.noise import MeasurementNoise
 
     law, gains = table_4_2.LAWS["PD+"]

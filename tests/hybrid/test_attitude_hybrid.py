@@ -12,10 +12,17 @@ from hypothesis import strategies as st
 
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import (
-    HybridLaw, HybridLawSpec, HybridPDGains, HybridSlidingGains, SupervisorGains,
-    hybrid_sliding_lyapunov, law_spec, sliding_switching_criterion,
+    HybridLaw,
+    HybridLawSpec,
+    HybridPDGains,
+    HybridSlidingGains,
+    SupervisorGains,
+    hybrid_sliding_lyapunov,
+    law_spec,
+    sliding_switching_criterion,
 )
-from toolbox.sim.hybrid import Termination, simulate_hybrid_attitude
+from toolbox.sim.hybrid import Termination
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.reference import Reference
 

@@ -6,11 +6,14 @@ import pytest
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import HybridLawSpec, HybridPDGains, HybridSlidingGains, SupervisorGains, law_spec
 from toolbox.control.observer import (
-    ExpOutputFeedbackGains, HybridOutputFeedbackGains, OutputFeedbackGains, observer_lyapunov,
+    ExpOutputFeedbackGains,
+    HybridOutputFeedbackGains,
+    OutputFeedbackGains,
+    observer_lyapunov,
     observer_reset_lp_bound,
 )
 from toolbox.errors import ToolboxInputError
-from toolbox.sim.hybrid import simulate_hybrid_attitude
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.reference import Reference
 

@@ -205,7 +205,7 @@ def test_divergence_identities_B52_B55(m, s_vec, wd, kq, kw, gamma, q):
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(quat, quat, st.floats(0.1, 5), st.floats(0.1, 5))
 def test_growth_bound_B248(ql, qr, kfp, kfd):
-    from toolbox.attitude.quaternion import _rotation_matrix
+    from toolbox.core.quaternion import rotation_matrix as _rotation_matrix
     from toolbox.conditions.chapter6 import growth_bound_B248
 
     Ji = np.linalg.inv(J)

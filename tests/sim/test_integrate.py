@@ -19,8 +19,8 @@ from numba import njit
 
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import law_spec
-from toolbox.sim.hybrid import (HybridSystem, Termination, ZenoGuard, check_solution, fixed_step_solution,
-                                simulate_hybrid_attitude)
+from toolbox.sim.hybrid import HybridSystem, Termination, ZenoGuard, check_solution, fixed_step_solution
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.integrate import Cause, hybrid_rk4_run, no_projection, python_rk4_run, rk4_run
 from toolbox.sim.noise import MeasurementNoise
 
@@ -209,7 +209,11 @@ def test_supervisor_loop():
 
 
 def _formation(**kw):
-    from toolbox.formation.rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
+    from toolbox.formation.rotational import (
+        FormationAttitudeSystem,
+        HybridSyncGains,
+        simulate_formation_attitude,
+    )
     from toolbox.formation.sync import chapter6_reference
 
     b = RigidBody()
@@ -234,7 +238,11 @@ def test_formation_rotational_loop():
 def test_a_blown_up_state_is_nonfinite_in_every_loop():
     """A rate of 1e155 rad/s overflows w x J w: each loop stops at the first non-finite step start."""
     from toolbox.errors import SimulationError
-    from toolbox.formation.rotational import FormationAttitudeSystem, HybridSyncGains, simulate_formation_attitude
+    from toolbox.formation.rotational import (
+        FormationAttitudeSystem,
+        HybridSyncGains,
+        simulate_formation_attitude,
+    )
     from toolbox.formation.sync import chapter6_reference
 
     for name in ("hybrid-pd+", "hybrid-sliding", "supervisor", "hybrid-output-feedback"):
@@ -289,16 +297,16 @@ def test_pointing_hybrid_loop():
 _CACHE_PROBE = """
 import numpy as np
 from toolbox.attitude.dynamics import RigidBody
-from toolbox.control import hybrid as hc
+from toolbox.control import hybrid_kernels
 from toolbox.control.hybrid import law_spec
-from toolbox.sim._engine import _rk4_run
-from toolbox.sim.hybrid import simulate_hybrid_attitude
+from toolbox.sim.engine import attitude_rk4 as _rk4_run
+from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.simulate import ClosedLoop, simulate
 simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-pd+"), [1, 0, 0, 0], [0, 0, 0], 0.1,
                          noise=MeasurementNoise(seed=1))
 simulate(ClosedLoop(noise=MeasurementNoise(seed=1)), [1, 0, 0, 0], [0, 0, 0], 0.1)
-for f in (hc._hyb_rk4_run, _rk4_run):
+for f in (hybrid_kernels.hybrid_rk4, _rk4_run):
     print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))
 """
 

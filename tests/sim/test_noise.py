@@ -7,7 +7,7 @@ from scipy.stats import kstest
 from toolbox.attitude.quaternion import from_euler
 from toolbox.control.gains import PDPlusGains
 from toolbox.control.law import Controller
-from toolbox.sim._engine import _rhs_tau
+from toolbox.sim.engine import rhs_tau as _rhs_tau
 from toolbox.sim.noise import MeasurementNoise, uniform_ball
 from toolbox.sim.simulate import ClosedLoop, simulate
 

@@ -10,7 +10,7 @@ import pytest
 from toolbox import symbolic as S
 from toolbox.attitude.dynamics import Te, error_function
 from toolbox.attitude.quaternion import error_quaternion, kinematics_matrix, qmul, rotation_matrix, skew
-from toolbox.control._kernels import _law_torque, _tracking_errors
+from toolbox.core.laws import law_torque as _law_torque, tracking_errors as _tracking_errors
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
 from toolbox.control.law import Controller
 

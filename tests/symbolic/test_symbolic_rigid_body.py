@@ -7,7 +7,7 @@ import pytest
 
 from toolbox import symbolic as S
 from toolbox.attitude.dynamics import RigidBody, _rigid_body_rhs, orbit_relative_acceleration
-from toolbox.attitude.quaternion import _kinematics
+from toolbox.core.quaternion import kinematics as _kinematics
 
 J_SC = np.diag([4.35, 4.33, 3.664])  # Section 2.8.1
 

@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .._validate import inertia as _check_inertia
-from .._validate import positive, unit_quaternion, vector
-from .quaternion import _kinematics, _rotation_matrix, _skew
+from ..validate import inertia as _check_inertia
+from ..validate import positive, unit_quaternion, vector
+from ..core.quaternion import kinematics as _kinematics, rotation_matrix as _rotation_matrix, skew as _skew
 
 __all__ = [
     "RigidBody",

@@ -38,10 +38,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import unit_quaternion, vector
+from ..validate import unit_quaternion, vector
 from ..errors import ToolboxInputError
 from .dynamics import RigidBody
-from .quaternion import _kinematics, _qconj, _qmul, _rotation_matrix, _skew
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+    skew as _skew,
+)
 
 __all__ = [
     "relative_attitude",

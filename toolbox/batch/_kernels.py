@@ -13,7 +13,7 @@ one complete classical RK4 step (the thesis's ODE4) for one run in registers;
 memory is ``O(block)`` per thread.  Float division by zero must not raise inside
 that loop (it would stop vectorisation), hence ``error_model="numpy"``.
 
-Batched state ``NS = 11`` (the single-run layout of :mod:`toolbox.sim._engine`
+Batched state ``NS = 11`` (the single-run layout of :mod:`toolbox.sim.engine`
 without q_d, which is the same for every run and is integrated once per step
 and block, outside the run loop):
 
@@ -31,15 +31,15 @@ laws, or the hybrid variable h of the Chapter 4 laws (updated in place at jumps)
 
 One source of truth
 -------------------
-The law is :func:`toolbox.control._kernels._law_torque_s`, the error
-quaternion and rates :func:`~toolbox.control._kernels._tracking_errors_s`, the
-reference :func:`~toolbox.control._kernels._reference_rate_s` and disturbance
-:func:`~toolbox.control._kernels._disturbance_s`; the hybrid jump sets (4.10)/(4.17)
-are :func:`toolbox.control.hybrid._jump_distance_s` and
-:func:`~toolbox.control.hybrid._sliding_criterion_s`.  All are ``inline="always"``
+The law is :func:`toolbox.core.laws._law_torque_s`, the error
+quaternion and rates :func:`~toolbox.core.laws._tracking_errors_s`, the
+reference :func:`~toolbox.core.laws._reference_rate_s` and disturbance
+:func:`~toolbox.core.laws._disturbance_s`; the hybrid jump sets (4.10)/(4.17)
+are :func:`toolbox.control.hybrid.jump_distance_s` and
+:func:`~toolbox.control.hybrid.sliding_criterion_s`.  All are ``inline="always"``
 and get specialised here.  The plant (2.82)-(2.83) and the functionals (2.124)
 are written in :func:`_closed_loop_rhs_s` with the operation order of
-:func:`toolbox.sim._engine._rhs_tau` (the law sees ``(q + n_q)/|q + n_q|``, or q itself without noise, as there),
+:func:`toolbox.sim.engine._rhs_tau` (the law sees ``(q + n_q)/|q + n_q|``, or q itself without noise, as there),
 so a batched run reproduces ``simulate(..., solver="RK4")`` and the hybrid runs
 ``simulate_hybrid_attitude(..., solver="RK4")`` to rounding (tested to 1e-12
 relative; jump counts exactly).
@@ -99,9 +99,14 @@ import math
 import numpy as np
 from numba import njit, prange, uint64
 
-from ..attitude.quaternion import _measured_q_s
-from ..control._kernels import _disturbance_s, _law_torque_s, _reference_rate_s, _tracking_errors_s
-from ..control.hybrid import _jump_distance_s, _sliding_criterion_s
+from ..core.quaternion import measured_q_s as _measured_q_s
+from ..core.laws import (
+    disturbance_s as _disturbance_s,
+    law_torque_s as _law_torque_s,
+    reference_rate_s as _reference_rate_s,
+    tracking_errors_s as _tracking_errors_s,
+)
+from ..control.hybrid import jump_distance_s as _jump_distance_s, sliding_criterion_s as _sliding_criterion_s
 
 #: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws)
 NS = 11

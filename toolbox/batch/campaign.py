@@ -372,7 +372,7 @@ def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-
     global error is O(dt^4), so at dt = 0.01 expect ~1e-8 and fail above
     ``tolerance`` (1e-6 by default reading of the thesis's ODE4 at 0.01 s).
     """
-    from ..sim.hybrid import simulate_hybrid_attitude
+    from ..sim.hybrid_attitude import simulate_hybrid_attitude
     from ..sim.simulate import simulate
     from .engine import HybridLoop
 

@@ -12,7 +12,7 @@ solver="RK4", dt=dt)`` run by run to rounding.
 Hybrid laws (Chapter 4): pass a :class:`HybridLoop` (``hybrid-pd+`` (4.9)-(4.11) or
 ``hybrid-sliding`` (4.15)-(4.17)); every run carries its own h, the jump set is
 evaluated at every step start on the measured state and h -> -h applied there,
-exactly as the fixed-step path of :func:`toolbox.sim.hybrid.simulate_hybrid_attitude`
+exactly as the fixed-step path of :func:`toolbox.sim.hybrid_attitude.simulate_hybrid_attitude`
 (``solver="RK4"``), which the batched runs reproduce to rounding, jump counts included.
 
 Measurement noise (Section 2.8.1, uniform in the balls sigma_q B^4, sigma_w B^3,
@@ -58,7 +58,7 @@ class HybridLoop:
 
     ``law``: a :class:`~toolbox.control.hybrid.HybridLawSpec` of ``hybrid-pd+`` or
     ``hybrid-sliding`` (the other hybrid laws have observers or supervisors and run
-    through :func:`toolbox.sim.hybrid.simulate_hybrid_attitude`).
+    through :func:`toolbox.sim.hybrid_attitude.simulate_hybrid_attitude`).
     """
 
     body: RigidBody = field(default_factory=RigidBody)
@@ -84,7 +84,7 @@ class HybridLoop:
     def packed(self):
         """(law family, p, c, hyb kind, H = [sigma, tol], known)."""
         kind, pA, _, c, H = self.law.packed()
-        from ..control._kernels import LAW_PD, LAW_SLIDING
+        from ..core.laws import LAW_PD, LAW_SLIDING
 
         fam, hyb = (LAW_PD, HYB_PD) if self.law.law is HybridLaw.HYBRID_PD else (LAW_SLIDING, HYB_SLIDING)
         return fam, pA, c, hyb, np.array([H[0], EVENT_TOL]), 1.0 if self.law.disturbance_known else 0.0
@@ -97,7 +97,7 @@ class BatchRun:
     """Result of :func:`simulate_batch`: per-run arrays (length N).
 
     ``trajectories`` maps a run index to a dict with ``t`` (nrec,), ``x``
-    (nrec, 14, the single-run layout of :mod:`toolbox.sim._engine`) and ``tau``
+    (nrec, 14, the single-run layout of :mod:`toolbox.sim.engine`) and ``tau``
     (nrec, 3), for the runs asked for in ``record`` (samples at the step grid; for a
     hybrid loop the pre-jump state at each sample).  Hybrid loops: ``sign`` is h(0),
     ``h_f`` h(t_f) and ``jumps`` the number of jumps per run.

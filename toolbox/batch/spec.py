@@ -67,7 +67,7 @@ from typing import Optional
 
 import numpy as np
 
-from .._validate import finite_float, positive
+from ..validate import finite_float, positive
 from ..attitude.dynamics import RigidBody
 from ..control.gains import (
     DecayFunction,

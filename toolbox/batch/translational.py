@@ -36,7 +36,7 @@ from typing import Optional
 
 import numpy as np
 
-from .._validate import positive, vector
+from ..validate import positive, vector
 from ..errors import ToolboxInputError
 
 __all__ = ["TranslationalSpec", "translational_from_dict", "run_translational_campaign", "TRANS_FUNCTIONALS"]

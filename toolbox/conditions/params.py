@@ -16,7 +16,7 @@ from typing import Optional
 
 import numpy as np
 
-from .._validate import finite_float, inertia as _inertia, nonnegative, positive
+from ..validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 
 __all__ = [

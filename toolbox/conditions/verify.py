@@ -250,10 +250,10 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=No
 def _verify_chapter3(t, gains, bounds, *, runs, seed, t_final, dt, record_every, eta_min) -> VerifyReport:
     """Monte Carlo check of Theorem 3.5 / 3.9 / C3.1 / 3.10 (see module docstring)."""
     from ..attitude.dynamics import RigidBody
-    from ..control._kernels import _reference_rate
+    from ..core.laws import reference_rate as _reference_rate
     from ..control.gains import ExpGains, Law, NonlinearGains, PDPlusGains, SlidingGains
     from ..control.law import Controller
-    from ..sim._engine import _rhs
+    from ..sim.engine import rhs as _rhs
     from ..sim.simulate import ClosedLoop, simulate
     from .api import check
     from .chapter3 import pd_lyapunov_bounds
@@ -395,8 +395,9 @@ def _of_exp_gains(kp, kd, lp, ld, k1, k2, k3):
 def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_every, eta_min, ball):
     from ..attitude.dynamics import RigidBody
     from ..control import hybrid as hc
-    from ..control._kernels import _reference_rate
-    from ..sim.hybrid import Termination, check_solution, simulate_hybrid_attitude
+    from ..core.laws import reference_rate as _reference_rate
+    from ..sim.hybrid import Termination, check_solution
+    from ..sim.hybrid_attitude import simulate_hybrid_attitude
     from .api import check
     from .chapter3 import pd_lyapunov_bounds
 
@@ -636,8 +637,13 @@ def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_ever
 # Theorem 6.4: translational sliding law (6.19) on the leader-orbit model (2.62)
 # ---------------------------------------------------------------------------
 def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
-    from ..formation.translational import (TranslationalCase, TranslationalGains, _trans_rhs, simulate_translational,
-                                           theorem_6_4_bound)
+    from ..formation.translational import (
+        TranslationalCase,
+        TranslationalGains,
+        simulate_translational,
+        theorem_6_4_bound,
+    )
+    from ..formation.translational_kernels import translational_rhs as _trans_rhs
     from .api import check
 
     v = check("6.4", gains, b)
@@ -727,7 +733,7 @@ def _sync_errors(T, X, refp, sl, sf):
 def _verify_sync(t, gains, b, *, runs, seed, t_final, dt, record_every, eta_min, ball):
     from ..attitude.dynamics import RigidBody
     from ..control.gains import PDPlusGains, SlidingGains
-    from ..formation.sync import SyncLoop, _sync_rhs, simulate_sync
+    from ..formation.sync import SyncLoop, sync_rhs as _sync_rhs, simulate_sync
     from .api import check
     from .chapter6 import b254_ball, growth_bound_B248
 
@@ -903,7 +909,8 @@ def _i2_gains(g, i2):
 
 
 def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
-    from ..formation.translational import TranslationalCase, _trans_rhs, simulate_translational, theorem_6_5_bound
+    from ..formation.translational import TranslationalCase, simulate_translational, theorem_6_5_bound
+    from ..formation.translational_kernels import translational_rhs as _trans_rhs
     from .api import check
 
     v = check("6.5", gains, b)

@@ -16,9 +16,9 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import finite_float, positive
+from ..validate import finite_float, positive
 from ..errors import ToolboxInputError
-from ._kernels import _alpha, _nu, _xi
+from ..core.laws import alpha as _alpha, nu as _nu, xi as _xi
 
 __all__ = [
     "Law",

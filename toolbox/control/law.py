@@ -1,7 +1,7 @@
 r"""A configured Chapter 3 control law: law, gains, equilibrium choice and options.
 
 :class:`Controller` packs itself for the compiled kernels in
-:mod:`toolbox.control._kernels`; the equations live there, once.
+:mod:`toolbox.core.laws`; the equations live there, once.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import positive
+from ..validate import positive
 from ..errors import ToolboxInputError
-from ._kernels import LAW_PD, LAW_SLIDING, P_SIZE
+from ..core.laws import LAW_PD, LAW_SLIDING, P_SIZE
 from .equilibrium import EquilibriumSpec, parse_equilibrium
 from .gains import ExpGains, Law, NonlinearGains, PDPlusGains, SlidingGains, gains_for_law
 

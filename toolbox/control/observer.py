@@ -15,7 +15,7 @@ Notation (all vectors in the body frame *b* unless marked)
   ``a_d = R(q~)^T d/dt omega_d^D`` (= R^b_i omegadot^i_id, since
   d/dt(R_ID omega_d^D) = R_ID omegadot_d^D).
 
-Equations implemented (:func:`_of_law`)
+Equations implemented (:func:`output_feedback_law`)
 ---------------------------------------
 Control law, (3.27) (exponential gains), (3.30) (constant, Corollary 3.2), (4.29) (hybrid):
 
@@ -59,8 +59,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .._validate import finite_float, positive
-from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
+from ..validate import finite_float, positive
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+)
 from ..errors import ToolboxInputError
 
 __all__ = [
@@ -73,7 +78,7 @@ __all__ = [
 
 
 @njit(cache=True)
-def _of_law(qm, q_d, wdD, wddD, q_e, z, s, kp, kd, lp, ld, k1, k2, k3, J, J_inv):
+def output_feedback_law(qm, q_d, wdD, wddD, q_e, z, s, kp, kd, lp, ld, k1, k2, k3, J, J_inv):
     """Output-feedback law and observer: returns (tau, z_dot, q_e_dot, omega_hat).
 
     (3.27)-(3.29) with exponential gains, (3.30)-(3.32) with k1 = k2 = k3 = 0,
@@ -219,7 +224,7 @@ def observer_lyapunov(x, t, gains, J, ref_packed) -> float:
     V = 1/2 [k_p e_hq^T e_hq + e_w^T J e_w + l_p e_eq^T e_eq + e_ew^T J e_ew]
     + lambda [e_hq^T T_h J e_w + e_eq^T T_e J e_ew] with the true states.
     """
-    from ..control._kernels import _reference_rate
+    from ..core.laws import reference_rate as _reference_rate
 
     q, w, q_d, h, q_e, z = x[0:4], x[4:7], x[7:11], x[14], x[16:20], x[20:23]
     J = np.asarray(J, float)

@@ -72,12 +72,22 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
-from .._validate import positive, unit_quaternion, vector
+from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
-from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
-from ..control._kernels import LAW_PD, _disturbance, _law_torque_s, _reference_rate
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+)
+from ..core.laws import (
+    LAW_PD,
+    disturbance as _disturbance,
+    law_torque_s as _law_torque_s,
+    reference_rate as _reference_rate,
+)
 from ..control.gains import PDPlusGains
-from ..control.observer import OutputFeedbackGains, _of_law
+from ..control.observer import OutputFeedbackGains, output_feedback_law as _of_law
 from ..errors import ToolboxInputError
 from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run

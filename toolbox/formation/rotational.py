@@ -1,7 +1,7 @@
 r"""Section 6.3.1: hybrid relative-attitude control of a leader-follower formation (Theorem 6.3).
 
 The leader runs the hybrid sliding law (4.15)-(4.17) on its own tracking error (the kernel
-:func:`toolbox.control._kernels._law_torque_s` with the sign s replaced by h_l, as in
+:func:`toolbox.core.laws._law_torque_s` with the sign s replaced by h_l, as in
 :mod:`toolbox.control.hybrid`).  The follower works in relative coordinates:
 
 * relative attitude (2.86) ``q = q_l^* (x) q_f`` and rate (2.88) ``omega = omega_f - R^fb_lb omega_l``;
@@ -53,10 +53,23 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
-from .._validate import finite_float, positive, unit_quaternion, vector
+from ..validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
-from ..attitude.quaternion import _kinematics, _measured_q, _qconj, _qmul, _rotation_matrix, _skew
-from ..control._kernels import LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s, _reference_rate
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    measured_q as _measured_q,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+    skew as _skew,
+)
+from ..core.laws import (
+    LAW_SLIDING,
+    P_SIZE,
+    disturbance as _disturbance,
+    law_torque_s as _law_torque_s,
+    reference_rate as _reference_rate,
+)
 from ..control.gains import SlidingGains
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
@@ -111,7 +124,7 @@ def _measured(x, nl, nf):
 
 
 @njit(cache=True)
-def _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
+def formation_torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
     """(tau_l, tau_f) of (4.15) and (6.13) evaluated at x (pass the *measured* state)."""
     hl, hf = x[22], x[23]
     ql, wl, q_d = x[0:4], x[4:7], x[14:18]
@@ -139,7 +152,7 @@ def _torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
 def _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl, nf):
     tdl = _disturbance(t, dl)
     tdf = _disturbance(t, df)
-    tau_l, tau_f = _torques(t, _measured(x, nl, nf), pl, pf, Jl, Jl_inv, Jf, ref, rref, tdl * known, ff)
+    tau_l, tau_f = formation_torques(t, _measured(x, nl, nf), pl, pf, Jl, Jl_inv, Jf, ref, rref, tdl * known, ff)
     wd, _ = _reference_rate(t, ref)
     wr, _ = _reference_rate(t, rref)
     dx = np.zeros(30)
@@ -178,7 +191,7 @@ def _errors(t, x, ref, rref):
 
 
 @njit(cache=True)
-def _dist(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
+def formation_jump_distance(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
     """Jump distances: (4.17) for the leader, (6.14) for the follower (x in D_i iff d_i <= 0), measured state."""
     qtl, e_lw, qtf, e_fw = _errors(t, _measured(x, nl, nf), ref, rref)
     out = np.empty(2)
@@ -209,7 +222,7 @@ def _model_flow(t, x, k, stage, P):
 def _model_distance(t, x, k, P):
     """``jump_distance`` = ``flow_distance``: (4.17) and (6.14) on the measured state (C = {min d >= 0})."""
     nl, nf = _held(P, k)
-    return _dist(t, x, P[0], P[1], P[2], P[4], P[6], P[7], P[12], P[13], nl, nf)
+    return formation_jump_distance(t, x, P[0], P[1], P[2], P[4], P[6], P[7], P[12], P[13], nl, nf)
 
 
 @njit(cache=True)
@@ -305,7 +318,7 @@ class FormationAttitudeSystem(HybridSystem):
 
     def jump_distance(self, t, x):
         nl, nf = self._noise_at(t)
-        return _dist(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jf, self.ref, self.rref,
+        return formation_jump_distance(float(t), np.asarray(x, float), self.pl, self.pf, self.Jl, self.Jf, self.ref, self.rref,
                      self.gl.sigma, self.gf.sigma, nl, nf)
 
     def flow_distance(self, t, x):
@@ -323,7 +336,7 @@ class FormationAttitudeSystem(HybridSystem):
     def torques(self, t, x):
         """(tau_l, tau_f) applied at (t, x) (from the state measured with the noise held at t)."""
         nl, nf = self._noise_at(t)
-        return _torques(float(t), _measured(np.asarray(x, float), nl, nf), self.pl, self.pf, self.Jl, self.Jl_inv,
+        return formation_torques(float(t), _measured(np.asarray(x, float), nl, nf), self.pl, self.pf, self.Jl, self.Jl_inv,
                         self.Jf, self.ref, self.rref, _disturbance(float(t), self.dl) * self.known, self.ff)
 
     def lyapunov(self, t, x) -> tuple[float, float]:

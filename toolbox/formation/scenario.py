@@ -101,7 +101,7 @@ import math
 
 import numpy as np
 
-from .._validate import finite_float, positive, unit_quaternion, vector
+from ..validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
@@ -349,7 +349,12 @@ def _output_feedback_sync(raw, c, law, L, F, samples):
 # ---------------------------------------------------------------------------
 def _translation(raw, samples=None):
     from ..orbit.scenario import orbit_from_dict, perturbations_from_dict
-    from .translational import TranslationalCase, TranslationalGains, simulate_translational, theorem_6_4_bound
+    from .translational import (
+        TranslationalCase,
+        TranslationalGains,
+        simulate_translational,
+        theorem_6_4_bound,
+    )
 
     orbit = orbit_from_dict(raw.get("orbit"))
     pert, _ = perturbations_from_dict(raw.get("perturbations"))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..attitude.quaternion import _qmul, _rotation_matrix
+from ..core.quaternion import qmul as _qmul, rotation_matrix as _rotation_matrix
 from .rotational import FormationAttitudeRun
 from .translational import TranslationalTrajectory
 

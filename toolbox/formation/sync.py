@@ -15,7 +15,7 @@ The leader's reference is ``q_ld = q_d``.  The follower's reference is
           \dot\omega^{fd}_{fd} = R(q'_d)^T\dot\omega_d - S(\omega'_d)R(q'_d)^T\omega_d + \dot\omega'_d .
 
 Laws (every feed-forward and feedback term of a body's own errors is the Chapter 3 kernel
-:func:`toolbox.control._kernels._law_torque_s`; only the coupling is added here):
+:func:`toolbox.core.laws._law_torque_s`; only the coupling is added here):
 
 * Theorem 6.1, leader PD+ (3.14) (or (3.15) when the disturbance is unknown), follower (6.6):
 
@@ -62,10 +62,24 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from .._validate import positive, unit_quaternion, vector
+from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
-from ..attitude.quaternion import _kinematics, _measured_q, _qconj, _qmul, _rotation_matrix, _skew
-from ..control._kernels import LAW_PD, LAW_SLIDING, P_SIZE, _disturbance, _law_torque_s, _reference_rate
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    measured_q as _measured_q,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+    skew as _skew,
+)
+from ..core.laws import (
+    LAW_PD,
+    LAW_SLIDING,
+    P_SIZE,
+    disturbance as _disturbance,
+    law_torque_s as _law_torque_s,
+    reference_rate as _reference_rate,
+)
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
@@ -195,7 +209,7 @@ def _sync_torques(t, x, law, pl, pf, c, sl, sf, Jl, Jf, ref, rref, tkl, tkf, mod
 
 
 @njit(cache=True)
-def _sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf):
+def sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf):
     tdl = _disturbance(t, dl)
     tdf = _disturbance(t, df)
     tau_l, tau_f = _sync_torques(t, x, law, pl, pf, c, sl, sf, Jl, Jf, ref, rref, tdl * known, tdf * known, mode, nl, nf)
@@ -224,13 +238,13 @@ def _sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rre
 
 
 @njit(cache=True)
-def _sync_rhs(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf):
-    return _sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)[0]
+def sync_rhs(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf):
+    return sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)[0]
 
 
 @njit(cache=True)
 def _sync_model_flow(t, x, k, stage, P):
-    """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_sync_rhs` with the noise of step k held; no output row."""
+    """``flow`` of :mod:`toolbox.sim.integrate`: :func:`sync_rhs` with the noise of step k held; no output row."""
     noise = P[16]
     nl = P[17]
     nf = P[17]
@@ -238,7 +252,7 @@ def _sync_model_flow(t, x, k, stage, P):
         kk = min(k, noise.shape[0] - 1)
         nl = noise[kk, 0:7]
         nf = noise[kk, 7:14]
-    dx = _sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
+    dx = sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
                    P[14], P[15], nl, nf)
     return dx, P[18]
 
@@ -427,7 +441,7 @@ class SyncTrajectory:
         tl = np.empty((len(self.t), 3))
         tf = np.empty((len(self.t), 3))
         for k in range(len(self.t)):
-            _, a, b = _sync_rhs_tau(float(self.t[k]), self.x[k], *args, z, z)
+            _, a, b = sync_rhs_tau(float(self.t[k]), self.x[k], *args, z, z)
             tl[k], tf[k] = a, b
         return tl, tf
 
@@ -488,7 +502,7 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     sf = _sign(loop.follower_sign, "follower.equilibrium", _qmul(_qconj(_qmul(q_d0, qr0)), qf0)[0])
     x0 = np.zeros(NX_SYNC)
     x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
-    t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, _sync_rhs, solver=solver, dt=dt,
+    t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, sync_rhs, solver=solver, dt=dt,
                              rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="simulate_sync")
     return SyncTrajectory(loop, t, X, sl, sf)
 

@@ -26,7 +26,7 @@ Float parameters ``fp``: 0 mu, 1 follower mass, 2 sphere radius r_e (nadir mode)
 18 leader-torque feed-forward (0/1).  Integer parameters ``ip``: 0 mode
 (0 nadir, 1 target), 1 leader law family, 2 follower law family, 3 attitude law kind
 (0: Chapter 3 kernel ``_law_torque`` with the fixed signs x[43:45]; 1: Section 6.3.1 hybrid
-formation law, :func:`toolbox.formation.rotational._torques`, with h = x[43:45]).
+formation law, :func:`toolbox.formation.rotational.formation_torques`, with h = x[43:45]).
 
 Hybrid formation law: adapter to the Chapter 7 generators
 ---------------------------------------------------------
@@ -58,10 +58,16 @@ import math
 import numpy as np
 from numba import njit
 
-from ..attitude.quaternion import _kinematics, _measured_q, _qconj, _qmul, _rotation_matrix
-from ..control._kernels import _law_torque
-from ..formation.rotational import _dist as _formation_dist
-from ..formation.rotational import _torques as _formation_torques
+from ..core.quaternion import (
+    kinematics as _kinematics,
+    measured_q as _measured_q,
+    qconj as _qconj,
+    qmul as _qmul,
+    rotation_matrix as _rotation_matrix,
+)
+from ..core.laws import law_torque as _law_torque
+from ..formation.rotational import formation_jump_distance as _formation_dist
+from ..formation.rotational import formation_torques as _formation_torques
 from ..sim.integrate import hybrid_rk4_run, no_projection, rk4_run
 
 NX = 45
@@ -155,7 +161,7 @@ def _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf,
 
 @njit(cache=True)
 def _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff):
-    """(tau_l, tau_f): leader (4.15), follower (6.13) through ``rotational._torques``; per-axis limit ``tlim``."""
+    """(tau_l, tau_f): leader (4.15), follower (6.13) through ``rotational.formation_torques``; per-axis limit ``tlim``."""
     x30, ref, rref, tau_l = _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff)
     tau_f = _formation_torques(0.0, x30, pl, pf, J, J_inv, J, ref, rref, np.zeros(3), ff)[1]
     for i in range(3):
@@ -171,7 +177,7 @@ def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
 
 @njit(cache=True)
 def pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
-    """Jump distances (d_l, d_f) of (4.17) and (6.14) via ``rotational._dist`` (x in D_i iff d_i <= 0)."""
+    """Jump distances (d_l, d_f) of (4.17) and (6.14) via ``rotational.formation_jump_distance`` (x in D_i iff d_i <= 0)."""
     return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, True)[1][0:2]
 
 

@@ -37,7 +37,7 @@ from typing import Optional
 
 import numpy as np
 
-from .._validate import finite_float, positive, vector
+from ..validate import finite_float, positive, vector
 from ..errors import ToolboxInputError
 from ..orbit.constants import OMEGA_EARTH, R_EARTH
 

@@ -126,7 +126,8 @@ def generate_nadir_reference(leader, relative_path, t_eval, r_e: float = R_EARTH
     t_eval = np.asarray(t_eval, float)
     l0, _, _ = pv(t_eval[0])
     R0, degenerate = nadir_desired_frame(l0, relative_path(t_eval[0])[0])
-    from ..attitude.quaternion import _rotation_matrix, from_rotation_matrix
+    from ..attitude.quaternion import from_rotation_matrix
+    from ..core.quaternion import rotation_matrix as _rotation_matrix
 
     q = _propagate_attitude(lambda t: min_norm_rate(*pv(t))[0], from_rotation_matrix(R0), t_eval, rtol, atol)
     n = len(t_eval)

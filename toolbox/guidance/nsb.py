@@ -69,7 +69,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative, positive
+from ..validate import finite_float, nonnegative, positive
 from ..errors import ToolboxInputError
 
 __all__ = [
@@ -306,7 +306,8 @@ def escape_bound(rho_o, rho_dot_o, a_max: float, *, box: bool = True, a_extra: f
     ``c(t) = rho_o + t rho_dot_o`` (the double integral of a measurable u(s) in the convex
     set A is (t^2/2) times a point of A).  Hence, for every control and every t,
 
-    .. math:: |ho_o(t)| \le R(t) = \max_{u\in A}|c(t) + 	frac{t^2}{2}u| + 	frac{t^2}{2}a_{extra},
+    .. math:: |
+ho_o(t)| \le R(t) = \max_{u\in A}|c(t) + 	frac{t^2}{2}u| + 	frac{t^2}{2}a_{extra},
 
     with the box maximum ``sqrt(sum_k (|c_k| + a_max t^2/2)^2)`` and the ball maximum
     ``|c| + a_max t^2/2``, and ``min_t R(t)`` (over ``samples`` times in

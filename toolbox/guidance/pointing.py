@@ -123,27 +123,34 @@ The target mode already uses r_e(lambda, phi) (7.10) on WGS-84.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from enum import Enum
 from typing import Optional
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative, positive, unit_quaternion, vector
+from ..validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
-from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix, from_rotation_matrix
+from ..attitude.quaternion import from_rotation_matrix
+from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from ..control.equilibrium import select_sign
-from ..control.law import Controller
 from ..formation.rotational import HybridSyncGains
-from ..sim.hybrid import HybridSolution, HybridSystem, Termination, check_solution, fixed_step_solution, simulate_hybrid
+from ..sim.hybrid import HybridSystem, Termination, fixed_step_solution, simulate_hybrid
 from ..errors import SimulationError, ToolboxInputError
-from ..orbit.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
-from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
-from ..sim.noise import uniform_ball
+from ..orbit.constants import OMEGA_EARTH
+from ..orbit.kepler import elements_from_altitudes, elements_to_state
 from . import _pointing_kernel as K
-from .footprint import Earth, footprints
+from .footprint import Earth
 from .nadir import R_L_NADIR, nadir_desired_frame, nadir_pointing_vector
 from .target import Target, follower_pointing_vector, leader_orbit_frame, leader_pointing_vector, pointing_frame
+from .pointing_case import (
+    AttitudeLaw,
+    HybridFormationLaw,
+    PointingCase,
+    PointingNoise,
+    ReferenceType,
+    TranslationalGains,
+    _default_attitude_controller,
+)
+from .pointing_trajectory import PointingTrajectory
 
 __all__ = [
     "ReferenceType",
@@ -158,429 +165,6 @@ __all__ = [
     "case_from_dict",
     "simulate_scenario",
 ]
-
-
-class ReferenceType(str, Enum):
-    NADIR = "nadir"  # Section 7.1
-    TARGET = "target"  # Section 7.2
-
-    @classmethod
-    def parse(cls, v) -> "ReferenceType":
-        if isinstance(v, cls):
-            return v
-        for m in cls:
-            if v == m.value:
-                return m
-        raise ToolboxInputError("reference.type", f"unknown reference {v!r}; expected 'nadir' or 'target'")
-
-
-class AttitudeLaw(str, Enum):
-    """``[controller] attitude_law`` of ``kind = "pointing"``."""
-
-    PD_PLUS = "pd+"  # (3.14)/(3.15), fixed equilibrium
-    SLIDING = "sliding"  # (3.16)/(3.17), fixed equilibrium
-    HYBRID_FORMATION = "hybrid-formation"  # leader (4.15)-(4.17), follower (6.8)-(6.15)
-
-    @classmethod
-    def parse(cls, v) -> "AttitudeLaw":
-        if isinstance(v, cls):
-            return v
-        for m in cls:
-            if v == m.value:
-                return m
-        raise ToolboxInputError("controller.attitude_law",
-                                f"unknown attitude law {v!r}; expected one of {[m.value for m in cls]}")
-
-
-@dataclass(frozen=True)
-class HybridFormationLaw:
-    """Section 6.3.1 attitude control of the pointing pair (Theorem 6.3).
-
-    Leader: hybrid sliding law (4.15)-(4.17) on its Chapter 7 reference; follower: the relative
-    hybrid law (6.13)-(6.15) on the relative reference (7.31), (7.36)-(7.37).  Both evaluated by
-    :func:`toolbox.formation.rotational._torques` / ``_dist`` (through the adapter of
-    :mod:`._pointing_kernel`).  ``leader``/``follower``: k_q, k_w, gamma > 0 and hysteresis
-    sigma in (0, 1) (and sigma < k_q, so a jump is reachable at rest).  ``torque_limit``: per-axis
-    saturation of the applied torques.  ``leader_torque_feedforward``: the follower adds
-    ``J_f R^fb_lb J_l^-1 tau_l`` (communicated leader torque; not part of (6.13), default off).
-    ``equilibrium``: initial h_l, h_f: ``"shortest"`` (sign of eta~(t0), +1 at 0), ``"+"`` or ``"-"``.
-    """
-
-    leader: HybridSyncGains = field(default_factory=lambda: HybridSyncGains(5.0, 10.0, 1.0, 0.1))
-    follower: HybridSyncGains = field(default_factory=lambda: HybridSyncGains(5.0, 10.0, 1.0, 0.1))
-    torque_limit: float = math.inf
-    leader_torque_feedforward: bool = False
-    equilibrium: str = "shortest"
-
-    def __post_init__(self):
-        for who in ("leader", "follower"):
-            g = getattr(self, who)
-            if not isinstance(g, HybridSyncGains):
-                raise ToolboxInputError(f"controller.{who}", "must be HybridSyncGains")
-            if not 0.0 < g.sigma < 1.0:
-                raise ToolboxInputError("controller.sigma", f"must lie in (0, 1), got {g.sigma}")
-            if not g.sigma < g.kq:
-                raise ToolboxInputError("controller.sigma", f"must be < kq = {g.kq} (a jump must be reachable), got {g.sigma}")
-        if self.torque_limit != math.inf:
-            object.__setattr__(self, "torque_limit", positive(self.torque_limit, "controller.torque_limit"))
-        if not isinstance(self.leader_torque_feedforward, bool):
-            raise ToolboxInputError("controller.leader_torque_feedforward", "must be true or false")
-        if self.equilibrium not in ("+", "-", "shortest"):
-            raise ToolboxInputError("controller.equilibrium", "must be '+', '-' or 'shortest'")
-
-    law = AttitudeLaw.HYBRID_FORMATION
-
-    @property
-    def equation(self) -> str:
-        return "leader (4.15)-(4.17), follower (6.8)-(6.15)"
-
-
-@dataclass(frozen=True)
-class TranslationalGains:
-    """(6.19)-(6.21) gains: K_p = kp I [N/m], K_d = kd I [N s/m], gamma [1/s] (0: PD+), per-axis force limit [N]."""
-
-    kp: float = 0.003
-    kd: float = 2.0
-    gamma: float = 0.0
-    force_limit: float = math.inf
-
-    def __post_init__(self):
-        object.__setattr__(self, "kp", positive(self.kp, "controller.kp_translation"))
-        object.__setattr__(self, "kd", positive(self.kd, "controller.kd_translation"))
-        object.__setattr__(self, "gamma", nonnegative(self.gamma, "controller.gamma_translation"))
-        if self.force_limit != math.inf:
-            object.__setattr__(self, "force_limit", positive(self.force_limit, "controller.force_limit"))
-
-
-@dataclass(frozen=True)
-class PointingNoise:
-    """Ball-bounded uniform noise (Section 7.3.2): radii for r_l, v_l, p, p_dot, eps (q) and omega."""
-
-    sigma_r: float = 0.01
-    sigma_v: float = 5e-5
-    sigma_p: float = 0.01
-    sigma_p_dot: float = 5e-2
-    sigma_q: float = 0.001
-    sigma_w: float = 2e-3
-    seed: int = 0
-
-    def __post_init__(self):
-        for f in ("sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w"):
-            object.__setattr__(self, f, nonnegative(getattr(self, f), f"noise.{f}"))
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise ToolboxInputError("noise.seed", f"must be a non-negative integer, got {self.seed!r}")
-
-    def samples(self, n: int) -> np.ndarray:
-        """(n, 26) in the kernel layout, from :func:`toolbox.sim.noise.uniform_ball`."""
-        rng = np.random.default_rng(self.seed)
-        out = np.zeros((n, K.NNOISE))
-        for sl, sig in (
-            (slice(0, 3), self.sigma_r),
-            (slice(3, 6), self.sigma_v),
-            (slice(6, 9), self.sigma_p),
-            (slice(9, 12), self.sigma_p_dot),
-            (slice(12, 15), self.sigma_q),
-            (slice(15, 18), self.sigma_w),
-            (slice(18, 21), self.sigma_q),
-            (slice(21, 24), self.sigma_w),
-        ):
-            out[:, sl] = uniform_ball(rng, n, 3, sig)
-        return out
-
-
-def _default_attitude_controller():
-    from ..control.gains import PDPlusGains
-
-    return Controller("pd+", PDPlusGains(1.0, 2.0), "shortest", False, 0.05)
-
-
-@dataclass(frozen=True)
-class PointingCase:
-    """Everything one pointing run needs.
-
-    ``leader_q``/``follower_q`` None: start on the reference (desired attitude and rate).
-    ``follower_q_frame``/``follower_w_frame``: "inertial" or "orbit" (relative to F^l).
-    """
-
-    reference: ReferenceType
-    orbit: OrbitalElements
-    target: Optional[Target] = None
-    body: RigidBody = field(default_factory=RigidBody)
-    p0: np.ndarray = field(default_factory=lambda: np.array([200.0, 100.0, -300.0]))
-    p_dot0: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    p_d: np.ndarray = field(default_factory=lambda: np.array([-200.0, 1000.0, -300.0]))
-    leader_q: Optional[np.ndarray] = None
-    leader_w: Optional[np.ndarray] = None
-    follower_q: Optional[np.ndarray] = None
-    follower_q_frame: str = "inertial"
-    follower_w: Optional[np.ndarray] = None
-    follower_w_frame: str = "inertial"
-    attitude: object = field(default_factory=_default_attitude_controller)  # Controller | HybridFormationLaw
-    translation: TranslationalGains = field(default_factory=TranslationalGains)
-    noise: Optional[PointingNoise] = None
-    earth_radius: float = R_EARTH  # sphere radius of the nadir mode (7.1)
-
-    @property
-    def hybrid(self) -> bool:
-        return isinstance(self.attitude, HybridFormationLaw)
-
-    def __post_init__(self):
-        object.__setattr__(self, "reference", ReferenceType.parse(self.reference))
-        if not isinstance(self.orbit, OrbitalElements):
-            raise ToolboxInputError("orbit", "must be OrbitalElements")
-        if self.reference is ReferenceType.TARGET and not isinstance(self.target, Target):
-            raise ToolboxInputError("reference.lon", "a target reference needs a Target (lon, lat)")
-        for f in ("p0", "p_dot0", "p_d"):
-            object.__setattr__(self, f, vector(getattr(self, f), f"follower.{f}", 3))
-        for f, n in (("leader_q", 4), ("follower_q", 4)):
-            if getattr(self, f) is not None:
-                object.__setattr__(self, f, unit_quaternion(getattr(self, f), f.replace("_", ".")))
-        for f in ("leader_w", "follower_w"):
-            if getattr(self, f) is not None:
-                object.__setattr__(self, f, vector(getattr(self, f), f.replace("_", "."), 3))
-        for f in ("follower_q_frame", "follower_w_frame"):
-            if getattr(self, f) not in ("inertial", "orbit"):
-                raise ToolboxInputError(f.replace("follower_", "follower."), "must be 'inertial' or 'orbit'")
-        if isinstance(self.attitude, HybridFormationLaw):
-            return
-        if not isinstance(self.attitude, Controller):
-            raise ToolboxInputError("controller", "must be a Controller or a HybridFormationLaw")
-        if self.attitude.law.value not in ("pd+", "sliding"):
-            raise ToolboxInputError("controller.law", "pointing supports 'pd+' and 'sliding'")
-        if self.attitude.equilibrium not in ("+", "-", "shortest"):
-            raise ToolboxInputError("controller.equilibrium", "pointing supports '+', '-' and 'shortest'")
-
-    @property
-    def earth(self) -> Earth:
-        return self.target.earth if self.target is not None else Earth.sphere(self.earth_radius)
-
-
-@dataclass(frozen=True)
-class PointingTrajectory:
-    """Sampled closed-loop solution; ``x`` in the layout of :mod:`._pointing_kernel`, ``aux`` forces, torques, references."""
-
-    case: PointingCase
-    t: np.ndarray
-    x: np.ndarray
-    aux: np.ndarray
-    solver: dict
-    hybrid: Optional[HybridSolution] = None  # the (t, j, x) solution when attitude_law = "hybrid-formation"
-    system: Optional["PointingHybridSystem"] = None
-
-    # -- hybrid time ---------------------------------------------------------
-    @property
-    def h(self) -> np.ndarray:
-        """(N, 2): h_l, h_f (the fixed signs for the Chapter 3 laws)."""
-        return self.x[:, K.IX_HL:K.IX_HF + 1]
-
-    def jumps_of(self, who: str) -> int:
-        h = self.h[:, 0 if who == "leader" else 1]
-        return int(np.sum(h[1:] != h[:-1]))
-
-    def jump_times_of(self, who: str) -> np.ndarray:
-        h = self.h[:, 0 if who == "leader" else 1]
-        return self.t[1:][h[1:] != h[:-1]]
-
-    def check(self, jump_tol: float = 1e-12):
-        """:func:`toolbox.sim.hybrid.check_solution` of the hybrid run (flows in C, jumps from D, x+ = G(x))."""
-        if self.hybrid is None:
-            raise ToolboxInputError("controller.attitude_law", "only a hybrid-formation run has a hybrid solution")
-        return check_solution(self.system, self.hybrid, jump_tol=jump_tol)
-
-    # -- states --------------------------------------------------------------
-    @property
-    def r_l(self):
-        return self.x[:, 0:3]
-
-    @property
-    def p(self):
-        return self.x[:, 6:9]
-
-    @property
-    def p_dot(self):
-        return self.x[:, 9:12]
-
-    @property
-    def position_error(self):
-        return self.p - self.case.p_d
-
-    @property
-    def force(self):
-        return self.aux[:, 0:3]
-
-    @property
-    def torque_leader(self):
-        return self.aux[:, 3:6]
-
-    @property
-    def torque_follower(self):
-        return self.aux[:, 6:9]
-
-    def R_IL(self) -> np.ndarray:
-        mu = self.case.orbit.mu
-        out = np.empty((len(self.t), 3, 3))
-        for k, x in enumerate(self.x):
-            r, v = x[0:3], x[3:6]
-            out[k] = leader_orbit_frame(r, v, -mu * r / (r @ r) ** 1.5)[0]
-        return out
-
-    def r_f(self) -> np.ndarray:
-        R = self.R_IL()
-        return self.r_l + np.einsum("kij,kj->ki", R, self.p)
-
-    def _q(self, sl):
-        return self.x[:, sl]
-
-    def attitude(self, who: str, desired: bool = False) -> np.ndarray:
-        sl = {("leader", False): slice(12, 16), ("follower", False): slice(19, 23),
-              ("leader", True): slice(26, 30), ("follower", True): slice(30, 34)}[(who, desired)]
-        return self.x[:, sl]
-
-    def rate_error(self, who: str) -> np.ndarray:
-        """e_w = omega - R(q~)^T omega_d^D (body frame)."""
-        q, qd = self.attitude(who), self.attitude(who, True)
-        w = self.x[:, 16:19] if who == "leader" else self.x[:, 23:26]
-        wD = self.aux[:, 9:12] if who == "leader" else self.aux[:, 15:18]
-        out = np.empty_like(w)
-        for k in range(len(self.t)):
-            qe = _qmul(_qconj(qd[k]), q[k])
-            out[k] = w[k] - _rotation_matrix(qe).T @ wD[k]
-        return out
-
-    def attitude_error(self, who: str) -> np.ndarray:
-        """Error quaternions q~ = conj(q_d) (x) q (3.2), (N, 4)."""
-        q, qd = self.attitude(who), self.attitude(who, True)
-        return np.array([_qmul(_qconj(a), b) for a, b in zip(qd, q)])
-
-    def desired_rate(self, who: str) -> tuple[np.ndarray, np.ndarray]:
-        """(omega^d_{i,d}, its D-frame derivative) in the desired frame."""
-        return (self.aux[:, 9:12], self.aux[:, 12:15]) if who == "leader" else (self.aux[:, 15:18], self.aux[:, 18:21])
-
-    def relative_desired(self) -> np.ndarray:
-        """Follower desired attitude relative to F^l, q_l,fd = conj(q_IL) (x) q_IDf, sign-continuous (Fig. 7.2)."""
-        R = self.R_IL()
-        out = []
-        prev = None
-        for k in range(len(self.t)):
-            q = _qmul(_qconj(from_rotation_matrix(R[k])), self.x[k, 30:34])
-            if prev is not None and q @ prev < 0:
-                q = -q
-            out.append(q)
-            prev = q
-        return np.array(out)
-
-    def boresight(self, who: str, desired: bool = False) -> np.ndarray:
-        q = self.attitude(who, desired)
-        return np.array([_rotation_matrix(qk)[:, 2] for qk in q])
-
-    def footprints(self, who: str, desired: bool = False):
-        """(lat_deg, lon_deg, points_E, hit) of body z (or the desired z) - :func:`footprint.footprints`."""
-        pos = self.r_l if who == "leader" else self.r_f()
-        alpha = self.case.target.alpha if self.case.target is not None else 0.0
-        omega_e = self.case.target.omega_e if self.case.target is not None else OMEGA_EARTH
-        return footprints(self.t, pos, self.boresight(who, desired), self.case.earth, alpha=alpha, omega_e=omega_e)
-
-    def footprint_distance(self) -> np.ndarray:
-        """|footprint_leader - footprint_follower| [m] per sample (NaN where either misses)."""
-        _, _, a, _ = self.footprints("leader")
-        _, _, b, _ = self.footprints("follower")
-        return np.linalg.norm(a - b, axis=1)
-
-    def boresight_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Desired rates relative to the frame the reference is generated in, in F^d (leader, follower).
-
-        Target mode: omega^d_{i,d} (7.25); nadir mode: omega^d_{l,d} (7.4), i.e. the inertial
-        rate minus the orbit rate R^d_l omega^l_{i,l}.  Their z (boresight) components are zero
-        by (7.23)/(7.4).
-        """
-        wl, _ = self.desired_rate("leader")
-        wf, _ = self.desired_rate("follower")
-        if self.case.reference is ReferenceType.TARGET:
-            return wl, wf
-        mu = self.case.orbit.mu
-        out = []
-        for w, sl in ((wl, slice(26, 30)), (wf, slice(30, 34))):
-            o = np.empty_like(w)
-            for k, x in enumerate(self.x):
-                w_il = np.cross(x[0:3], x[3:6]) / (x[0:3] @ x[0:3])
-                o[k] = w[k] - _rotation_matrix(x[sl]).T @ w_il
-            out.append(o)
-        return out[0], out[1]
-
-    def target_elevation(self, who: str) -> Optional[np.ndarray]:
-        """Elevation [deg] of the spacecraft above the target's horizon (target mode; None for nadir).
-
-        The target is in view when it is positive; the thesis keeps tracking it when not
-        (Section 7.3.2), and the boresight then meets the Earth before the target.
-        """
-        if self.case.target is None:
-            return None
-        pos = self.r_l if who == "leader" else self.r_f()
-        out = np.empty(len(self.t))
-        for k, t in enumerate(self.t):
-            r_t = self.case.target.inertial(float(t))[0]
-            d = pos[k] - r_t
-            out[k] = math.degrees(math.asin((r_t @ d) / (np.linalg.norm(r_t) * np.linalg.norm(d))))
-        return out
-
-    def functionals(self) -> dict:
-        xf = self.x[-1]
-        return {
-            "J_pos": float(xf[34]), "J_vel": float(xf[35]), "J_pow": float(xf[36]),
-            "leader": {"J_q": float(xf[37]), "J_w": float(xf[38]), "J_p": float(xf[39])},
-            "follower": {"J_q": float(xf[40]), "J_w": float(xf[41]), "J_p": float(xf[42])},
-        }
-
-    def summary(self) -> dict:
-        d = self.footprint_distance()
-        n_tail = max(1, len(self.t) // 10)
-        tail = d[-n_tail:]
-        lat_l, lon_l, _, hit_l = self.footprints("leader")
-        lat_f, lon_f, _, hit_f = self.footprints("follower")
-        err_l = self.attitude_error("leader")[-1]
-        err_f = self.attitude_error("follower")[-1]
-        ang = lambda q: math.degrees(2.0 * math.atan2(float(np.linalg.norm(q[1:])), abs(q[0])))  # noqa: E731
-        wDl, wDf = self.boresight_rates()
-        fin = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
-        return {
-            "kind": "pointing",
-            "reference": self.case.reference.value,
-            "t_final": float(self.t[-1]),
-            "solver": self.solver,
-            "footprint_error_km": fin(d[-1] / 1e3),
-            "footprint_error_max_km": fin(np.nanmax(tail) / 1e3) if np.any(np.isfinite(tail)) else None,
-            "footprint_leader_deg": [fin(lat_l[-1]), fin(lon_l[-1])],
-            "footprint_follower_deg": [fin(lat_f[-1]), fin(lon_f[-1])],
-            "follower_first_hit_s": float(self.t[np.argmax(hit_f)]) if hit_f.any() else None,
-            "final": {
-                "position_error_m": float(np.linalg.norm(self.position_error[-1])),
-                "velocity_error_m_s": float(np.linalg.norm(self.p_dot[-1])),
-                "leader_attitude_error_deg": ang(err_l),
-                "follower_attitude_error_deg": ang(err_f),
-                "leader_rate_error_rad_s": float(np.linalg.norm(self.rate_error("leader")[-1])),
-                "follower_rate_error_rad_s": float(np.linalg.norm(self.rate_error("follower")[-1])),
-            },
-            "functionals": self.functionals(),
-            "max_force_N": float(np.abs(self.force).max()),
-            "max_torque_leader_Nm": float(np.abs(self.torque_leader).max()),
-            "max_torque_follower_Nm": float(np.abs(self.torque_follower).max()),
-            "target_elevation_final_deg": None if self.case.target is None else [
-                float(self.target_elevation("leader")[-1]), float(self.target_elevation("follower")[-1])],
-            "boresight_rate_max_rad_s": float(max(np.abs(wDl[:, 2]).max(), np.abs(wDf[:, 2]).max())),
-            "attitude_law": self.case.attitude.law.value,
-            **self._hybrid_summary(),
-        }
-
-    def _hybrid_summary(self) -> dict:
-        if self.hybrid is None:
-            return {}
-        return {"jumps_leader": self.jumps_of("leader"), "jumps_follower": self.jumps_of("follower"),
-                "jump_times_leader_s": self.jump_times_of("leader").tolist(),
-                "jump_times_follower_s": self.jump_times_of("follower").tolist(),
-                "h_leader": int(self.h[-1, 0]), "h_follower": int(self.h[-1, 1]),
-                "h0": [int(self.h[0, 0]), int(self.h[0, 1])],
-                "sigma": [self.case.attitude.leader.sigma, self.case.attitude.follower.sigma],
-                "termination": self.hybrid.termination.value}
 
 
 # ---------------------------------------------------------------------------
@@ -663,7 +247,7 @@ def _pack(case: PointingCase):
         fp[15], fp[16] = a.leader.sigma, a.follower.sigma
         fp[17] = a.torque_limit
         fp[18] = 1.0 if a.leader_torque_feedforward else 0.0
-        from ..control._kernels import LAW_SLIDING
+        from ..core.laws import LAW_SLIDING
 
         ip = np.array([1 if case.reference is ReferenceType.TARGET else 0, LAW_SLIDING, LAW_SLIDING, 1], dtype=np.int64)
         c = np.array([5, 5, 5], dtype=np.int64)
@@ -700,7 +284,7 @@ class PointingHybridSystem(HybridSystem):
 
     Flow map: :func:`._pointing_kernel.pointing_rhs` (h constant, (6.15a)); distances:
     :func:`._pointing_kernel.pointing_jump_distance` = (d_l, d_f) of (4.17)/(6.14), evaluated by
-    :func:`toolbox.formation.rotational._dist` (C = {d >= 0}, D = {d <= 0}); jump map (4.16)/(6.15b):
+    :func:`toolbox.formation.rotational.formation_jump_distance` (C = {d >= 0}, D = {d <= 0}); jump map (4.16)/(6.15b):
     h_i -> -h_i for each d_i <= event_tol.  With ``noise`` (n, 26) and ``dt``, distances at t use
     the noise sample round(t/dt), as the fixed-step run does (held over the step).
     """

@@ -57,8 +57,9 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .._validate import finite_float, vector
-from ..attitude.quaternion import _kinematics, _rotation_matrix, from_rotation_matrix
+from ..validate import finite_float, vector
+from ..attitude.quaternion import from_rotation_matrix
+from ..core.quaternion import kinematics as _kinematics, rotation_matrix as _rotation_matrix
 from ..errors import ToolboxInputError
 from ..orbit.constants import MU_EARTH, OMEGA_EARTH
 from .footprint import Earth, target_ecef, validate_lat_lon

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative
+from ..validate import finite_float, nonnegative
 from ..errors import ToolboxInputError
 from .constants import OMEGA_EARTH
 

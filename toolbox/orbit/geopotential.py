@@ -53,7 +53,7 @@ import math
 
 import numpy as np
 
-from .._validate import finite_float, vector
+from ..validate import finite_float, vector
 from ..errors import ToolboxInputError
 from .constants import J2, J3, MU_EARTH, OMEGA_EARTH, R_EARTH
 from .frames import R_eci_ecef

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative, positive, vector
+from ..validate import finite_float, nonnegative, positive, vector
 from ..errors import SimulationError, ToolboxInputError
 from .constants import MU_EARTH, R_EARTH
 

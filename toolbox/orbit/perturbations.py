@@ -14,7 +14,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative, positive
+from ..validate import finite_float, nonnegative, positive
 from ..errors import ToolboxInputError
 from .constants import (
     C_LIGHT,

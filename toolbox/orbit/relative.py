@@ -25,7 +25,7 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validate import positive, unit_quaternion, vector
+from ..validate import positive, unit_quaternion, vector
 from ..attitude.quaternion import qmul, rotation_matrix
 from ..errors import SimulationError, ToolboxInputError
 from .constants import MU_EARTH

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import positive, vector
+from ..validate import positive, vector
 from ..errors import ToolboxInputError
 from .kepler import elements_from_altitudes, elements_to_state, propagate_kepler
 from .perturbations import Perturbation, PerturbationModel, Spacecraft
@@ -163,7 +163,7 @@ class OrbitalTorque:
     The orbit and the surface force do not depend on the attitude, so
     :meth:`tabulate` lists them on a time grid once; the simulator's compiled
     RK4 then evaluates the attitude-dependent rotation at every stage
-    (``toolbox.sim._engine._orbit_torque``, the same equations as ``__call__``).
+    (:func:`toolbox.core.torques.orbit_torque`, the same equations as ``__call__``).
     """
 
     def __init__(self, state, perturbations, spacecraft, J_B, r_c_B):
@@ -184,7 +184,7 @@ class OrbitalTorque:
         return self.spacecraft.mass * sum(comps[p] for p in self.surface)
 
     def __call__(self, t, q_IB, omega_IB_B):
-        from ..sim._engine import _orbit_torque
+        from ..core.torques import orbit_torque as _orbit_torque
 
         r_I, v_I = self.state(float(t))
         return _orbit_torque(np.asarray(q_IB, dtype=float), np.asarray(r_I, float),

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import inertia as _inertia
-from .._validate import unit_quaternion, vector
+from ..validate import inertia as _inertia
+from ..validate import unit_quaternion, vector
 from ..attitude.quaternion import rotation_matrix
 from .constants import MU_EARTH
 from .perturbations import PerturbationModel, Spacecraft

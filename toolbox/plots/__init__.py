@@ -4,7 +4,7 @@
   output-feedback laws (lines break at jumps, jumps marked).
 * :mod:`toolbox.plots.kinds`: the other scenario kinds (relative orbit, synchronization,
   formation, pointing, reconfiguration).
-* :mod:`toolbox.plots._style`: panels, legends outside the data, hybrid arcs.
+* :mod:`toolbox.plots.style`: panels, legends outside the data, hybrid arcs.
 
 Every function returns a :class:`matplotlib.figure.Figure`; pass ``path`` to also write a PNG.
 Nothing here is imported by the numerical kernels.

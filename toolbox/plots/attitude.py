@@ -1,8 +1,8 @@
 """Attitude figures in the style of the thesis (Figures 3.1-3.5, 4.2-4.9): one concern per panel.
 
 Every function takes a :class:`toolbox.sim.trajectory.Trajectory` or a
-:class:`toolbox.sim.hybrid.HybridTrajectory`; for the latter the lines break at the jumps
-and the jumps are marked (:func:`toolbox.plots._style.hybrid_plot`).  All functions return
+:class:`toolbox.sim.hybrid_attitude.HybridTrajectory`; for the latter the lines break at the jumps
+and the jumps are marked (:func:`toolbox.plots.style.hybrid_plot`).  All functions return
 a :class:`matplotlib.figure.Figure`; pass ``path`` to also write it (PNG).
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..attitude.quaternion import _qconj, _qmul
-from ._style import figure, finish, hybrid_plot, legend, mark_jumps
+from ..core.quaternion import qconj as _qconj, qmul as _qmul
+from .style import figure, finish, hybrid_plot, legend, mark_jumps
 
 __all__ = ["plot_response", "plot_comparison", "plot_lyapunov", "plot_hybrid_states"]
 

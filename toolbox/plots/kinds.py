@@ -2,14 +2,14 @@
 
 One function per kind; each takes the trajectory object the kind's module returns and
 writes one figure.  Hybrid runs (the formation's rotational cascade, hybrid pointing) break
-their lines at the jumps and mark them (:func:`toolbox.plots._style.hybrid_plot`).
+their lines at the jumps and mark them (:func:`toolbox.plots.style.hybrid_plot`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._style import DPI, figure, finish, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
+from .style import DPI, figure, finish, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
 
 __all__ = ["plot_relative_orbit", "plot_synchronization", "plot_formation_rotation", "plot_formation_translation",
            "plot_pointing", "plot_reconfiguration"]

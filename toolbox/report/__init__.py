@@ -99,7 +99,7 @@ def write_report(file, out_dir) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..plots._style import DPI
+    from ..plots.style import DPI
     from ..scenario import parse_toml
 
     raw = parse_toml(file) if file else None

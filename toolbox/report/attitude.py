@@ -117,7 +117,7 @@ def _functional_rows(runs: dict) -> list:
 
 
 def _lyapunov_figure(runs: dict):
-    from ..plots._style import figure, finish, legend
+    from ..plots.style import figure, finish, legend
 
     fig, ax = figure(1, height=3.0)
     for label, (loop, tr) in runs.items():

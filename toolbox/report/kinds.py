@@ -154,7 +154,8 @@ def _pointing_report(raw: dict, source: str) -> Report:
 
 
 def _reconfiguration_report(raw: dict, source: str) -> Report:
-    from ..guidance.reconfiguration import case_from_dict, simulate_reconfiguration
+    from ..guidance.reconfiguration import simulate_reconfiguration
+    from ..guidance.reconfiguration_scenario import case_from_dict
     from ..plots import plot_reconfiguration
 
     case = case_from_dict(raw)

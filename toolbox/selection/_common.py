@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import unit_quaternion, vector
+from ..validate import unit_quaternion, vector
 from ..attitude.quaternion import error_quaternion
 
 

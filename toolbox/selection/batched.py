@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from .._validate import finite_float, inertia as _inertia, nonnegative, positive
+from ..validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 from .energy import EnergyVariant
 from .linear_models import _key, closed_loop_gramians

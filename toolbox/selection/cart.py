@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import finite_float, positive
+from ..validate import finite_float, positive
 from ..errors import ToolboxInputError
 from .result import SelectionResult
 

@@ -55,7 +55,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import inertia as _inertia, positive
+from ..validate import inertia as _inertia, positive
 from ..errors import ToolboxInputError
 from ._common import error_state, eta_dot
 from .result import SelectionResult

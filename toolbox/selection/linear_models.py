@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .._validate import inertia as _inertia, positive
-from ..attitude.quaternion import _kinematics, _skew
+from ..validate import inertia as _inertia, positive
+from ..core.quaternion import kinematics as _kinematics, skew as _skew
 from ..errors import ToolboxInputError
 
 __all__ = [

@@ -95,7 +95,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import finite_float, inertia as _inertia, positive
+from ..validate import finite_float, inertia as _inertia, positive
 from ..attitude.quaternion import to_angle_axis
 from ..errors import ToolboxInputError
 from ._common import error_state

@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from .._validate import positive, unit_quaternion, vector
+from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..control.equilibrium import SELECTORS
 from ..control.gains import PDPlusGains, SlidingGains

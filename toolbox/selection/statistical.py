@@ -37,7 +37,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import finite_float, nonnegative
+from ..validate import finite_float, nonnegative
 from ..errors import ToolboxInputError
 from ._common import error_state, eta_dot
 from .result import SelectionResult

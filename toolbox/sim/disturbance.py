@@ -14,8 +14,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .._validate import vector
-from ..control._kernels import _disturbance
+from ..validate import vector
+from ..core.laws import disturbance as _disturbance
 from ..errors import ToolboxInputError
 
 __all__ = ["Disturbance"]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import nonnegative
+from ..validate import nonnegative
 from ..errors import ToolboxInputError
 
 __all__ = ["MeasurementNoise", "NOISE_DISTRIBUTIONS", "uniform_ball"]

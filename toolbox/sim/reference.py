@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import finite_float, unit_quaternion, vector
-from ..control._kernels import _reference_rate
+from ..validate import finite_float, unit_quaternion, vector
+from ..core.laws import reference_rate as _reference_rate
 
 __all__ = ["Reference"]
 

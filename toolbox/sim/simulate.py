@@ -29,14 +29,14 @@ from typing import Optional
 
 import numpy as np
 
-from .._validate import finite_float, positive, unit_quaternion, vector
+from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
-from ..attitude.quaternion import _qconj, _qmul, _rotation_matrix
-from ..control._kernels import _lyapunov
+from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
+from ..core.laws import lyapunov as _lyapunov
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
-from ._engine import NX, _rhs, _rhs_tau, _rk4_run
+from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
 from .integrate import python_rk4_run
 from .disturbance import Disturbance
 from .noise import MeasurementNoise
@@ -116,7 +116,7 @@ class ClosedLoop:
         ref = self.reference.packed()
         V = np.empty(len(traj.t))
         Vd = np.empty(len(traj.t))
-        from ..control._kernels import _reference_rate
+        from ..core.laws import reference_rate as _reference_rate
 
         for i, (t, x) in enumerate(zip(traj.t, traj.x)):
             wd, wdd = _reference_rate(t, ref)

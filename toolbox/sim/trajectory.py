@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..attitude.quaternion import _qconj, _qmul
+from ..core.quaternion import qconj as _qconj, qmul as _qmul
 
 __all__ = ["Trajectory"]
 
@@ -15,7 +15,7 @@ __all__ = ["Trajectory"]
 class Trajectory:
     """A simulated closed loop.
 
-    ``x`` has the layout of :mod:`toolbox.sim._engine` (q, omega, q_d, J_q, J_w,
+    ``x`` has the layout of :mod:`toolbox.sim.engine` (q, omega, q_d, J_q, J_w,
     J_p); ``tau`` is the applied torque at each recorded time; ``sign`` the
     equilibrium (+1 or -1); ``solver`` the integrator and its settings.
     """
@@ -53,7 +53,7 @@ class Trajectory:
     @property
     def e_w(self) -> np.ndarray:
         """Angular-velocity error e_w = omega - R(q~)^T omega_d^D(t) (Section 3.1), body frame."""
-        from ..control._kernels import _reference_rate, _tracking_errors
+        from ..core.laws import reference_rate as _reference_rate, tracking_errors as _tracking_errors
 
         if self.reference is None:
             raise AttributeError("this trajectory has no reference attached")

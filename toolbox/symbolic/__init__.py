@@ -17,7 +17,7 @@ linearizations from this package.
 
 Every ``ca.Function`` is built once per process (cached) and has named inputs and outputs.
 The numerical simulation does not use this package: the compiled kernels of
-:mod:`toolbox.control._kernels` are the equations the simulator integrates, and the tests
+:mod:`toolbox.core.laws` are the equations the simulator integrates, and the tests
 check that both agree.
 """
 

@@ -1,7 +1,7 @@
 r"""Table 3.1 gain functions as CasADi expressions.
 
 The function codes are those of :mod:`toolbox.control.gains` and the compiled
-kernels (:mod:`toolbox.control._kernels`): 0 ``exp``, 1 ``power``, 2 ``cosh`` /
+kernels (:mod:`toolbox.core.laws`): 0 ``exp``, 1 ``power``, 2 ``cosh`` /
 ``cos-tanh``, 3 ``1+sinh`` / ``1-tanh``, 4 ``log`` / ``1-atan``, 5 ``constant``.
 ``k`` and ``a`` are the function parameters (``a`` is used by ``power`` only);
 they may be numbers or CasADi symbols.  A code is a Python ``int``: it selects

@@ -2,7 +2,7 @@ r"""The Chapter 3 state-feedback torques in CasADi.
 
 Each law is written once, on the error state, with the packed parameters ``p``
 of :meth:`toolbox.control.law.Controller.packed` (the layout of
-:mod:`toolbox.control._kernels`: ``p[0]`` kp/kq, ``p[1]`` kd/kw, ``p[2:8]`` the
+:mod:`toolbox.core.laws`: ``p[0]`` kp/kq, ``p[1]`` kd/kw, ``p[2:8]`` the
 Table 3.1 function parameters, ``p[8]`` gamma, ``p[9]`` the per-axis torque
 limit) and Table 3.1 function codes ``codes = (alpha, beta, nu)``:
 
@@ -24,7 +24,7 @@ import functools
 
 import casadi as ca
 
-from ..control._kernels import LAW_PD, LAW_SLIDING, P_SIZE
+from ..core.laws import LAW_PD, LAW_SLIDING, P_SIZE
 from .gain_functions import alpha, nu
 from .quaternion import error_quaternion, rotation_matrix
 

@@ -37,7 +37,7 @@ LAW_SLIDING = 1
 
 
 @njit(cache=True, inline="always")
-def _alpha(code, k, a, r):
+def alpha(code, k, a, r):
     """Increasing gain alpha(r) of Table 3.1 (alpha(0) = 1)."""
     if code == 0:
         return math.exp(k * r)
@@ -53,7 +53,7 @@ def _alpha(code, k, a, r):
 
 
 @njit(cache=True, inline="always")
-def _xi(code, k, a, r):
+def xi(code, k, a, r):
     """Primitive xi(r) = int_0^r alpha(s) ds of Table 3.1 (xi(0) = 0)."""
     if code == 0:
         return math.expm1(k * r) / k
@@ -71,7 +71,7 @@ def _xi(code, k, a, r):
 
 
 @njit(cache=True, inline="always")
-def _nu(code, k, a, r):
+def nu(code, k, a, r):
     """Decreasing gain nu(r) of Table 3.1 (nu(0) = 1)."""
     if code == 0:
         return math.exp(-k * r)
@@ -87,7 +87,7 @@ def _nu(code, k, a, r):
 
 
 @njit(cache=True, inline="always")
-def _tracking_errors_s(q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2):
+def tracking_errors_s(q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2):
     """Scalar form of the error quaternion (3.2) and body-frame reference rates.
 
     q~ = conj(q_d) (x) q;  omega_d^B = R(q~)^T omega_d^D;  e_w = omega - omega_d^B;
@@ -127,7 +127,7 @@ def _tracking_errors_s(q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a
 
 
 @njit(cache=True, inline="always")
-def _law_torque_s(law, p, c, s, J, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, k0, k1, k2):
+def law_torque_s(law, p, c, s, J, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, k0, k1, k2):
     r"""Actuator torque of the Chapter 3 laws from the (measured) state, scalar form.
 
     PD family, (3.19)/(3.21) (with (3.14)/(3.15) for constant and (3.18)/(3.20)
@@ -148,7 +148,7 @@ def _law_torque_s(law, p, c, s, J, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r
     the law cancels (zero for the unknown-disturbance variants).  Per-axis
     saturation at ``p[9]``.
     """
-    e, x, y, z, wd0, wd1, wd2, ew0, ew1, ew2, wdd0, wdd1, wdd2 = _tracking_errors_s(
+    e, x, y, z, wd0, wd1, wd2, ew0, ew1, ew2, wdd0, wdd1, wdd2 = tracking_errors_s(
         q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2
     )
     # T_e^T e_q = hs eps~ with hs = s/2 (3.6); a gain k enters as (k hs) eps~, which equals
@@ -180,8 +180,8 @@ def _law_torque_s(law, p, c, s, J, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r
     else:
         r_q = 2.0 * (1.0 - s * e)
         r_w = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
-        gp = p[0] * _alpha(c[0], p[2], p[3], r_q)
-        gd = p[1] * _alpha(c[1], p[4], p[5], r_w) * _nu(c[2], p[6], p[7], r_q)
+        gp = p[0] * alpha(c[0], p[2], p[3], r_q)
+        gd = p[1] * alpha(c[1], p[4], p[5], r_w) * nu(c[2], p[6], p[7], r_q)
         v0 = wd0
         v1 = wd1
         v2 = wd2
@@ -204,9 +204,9 @@ def _law_torque_s(law, p, c, s, J, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r
 
 
 @njit(cache=True)
-def _tracking_errors(q, w, q_d, w_d_D, wdot_d_D):
-    """Array form of :func:`_tracking_errors_s`: (q~, omega_d^B, e_w, d/dt omega_d^B)."""
-    r = _tracking_errors_s(
+def tracking_errors(q, w, q_d, w_d_D, wdot_d_D):
+    """Array form of :func:`tracking_errors_s`: (q~, omega_d^B, e_w, d/dt omega_d^B)."""
+    r = tracking_errors_s(
         q[0], q[1], q[2], q[3], q_d[0], q_d[1], q_d[2], q_d[3], w[0], w[1], w[2],
         w_d_D[0], w_d_D[1], w_d_D[2], wdot_d_D[0], wdot_d_D[1], wdot_d_D[2],
     )
@@ -215,9 +215,9 @@ def _tracking_errors(q, w, q_d, w_d_D, wdot_d_D):
 
 
 @njit(cache=True)
-def _law_torque(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D, tau_known):
-    """Array form of :func:`_law_torque_s` (same equations, same code path)."""
-    t = _law_torque_s(
+def law_torque(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D, tau_known):
+    """Array form of :func:`law_torque_s` (same equations, same code path)."""
+    t = law_torque_s(
         law, p, c, s, J, q[0], q[1], q[2], q[3], w[0], w[1], w[2], q_d[0], q_d[1], q_d[2], q_d[3],
         w_d_D[0], w_d_D[1], w_d_D[2], wdot_d_D[0], wdot_d_D[1], wdot_d_D[2],
         tau_known[0], tau_known[1], tau_known[2],
@@ -226,7 +226,7 @@ def _law_torque(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D, tau_known):
 
 
 @njit(cache=True)
-def _lyapunov(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D):
+def lyapunov(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D):
     """The proofs' Lyapunov function and its closed-loop derivative (disturbance-free).
 
     PD family: V = 1/2 e_w^T J e_w + kp/2 xi(|e_q|^2)  ((B.10) for xi(r) = r),
@@ -235,7 +235,7 @@ def _lyapunov(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D):
     dV/dt = -kw |s|^2 - gamma kq |T_e^T e_q|^2  (B.35).
     Returns (V, dV/dt).
     """
-    q_err, w_d, e_w, wdot_d = _tracking_errors(q, w, q_d, w_d_D, wdot_d_D)
+    q_err, w_d, e_w, wdot_d = tracking_errors(q, w, q_d, w_d_D, wdot_d_D)
     eta = q_err[0]
     Tq = 0.5 * s * q_err[1:4]
     r_q = 2.0 * (1.0 - s * eta)
@@ -246,8 +246,8 @@ def _lyapunov(law, p, c, s, J, q, w, q_d, w_d_D, wdot_d_D):
         Vdot = -kw * (sv @ sv) - gamma * kq * (Tq @ Tq)
     else:
         r_w = e_w @ e_w
-        V = 0.5 * e_w @ (J @ e_w) + 0.5 * p[0] * _xi(c[0], p[2], p[3], r_q)
-        Vdot = -p[1] * _alpha(c[1], p[4], p[5], r_w) * _nu(c[2], p[6], p[7], r_q) * r_w
+        V = 0.5 * e_w @ (J @ e_w) + 0.5 * p[0] * xi(c[0], p[2], p[3], r_q)
+        Vdot = -p[1] * alpha(c[1], p[4], p[5], r_w) * nu(c[2], p[6], p[7], r_q) * r_w
     return V, Vdot
 
 
@@ -263,16 +263,16 @@ DIST_SIZE = 12
 
 
 @njit(cache=True)
-def _reference_rate(t, ref):
-    """Array form of :func:`_reference_rate_s`: (omega_d^D, d/dt omega_d^D)."""
-    r = _reference_rate_s(t, ref)
+def reference_rate(t, ref):
+    """Array form of :func:`reference_rate_s`: (omega_d^D, d/dt omega_d^D)."""
+    r = reference_rate_s(t, ref)
     return np.array([r[0], r[1], r[2]]), np.array([r[3], r[4], r[5]])
 
 
 @njit(cache=True)
-def _disturbance(t, dist):
-    """Array form of :func:`_disturbance_s`."""
-    d = _disturbance_s(t, dist)
+def disturbance(t, dist):
+    """Array form of :func:`disturbance_s`."""
+    d = disturbance_s(t, dist)
     return np.array([d[0], d[1], d[2]])
 
 
@@ -281,8 +281,8 @@ def _disturbance(t, dist):
 # equations (single-run engine, batched kernels, and the array forms above).
 # ---------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def _reference_rate_s(t, ref):
-    """Scalar form of :func:`_reference_rate`: (omega_d^D (3), d/dt omega_d^D (3))."""
+def reference_rate_s(t, ref):
+    """Scalar form of :func:`reference_rate`: (omega_d^D (3), d/dt omega_d^D (3))."""
     g0 = ref[3] * t + ref[6]
     g1 = ref[4] * t + ref[7]
     g2 = ref[5] * t + ref[8]
@@ -297,8 +297,8 @@ def _reference_rate_s(t, ref):
 
 
 @njit(cache=True, inline="always")
-def _disturbance_s(t, dist):
-    """Scalar form of :func:`_disturbance`: tau_d(t) (3)."""
+def disturbance_s(t, dist):
+    """Scalar form of :func:`disturbance`: tau_d(t) (3)."""
     return (
         dist[0] + dist[3] * math.sin(dist[6] * t + dist[9]),
         dist[1] + dist[4] * math.sin(dist[7] * t + dist[10]),

@@ -17,20 +17,25 @@ solution itself; they use the true errors and the applied torque.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit
 
-from ..attitude.quaternion import _measured_q_s, _rotation_matrix
-from ..control._kernels import _disturbance_s, _law_torque_s, _reference_rate_s, _tracking_errors_s
+from ..core.quaternion import measured_q_s as _measured_q_s
+from ..core.torques import orbit_torque as _orbit_torque
+from ..core.laws import (
+    disturbance_s as _disturbance_s,
+    law_torque_s as _law_torque_s,
+    reference_rate_s as _reference_rate_s,
+    tracking_errors_s as _tracking_errors_s,
+)
 from .integrate import rk4_run
 
 NX = 14
 
 
 @njit(cache=True)
-def _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
+def rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
     """Closed-loop derivative and applied torque; scalar code around the law kernel."""
     q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
     w0, w1, w2 = x[4], x[5], x[6]
@@ -81,22 +86,8 @@ def _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
 
 
 @njit(cache=True)
-def _rhs(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
-    return _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)[0]
-
-
-@njit(cache=True)
-def _orbit_torque(q, r_I, f_I, J, mu, r_c):
-    """Gravity gradient (2.121) plus the offset torque S(r_c) f (2.122), body frame.
-
-    ``r_I`` is the centre of mass (ECI), ``f_I`` the surface force (drag, SRP) in ECI.
-    """
-    qn = q / np.sqrt(q @ q)
-    R_BI = _rotation_matrix(qn).T
-    r_B = R_BI @ r_I
-    rn = np.sqrt(r_B @ r_B)
-    tau = (3.0 * mu / rn**5) * np.cross(r_B, J @ r_B)
-    return tau + np.cross(r_c, R_BI @ f_I)
+def rhs(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
+    return rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)[0]
 
 
 @njit(cache=True)
@@ -120,11 +111,11 @@ def _engine_flow(t, x, k, stage, P):
         n_q = noise[kk, 0:4]
         n_w = noise[kk, 4:7]
     tau_ext = _stage_torque(x, 2 * k + (stage + 1) // 2, orbit, J, mu, r_c)
-    return _rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)
+    return rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)
 
 
 @njit(cache=True)
-def _rk4_run(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c):
+def attitude_rk4(x0, t0, dt, n, rec, J, J_inv, law, p, c, s, ref, dist, known, noise, orbit, mu, r_c):
     """Classical RK4 (the thesis's ODE4) over n steps of dt, recording every rec steps and the last.
 
     ``noise`` is (n, 7) (held over each step) or (0, 7) for none.  ``orbit`` is
