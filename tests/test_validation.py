@@ -102,24 +102,45 @@ def test_bad_mass(m):
 # ---------------------------------------------------------------------------
 # gains
 # ---------------------------------------------------------------------------
+from toolbox.control.hybrid import HybridPDGains, HybridSlidingGains  # noqa: E402
+from toolbox.control.observer import (ExpOutputFeedbackGains, HybridOutputFeedbackGains,  # noqa: E402
+                                      OutputFeedbackGains)
+
 GAIN_CASES = [
     (PDPlusGains, "kp"), (PDPlusGains, "kd"),
     (SlidingGains, "kq"), (SlidingGains, "kw"), (SlidingGains, "gamma"),
     (ExpGains, "kp"), (ExpGains, "kd"), (ExpGains, "k1"), (ExpGains, "k2"),
     (NonlinearGains, "kp"), (NonlinearGains, "kd"),
+    (HybridPDGains, "kp"), (HybridPDGains, "kd"),
+    (HybridSlidingGains, "kq"), (HybridSlidingGains, "kw"), (HybridSlidingGains, "gamma"),
+    (OutputFeedbackGains, "kp"), (OutputFeedbackGains, "ld"),
+    (ExpOutputFeedbackGains, "kp"), (ExpOutputFeedbackGains, "lp"),
+    (HybridOutputFeedbackGains, "kp"), (HybridOutputFeedbackGains, "ld"),
 ]
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, -math.inf, "2", None, True])
 @pytest.mark.parametrize("cls, name", GAIN_CASES)
 def test_bad_gain(cls, name, value):
-    if value == "2":  # a numeric string is accepted by float(); only check it yields a float
-        g = cls(**{name: value})
-        assert getattr(g, name) == 2.0
-        return
+    """Every gain is positive and finite; a string or a bool is never a number."""
     msg = _raises(name, cls, **{name: value})
     if value in (0.0, -1.0):
         assert "> 0" in msg
+    if value in ("2", True):
+        assert "must be a number" in msg
+
+
+@pytest.mark.parametrize("cls, name, value, problem", [
+    (HybridPDGains, "sigma", 1.0, "(0, 1.0)"),
+    (HybridPDGains, "sigma", "0.1", "must be a number"),
+    (HybridPDGains, "sign_feedback", "yes", "true or false"),
+    (HybridSlidingGains, "sigma", 1.5, "(0, 1.0)"),
+    (HybridOutputFeedbackGains, "delta", 1.0, "(0, 1)"),
+    (HybridOutputFeedbackGains, "lam", -0.1, ">= 0"),
+    (ExpOutputFeedbackGains, "k3", -1.0, ">= 0"),
+])
+def test_bad_hybrid_and_observer_gains(cls, name, value, problem):
+    assert problem in _raises(name, cls, **{name: value})
 
 
 def test_bad_torque_limit():

@@ -18,7 +18,8 @@ UNIT_TOL = 1e-6
 
 
 def finite_float(value, field: str) -> float:
-    if isinstance(value, bool):
+    """A finite float; a bool or a string is never a number (no ``float("1.0")`` coercion)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
         raise ToolboxInputError(field, f"must be a number, got {value!r}")
     try:
         x = float(value)

@@ -137,27 +137,6 @@ def kind_handler(kind: str):
         raise ToolboxInputError("kind", f"scenario kind {kind!r} is not available in this version") from None
     return getattr(mod, func)
 
-_LAW_KEYS = {
-    "pd+": {"kp", "kd"},
-    "sliding": {"kq", "kw", "gamma"},
-    "pd+exp": {"kp", "kd", "k1", "k2"},
-    "pd+nonlinear": {"kp", "kd", "alpha", "beta", "nu"},
-}
-_COMMON_CONTROLLER_KEYS = {"law", "equilibrium", "disturbance_known", "torque_limit", "theorem"}
-
-#: Chapter 4 hybrid laws and the Section 3.4 / 4.3 output-feedback laws: gain keys
-#: (passed to :func:`toolbox.control.hybrid.law_spec`) and initial-state keys.
-_HYBRID_LAW_KEYS = {
-    "hybrid-pd+": {"kp", "kd", "sigma", "sign_feedback"},
-    "hybrid-sliding": {"kq", "kw", "gamma", "sigma", "sign_feedback"},
-    "supervisor": {"pd", "sliding", "partition", "hysteresis", "laws", "signs"},
-    "output-feedback": {"kp", "kd", "lp", "ld"},
-    "output-feedback-exp": {"kp", "kd", "lp", "ld", "k1", "k2", "k3"},
-    "hybrid-output-feedback": {"kp", "kd", "lp", "ld", "sigma", "delta", "lam"},
-}
-_HYBRID_STATE_KEYS = {"h0", "q_e0", "z0"}
-_HYBRID_COMMON_KEYS = {"law", "disturbance_known", "torque_limit", "theorem"}
-
 #: The Section 2.8.1 spacecraft with the Table 3.2 initial state under PD+ (3.15).
 DEFAULT_SCENARIO: dict[str, Any] = {
     "name": "Section 2.8.1 spacecraft, Table 3.2 manoeuvre",
@@ -218,65 +197,26 @@ class Scenario:
         return str(self.raw.get("name", self.source))
 
 
-def _gain_function(spec, field: str, cls):
-    if not isinstance(spec, dict):
-        raise ToolboxInputError(field, 'must be a table like {kind = "cosh", k = 1.0}')
-    _check_keys(field, spec, {"kind", "k", "a"})
-    if "kind" not in spec:
-        raise ToolboxInputError(f"{field}.kind", "is required")
-    kwargs = {k: spec[k] for k in ("kind", "k", "a") if k in spec}
-    try:
-        return cls(**kwargs)
-    except ToolboxInputError as exc:
-        raise ToolboxInputError(f"{field}.{exc.field.split('.')[-1]}", exc.problem) from None
+def controller_from_dict(c: dict, where: str = "controller"):
+    """The law object of a ``[controller]`` table (see :func:`toolbox.control.schema.controller_from_dict`)."""
+    from .control.schema import controller_from_dict as _from_dict
+
+    return _from_dict(c, where)
 
 
-def controller_from_dict(c: dict):
-    """The :class:`~toolbox.control.law.Controller` of a ``[controller]`` table."""
-    from .control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
-    from .control.law import Controller
+def validate_other_sections(d: dict) -> None:
+    """Validate the sections other commands read, so every command rejects the same mistakes:
+    ``[campaign]`` (:func:`toolbox.batch.spec.campaign_section`) and ``[bounds]``
+    (:func:`toolbox.conditions.api.bounds_from_dict`)."""
+    if "campaign" in d:
+        from .batch.spec import campaign_section
 
-    if not isinstance(c, dict):
-        raise ToolboxInputError("controller", "must be a table")
-    law = c.get("law", "pd+")
-    if law not in _LAW_KEYS:
-        raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected one of {sorted(_LAW_KEYS)}")
-    _check_keys("controller", c, _LAW_KEYS[law] | _COMMON_CONTROLLER_KEYS)
+        campaign_section(d)
+    if "bounds" in d:
+        from .conditions.api import bounds_from_dict
 
-    def num(key, default):
-        try:
-            return positive(c.get(key, default), key)
-        except ToolboxInputError as exc:
-            raise ToolboxInputError(f"controller.{key}", exc.problem) from None
-
-    if law == "pd+":
-        gains = PDPlusGains(num("kp", 1.0), num("kd", 2.0))
-    elif law == "sliding":
-        gains = SlidingGains(num("kq", 1.0), num("kw", 2.0), num("gamma", 1.0))
-    elif law == "pd+exp":
-        gains = ExpGains(num("kp", 1.0), num("kd", 1.6), num("k1", 1.0), num("k2", 1.0))
-    else:
-        defaults = NonlinearGains()
-        gains = NonlinearGains(
-            num("kp", defaults.kp),
-            num("kd", defaults.kd),
-            _gain_function(c["alpha"], "controller.alpha", GainFunction) if "alpha" in c else defaults.alpha,
-            _gain_function(c["beta"], "controller.beta", GainFunction) if "beta" in c else defaults.beta,
-            _gain_function(c["nu"], "controller.nu", DecayFunction) if "nu" in c else defaults.nu,
-        )
-    known = c.get("disturbance_known", False)
-    if not isinstance(known, bool):
-        raise ToolboxInputError("controller.disturbance_known", f"must be true or false, got {known!r}")
-    limit = c.get("torque_limit", math.inf)
-    if limit != math.inf:
-        try:
-            limit = positive(limit, "torque_limit")
-        except ToolboxInputError as exc:
-            raise ToolboxInputError("controller.torque_limit", exc.problem) from None
-    try:
-        return Controller(law, gains, c.get("equilibrium", "shortest"), known, limit)
-    except ToolboxInputError as exc:
-        raise ToolboxInputError(f"controller.{exc.field}", exc.problem) from None
+        sc = d.get("spacecraft", {})
+        bounds_from_dict(d["bounds"], sc.get("inertia") if isinstance(sc, dict) else None)
 
 
 def _prefixed(section: str, fn, *args):
@@ -295,6 +235,8 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     from .sim.disturbance import Disturbance
     from .sim.noise import MeasurementNoise
     from .sim.reference import Reference
+    from .control.hybrid import HybridLawSpec
+    from .control.law import Controller
     from .sim.simulate import ClosedLoop, Solver
 
     if not isinstance(d, dict):
@@ -315,11 +257,15 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     body = _prefixed("spacecraft", lambda: RigidBody(sc.get("inertia", (4.35, 4.33, 3.664)), sc.get("mass", 100.0)))
     ctrl_d = d.get("controller", {})
     hybrid = None
-    if isinstance(ctrl_d, dict) and ctrl_d.get("law") in _HYBRID_LAW_KEYS:
-        hybrid = _hybrid_from_dict(ctrl_d)
-        controller = controller_from_dict({})  # placeholder: the hybrid law replaces it
+    law = controller_from_dict(ctrl_d)
+    if isinstance(law, HybridLawSpec):
+        from .control.schema import hybrid_state_from_dict
+
+        hybrid = (law, hybrid_state_from_dict(ctrl_d))
+        controller = Controller()  # placeholder: the hybrid law replaces it
     else:
-        controller = controller_from_dict(ctrl_d)
+        controller = law
+    validate_other_sections(d)
 
     init = d.get("initial", {})
     if "q" in init and "euler" in init:
@@ -385,38 +331,6 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         disturbance = dataclasses.replace(base, torque=torque)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
     return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid)
-
-
-def _hybrid_from_dict(c: dict):
-    """(HybridLawSpec, initial-state options) of a hybrid or output-feedback ``[controller]``."""
-    from .control.hybrid import law_spec
-
-    law = c["law"]
-    gain_keys = _HYBRID_LAW_KEYS[law]
-    _check_keys("controller", c, gain_keys | _HYBRID_STATE_KEYS | _HYBRID_COMMON_KEYS)
-    gains = {k: c[k] for k in gain_keys if k in c}
-    options = {}
-    if "disturbance_known" in c:
-        if not isinstance(c["disturbance_known"], bool):
-            raise ToolboxInputError("controller.disturbance_known", "must be true or false")
-        options["disturbance_known"] = c["disturbance_known"]
-    if "torque_limit" in c:
-        options["torque_limit"] = _prefixed("controller", positive, c["torque_limit"], "controller.torque_limit")
-    try:
-        spec = law_spec(law, gains, **options)
-    except ToolboxInputError as exc:
-        field = exc.field.replace("gains.", "").replace("gains", "")
-        raise ToolboxInputError(f"controller.{field}" if field else "controller", exc.problem) from None
-    state = {}
-    if "h0" in c:
-        if c["h0"] not in (1, -1) or isinstance(c["h0"], bool):
-            raise ToolboxInputError("controller.h0", f"must be +1 or -1, got {c['h0']!r}")
-        state["h0"] = int(c["h0"])
-    if "q_e0" in c:
-        state["q_e0"] = _prefixed("controller", unit_quaternion, c["q_e0"], "controller.q_e0")
-    if "z0" in c:
-        state["z0"] = _prefixed("controller", vector, c["z0"], "controller.z0", 3)
-    return spec, state
 
 
 def parse_toml(path) -> dict:

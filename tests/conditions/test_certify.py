@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from toolbox.conditions import (Bounds, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, OutputFeedbackGains,
+from toolbox.conditions import (Bounds, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, OutputFeedbackGains,
                                 certify, check, design)
 from toolbox.conditions.certificate import lmi_max_lambda
 from toolbox.conditions.chapter4 import lmi_P_4_3, lp_triple_star, lp_triple_star_tight
@@ -17,8 +17,8 @@ NL = NonlinearGains(40.0, 3.0, GainFunction("cosh", 0.1), GainFunction("cosh", 0
 CASES = [
     ("3.5", SlidingGains(1.0, 2.0, 1.0)),
     ("3.9", ExpGains(1.0, 3.0, 0.1, 0.1)),
-    ("3.11", OutputFeedbackGains(150.0, 12.0, 600.0, 100.0, 0.05, 0.05, 0.05)),
-    ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5)),
+    ("3.11", ExpOutputFeedbackGains(150.0, 12.0, 600.0, 100.0, 0.05, 0.05, 0.05)),
+    ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=None)),
     ("3.10", NL),
     ("4.1", HybridPDGains(1.0, 3.0, 0.1)),
     ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.1)),
@@ -91,10 +91,8 @@ def test_certify_known_feasible_new(theorem, gains):
 CERT_VIOLATIONS = [
     # 3.10: kp below the triangulation threshold of (B.109); the tight P(x) of (B.105) needs no such threshold
     ("3.10", NonlinearGains(10.0, 3.0, NL.alpha, NL.beta, NL.nu), B, "kp above triangulation threshold", True),
-    ("4.1", HybridPDGains(1.0, 3.0, 0.0), B, "jump decrease", False),
-    ("4.1", HybridPDGains(1.0, 3.0, 1.5), B, "hysteresis below switching limit", False),
-    ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.0), B, "jump decrease", False),
-    ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 1.5), B, "hysteresis below switching limit", False),
+    ("4.1", HybridPDGains(1.0, 3.0, 0.0, sign_feedback=True), B, "jump decrease", False),
+    ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.0, sign_feedback=True), B, "jump decrease", False),
 ]
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from toolbox.conditions import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains,
                                 NSBGains, OutputFeedbackGains, check, check_from_scenario)
+from toolbox.control.observer import ExpOutputFeedbackGains
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, SlidingGains
 from toolbox.errors import ToolboxInputError
 
@@ -17,12 +18,12 @@ FEASIBLE = {
     "3.5": SlidingGains(1.0, 2.0, 1.0),
     "3.9": ExpGains(1.0, 3.0, 0.1, 0.1),
     "3.10": NL,
-    "3.11": OutputFeedbackGains(150.0, 12.0, 600.0, 100.0, 0.05, 0.05, 0.05),
+    "3.11": ExpOutputFeedbackGains(150.0, 12.0, 600.0, 100.0, 0.05, 0.05, 0.05),
     "C3.2": OutputFeedbackGains(150.0, 12.0, 600.0, 100.0),
     "3.12": OutputFeedbackGains(150.0, 12.0, 600.0, 100.0),
     "4.1": HybridPDGains(1.0, 3.0, 0.1),
     "4.2": HybridSlidingGains(1.0, 2.0, 1.0, 0.1),
-    "4.3": HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5),
+    "4.3": HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=None),
     "6.1": CascadeGains(),
     "6.2": CascadeGains(),
     "6.4": CascadeGains(),
@@ -53,13 +54,11 @@ VIOLATIONS = [
     ("3.10", NonlinearGains(10.0, 3.0, NL.alpha, NL.beta, NL.nu), B, "kp above triangulation threshold"),
     ("3.11", OutputFeedbackGains(100.0, 12.0, 600.0, 100.0), B, "kp above kp*"),
     ("3.11", OutputFeedbackGains(150.0, 12.0, 400.0, 100.0), B, "lp above lp*"),
-    ("4.1", HybridPDGains(1.0, 3.0, 0.0), B, "jump decrease"),
-    ("4.1", HybridPDGains(1.0, 3.0, 1.5), B, "hysteresis below switching limit"),
-    ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.0), B, "jump decrease"),
-    ("4.3", HybridOutputFeedbackGains(100.0, 12.0, 400.0, 100.0, 0.1, 0.5), B, "kp above kp*"),
+    ("4.1", HybridPDGains(1.0, 3.0, 0.0, sign_feedback=True), B, "jump decrease"),
+    ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.0, sign_feedback=True), B, "jump decrease"),
+    ("4.3", HybridOutputFeedbackGains(100.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=None), B, "kp above kp*"),
     ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=0.5), B, "lambda below Q bound"),
-    ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.0, 0.5), B, "attitude jump decrease"),
-    ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5), Bounds(w_d=0.01, disturbance=0.001, delta_w=1.0, z_max=300.0), "observer reset decrease (lp above lp***)"),
+    ("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=None), Bounds(w_d=0.01, disturbance=0.001, delta_w=1.0, z_max=300.0), "observer reset decrease (lp above lp***)"),
     ("6.4", CascadeGains(kdt=0.01, gamma_t=0.01), Bounds(force=0.05), "translational ultimate bound in position region"),
     ("8", NSBGains(lam1=1.0, lam2=0.6, lam_o=5.0), B, "lambda_1 above 2 lambda_2 (collision avoidance active)"),
     ("8", NSBGains(lam_o=0.5), B, "task gain above lambda_o*"),
@@ -98,12 +97,29 @@ def test_delta_3_5_closed_form():
     assert v.delta == pytest.approx(0.001 / 0.125)  # beta_d / min{gamma kq/8, kw}
 
 
+def test_hysteresis_outside_its_interval_is_an_input_error():
+    """The law's sigma in (0, 1) (4.10) is validated once, by the one gains class."""
+    with pytest.raises(ToolboxInputError) as e:
+        HybridPDGains(1.0, 3.0, 1.5)
+    assert e.value.field == "sigma" and "(0, 1.0)" in e.value.problem
+    with pytest.raises(ToolboxInputError) as e:
+        HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.0, 0.5)
+    assert e.value.field == "sigma"
+
+
 def test_scenario_entry_and_errors():
     sc = {"spacecraft": {"inertia": [4.35, 4.33, 3.664]},
-          "controller": {"law": "hybrid-output-feedback", "kp": 120.0, "kd": 12.0, "lp": 400.0, "ld": 100.0},
+          "controller": {"law": "hybrid-output-feedback", "kp": 120.0, "kd": 12.0, "lp": 400.0, "ld": 100.0,
+                         "delta": 0.5},
           "bounds": {"w_d": 0.01, "w_d_dot": 0.001, "disturbance": 0.001, "delta_w": 1.0}}
+    # lam left out is the simulator's lam = 0 (criterion h eta~): the proof needs lambda > 0
+    v0 = check_from_scenario(sc, tight=False)
+    assert v0.theorem == "4.3" and not v0.feasible and v0.lam == 0.0
+    best = check("4.3", HybridOutputFeedbackGains(120.0, 12.0, 400.0, 100.0, 0.1, 0.5, lam=None), B).lam
+    assert any(f"lam = None lets the check choose (it picks {best:.6g})" in n for n in v0.notes)
+    sc["controller"]["lam"] = 0.25  # inside the Q bound 0.2816 of (B.224)
     v = check_from_scenario(sc, tight=False)
-    assert v.theorem == "4.3" and v.feasible
+    assert v.theorem == "4.3" and v.feasible and v.lam == 0.25
     d = v.to_dict()
     assert d["delta"] > 0 and any("lambda_max" in c for c in d["conditions"])
     assert "Theorem 4.3" in str(v)
@@ -125,9 +141,16 @@ def test_scenario_entry_and_errors():
     sc2 = json.loads(json.dumps(sc))
     sc2["controller"] = {"law": "sliding", "kq": 1.0, "kw": 2.0, "gamma": 1.0}
     assert check_from_scenario(sc2, tight=False).theorem == "3.5"
-    sc2["controller"]["theorem"] = "4.2"
-    sc2["controller"]["sigma"] = 0.1
-    assert check_from_scenario(sc2, tight=False).theorem == "4.2"
+    sc2["controller"]["theorem"] = "4.2"  # a hybrid theorem does not take the continuous law's gains
+    with pytest.raises(ToolboxInputError) as e:
+        check_from_scenario(sc2, tight=False)
+    assert e.value.field == "controller.theorem" and "does not apply to law 'sliding'" in e.value.problem
+    sc2["controller"]["sigma"] = 0.1  # not a key of the sliding law
+    with pytest.raises(ToolboxInputError) as e:
+        check_from_scenario(sc2, tight=False)
+    assert e.value.field == "controller.sigma"
+    sc2["controller"] = {"law": "pd+", "kp": 1.0, "kd": 3.0, "theorem": "3.9"}  # PD+ is (3.20) with k1 = k2 = 0
+    assert check_from_scenario(sc2, tight=False).theorem == "3.9"
 
 
 def test_psi_violation_leaves_no_residual():

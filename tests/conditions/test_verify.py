@@ -2,7 +2,7 @@
 
 import pytest
 
-from toolbox.conditions import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains,
+from toolbox.conditions import (Bounds, ExpOutputFeedbackGains, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains,
                                 OutputFeedbackGains, verify)
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, SlidingGains
 
@@ -43,8 +43,8 @@ def test_verify_rejects_unknown_theorem():
 # feasible gains: 4.1/4.2 as in the Chapter 3 tests (kp = kq = 1, sigma = 0.1); 4.3, C3.2 from
 # toolbox.conditions.design (margin 5 %); 3.11/3.12 with k1 = k2 = k3 = 0.05 (check: feasible).
 BT = Bounds(force=0.01, pos_err=1.0, vel_err=0.1)  # Theorem 6.4: sigma = 0.01 N
-HOF = HybridOutputFeedbackGains(kp=38.77, kd=2.3751, lp=61.2155, ld=19.4758, sigma=0.1, delta_q=0.5)
-OF_EXP = OutputFeedbackGains(kp=45.0, kd=3.0, lp=80.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05)
+HOF = HybridOutputFeedbackGains(kp=38.77, kd=2.3751, lp=61.2155, ld=19.4758, sigma=0.1, delta=0.5, lam=None)
+OF_EXP = ExpOutputFeedbackGains(kp=45.0, kd=3.0, lp=80.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05)
 OF = OutputFeedbackGains(kp=39.15, kd=2.42, lp=62.0, ld=9.834)
 FAST = dict(dt=0.05, record_every=2)  # RK4 at 0.05 s: the fastest closed-loop mode is ~5 1/s
 
@@ -90,12 +90,12 @@ INFEASIBLE = [
      "ultimate bound inside operating region", False),
     ("4.2", HybridSlidingGains(1.0, 2.0, 1.0, 0.1), Bounds(w_d=0.01, w_d_dot=0.001, disturbance=0.001, residual=0.004),
      "residual below target", False),
-    ("4.3", HybridOutputFeedbackGains(kp=20.0, kd=2.3751, lp=61.2155, ld=19.4758, sigma=0.1, delta_q=0.5), B,
+    ("4.3", HybridOutputFeedbackGains(kp=20.0, kd=2.3751, lp=61.2155, ld=19.4758, sigma=0.1, delta=0.5, lam=None), B,
      "kp above kp*", False),
-    ("3.11", OutputFeedbackGains(kp=45.0, kd=3.0, lp=40.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05), B, "lp above lp*", False),
+    ("3.11", ExpOutputFeedbackGains(kp=45.0, kd=3.0, lp=40.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05), B, "lp above lp*", False),
     # psi < 0 (l_d below l_d*): the observer term of (B.139) is positive -- the behaviour does break
     ("C3.2", OutputFeedbackGains(kp=39.15, kd=2.42, lp=62.0, ld=3.0), B, "psi positive (ld above ld*)", True),
-    ("3.12", OutputFeedbackGains(kp=45.0, kd=1.0, lp=80.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05), B,
+    ("3.12", ExpOutputFeedbackGains(kp=45.0, kd=1.0, lp=80.0, ld=12.0, k1=0.05, k2=0.05, k3=0.05), B,
      "phi positive (kd above kd*)", False),
     ("6.4", CascadeGains(kpt=10.0, kdt=50.0, gamma_t=0.5, m_f=100.0), Bounds(force=2.0, pos_err=1.0, vel_err=0.1),
      "translational ultimate bound in position region", False),

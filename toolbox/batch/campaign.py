@@ -58,7 +58,9 @@ def _as_spec(spec) -> CampaignSpec:
 # one chunk (runs in-process or on a Dask worker)
 # ---------------------------------------------------------------------------
 def _chunk_states(spec: CampaignSpec, start: int, stop: int) -> dict:
-    return initial_states(spec.seed, start, stop, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd)
+    return initial_states(spec.seed, start, stop, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd,
+                          w_kind=spec.w, q_initial=spec.q_initial, q_sd_deg=spec.q_sd_deg, w_initial=spec.w_initial)
+
 
 def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int] = None) -> dict:
     """Integrate runs start..stop-1 for every variant; plain arrays out."""
@@ -393,7 +395,8 @@ def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-
                 # jumps at the step starts are part of the RK4 hybrid solution; compare with the
                 # single-run fixed-step hybrid simulator (same semantics) instead of an adaptive one
                 tr = simulate_hybrid_attitude(loop.body, loop.law, result.q0[i], result.w0[i], spec.t_final,
-                                              reference=loop.reference, h0=sgn, solver="RK4", dt=spec.dt)
+                                              reference=loop.reference, disturbance=loop.disturbance, h0=sgn,
+                                              solver="RK4", dt=spec.dt)
             else:
                 tr = simulate(loop, result.q0[i], result.w0[i], spec.t_final, solver=solver, rtol=rtol, atol=rtol,
                               sign=sgn)

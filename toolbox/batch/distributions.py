@@ -28,7 +28,14 @@ Attitude distributions (``q``)
 * ``"euler"``: roll and yaw uniform in [-pi, pi), pitch uniform in [-pi/2, pi/2),
   q = from_euler(...) (sign as the product gives).
 
-Angular velocity: ``omega_IB_B(0) ~ N(0, sd^2 I)`` per component.  ``sd`` is
+* ``"initial"``: the scenario's ``[initial]`` attitude q_c, rotated by a random rotation
+  vector phi ~ N(0, sd^2 I) (sd = ``q_sd_deg`` in degrees, per component):
+  q = q_c (x) [cos(|phi|/2), phi/|phi| sin(|phi|/2)].  With sd = 0 every run starts at q_c
+  exactly.  The rotation vectors come from the attitude stream (k = 0).
+
+Angular velocity (``w``): ``"normal"``: ``omega_IB_B(0) ~ N(0, sd^2 I)`` per component;
+``"initial"``: the scenario's ``[initial]`` rate plus the same N(0, sd^2 I) draw (with sd = 0,
+the rate itself).  ``sd`` is
 either a number or a pair ``[a, b]``: run r of N gets ``sd_r = a + (b - a) r /
 (N - 1)`` ("standard deviation in equal steps from a to b during N consecutive
 runs", Sections 3.5.1 and 5.4.1).  Relative position and velocity (Table 6.4):
@@ -43,11 +50,16 @@ import numpy as np
 
 from ..errors import ToolboxInputError
 
-__all__ = ["SEED_BLOCK", "Q_DISTRIBUTIONS", "draw_attitudes", "draw_normal3", "stepped_sd", "initial_states"]
+__all__ = ["SEED_BLOCK", "Q_DISTRIBUTIONS", "W_DISTRIBUTIONS", "draw_attitudes", "draw_normal3", "stepped_sd",
+           "initial_states"]
 
 #: runs per seed block (fixed: part of the definition of a campaign's random stream)
 SEED_BLOCK = 1024
-Q_DISTRIBUTIONS = ("uniform", "uniform-angle", "cube", "euler")
+_RANDOM_Q = ("uniform", "uniform-angle", "cube", "euler")
+#: attitude choices of [campaign] q: the random distributions, or "initial" (around [initial])
+Q_DISTRIBUTIONS = _RANDOM_Q + ("initial",)
+#: rate choices of [campaign] w
+W_DISTRIBUTIONS = ("normal", "initial")
 _STREAM = {"q": 0, "w": 1, "rho": 2, "rho_dot": 3}
 
 
@@ -94,9 +106,9 @@ def _gather(seed, start, stop, quantity, draw) -> np.ndarray:
 
 
 def draw_attitudes(seed: int, start: int, stop: int, kind: str = "uniform") -> np.ndarray:
-    """Initial attitudes of runs start..stop-1, shape (stop - start, 4)."""
-    if kind not in Q_DISTRIBUTIONS:
-        raise ToolboxInputError("campaign.q", f"unknown distribution {kind!r}; expected one of {list(Q_DISTRIBUTIONS)}")
+    """Initial attitudes of runs start..stop-1, shape (stop - start, 4) (the random distributions)."""
+    if kind not in _RANDOM_Q:
+        raise ToolboxInputError("campaign.q", f"unknown distribution {kind!r}; expected one of {list(_RANDOM_Q)}")
     return _gather(seed, start, stop, "q", lambda g: _block_attitudes(g, kind, SEED_BLOCK)).reshape(-1, 4)
 
 
@@ -114,12 +126,47 @@ def stepped_sd(sd, start: int, stop: int, runs: int) -> np.ndarray:
     return a + (b - a) * r / (runs - 1)
 
 
-def initial_states(seed: int, start: int, stop: int, runs: int, q_kind: str, w_sd, rho_sd=None, rho_dot_sd=None):
-    """dict of the initial states of runs start..stop-1 (q0, w0 and, if asked, rho0, rho_dot0)."""
-    out = {
-        "q0": draw_attitudes(seed, start, stop, q_kind),
-        "w0": draw_normal3(seed, start, stop, "w") * stepped_sd(w_sd, start, stop, runs)[:, None],
-    }
+def _around(q_c, phi: np.ndarray) -> np.ndarray:
+    """q_c (x) exp(phi/2) for rotation vectors phi (n, 3)."""
+    from ..attitude.quaternion import qmul
+
+    ang = np.linalg.norm(phi, axis=1)
+    half = 0.5 * ang
+    axis = np.divide(phi, ang[:, None], out=np.zeros_like(phi), where=ang[:, None] > 0)
+    dq = np.column_stack((np.cos(half), axis * np.sin(half)[:, None]))
+    q = np.array([qmul(q_c, d) for d in dq]).reshape(-1, 4)
+    q[ang == 0.0] = q_c
+    return q
+
+
+def initial_states(seed: int, start: int, stop: int, runs: int, q_kind: str, w_sd, rho_sd=None, rho_dot_sd=None, *,
+                   w_kind: str = "normal", q_initial=None, q_sd_deg=(0.0, 0.0), w_initial=None):
+    """dict of the initial states of runs start..stop-1 (q0, w0 and, if asked, rho0, rho_dot0).
+
+    ``q_kind = "initial"`` draws around ``q_initial`` with the stepped sd ``q_sd_deg`` [deg];
+    ``w_kind = "initial"`` adds the N(0, w_sd^2 I) draw to ``w_initial``.
+    """
+    if q_kind == "initial":
+        if q_initial is None:
+            raise ToolboxInputError("campaign.q", "'initial' needs the [initial] attitude")
+        q_c = np.asarray(q_initial, dtype=float)
+        sd = np.radians(stepped_sd(q_sd_deg, start, stop, runs))
+        if np.all(sd == 0.0):
+            q0 = np.tile(q_c, (stop - start, 1))
+        else:
+            q0 = _around(q_c, draw_normal3(seed, start, stop, "q") * sd[:, None])
+    else:
+        q0 = draw_attitudes(seed, start, stop, q_kind)
+    dw = draw_normal3(seed, start, stop, "w") * stepped_sd(w_sd, start, stop, runs)[:, None]
+    if w_kind == "initial":
+        if w_initial is None:
+            raise ToolboxInputError("campaign.w", "'initial' needs the [initial] rate")
+        w0 = np.asarray(w_initial, dtype=float)[None, :] + dw
+    elif w_kind == "normal":
+        w0 = dw
+    else:
+        raise ToolboxInputError("campaign.w", f"unknown distribution {w_kind!r}; expected one of {list(W_DISTRIBUTIONS)}")
+    out = {"q0": q0, "w0": w0}
     if rho_sd is not None:
         out["rho0"] = draw_normal3(seed, start, stop, "rho") * stepped_sd(rho_sd, start, stop, runs)[:, None]
     if rho_dot_sd is not None:

@@ -69,49 +69,32 @@ import numpy as np
 
 from .._validate import finite_float, positive
 from ..attitude.dynamics import RigidBody
-from ..control.gains import (
-    DecayFunction,
-    ExpGains,
-    GainFunction,
-    Law,
-    NonlinearGains,
-    PDPlusGains,
-    SlidingGains,
-)
-from ..control.hybrid import HybridLaw, HybridLawSpec, law_spec
+from ..control.hybrid import HybridLaw, HybridLawSpec
 from ..control.law import Controller
+from ..control.schema import LAWS, batched_laws, controller_from_dict, hybrid_state_from_dict, law_schema
 from ..errors import ToolboxInputError
+from ..sim.disturbance import Disturbance
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
-from .distributions import Q_DISTRIBUTIONS
+from .distributions import Q_DISTRIBUTIONS, W_DISTRIBUTIONS
 from .engine import HybridLoop
 
-__all__ = ["CampaignSpec", "Variant", "DEFAULT_CAMPAIGN", "controller_from_dict"]
+__all__ = ["CampaignSpec", "Variant", "DEFAULT_CAMPAIGN", "controller_from_dict", "campaign_section"]
 
-#: embedded default campaign (used by the CLI when no file is given): the
-#: issue's 100,000-run PD+ campaign of 30 s at RK4 dt = 0.01.
+#: embedded default campaign (used by the CLI when no file is given): 100,000 PD+ runs
+#: of 30 s at RK4 dt = 0.01 from Haar-uniform attitudes.
 DEFAULT_CAMPAIGN = {
     "spacecraft": {"inertia": [4.35, 4.33, 3.664]},
     "controller": {"law": "pd+", "kp": 1.0, "kd": 2.0, "equilibrium": "shortest"},
-    "simulation": {"t_final": 30.0, "solver": "rk4", "dt": 0.01},
-    "campaign": {"runs": 100000, "seed": 1, "q": "uniform", "w_sd": 0.1},
+    "simulation": {"t_final": 30.0, "solver": "RK4", "dt": 0.01},
+    "campaign": {"runs": 100000, "seed": 1, "q": "uniform", "w": "normal", "w_sd": 0.1},
 }
 
-SECTIONS = ("spacecraft", "controller", "simulation", "campaign", "reference", "translational")
-_COMMON_CTRL = ("law", "equilibrium", "disturbance_known", "torque_limit")
-_GAIN_KEYS = {
-    Law.PD_PLUS: ("kp", "kd"),
-    Law.PD_EXP: ("kp", "kd", "k1", "k2"),
-    Law.PD_NONLINEAR: ("kp", "kd", "alpha", "beta", "nu"),
-    Law.SLIDING: ("kq", "kw", "gamma"),
-}
-#: hybrid laws the batched kernels run, with their gain keys
-_HYBRID_KEYS = {
-    HybridLaw.HYBRID_PD: ("kp", "kd", "sigma"),
-    HybridLaw.HYBRID_SLIDING: ("kq", "kw", "gamma", "sigma"),
-}
-_CAMPAIGN_KEYS = ("runs", "seed", "q", "w_sd", "rho_sd", "rho_dot_sd", "compare", "record", "accuracy_sample", "noise")
+_CAMPAIGN_KEYS = ("runs", "seed", "q", "q_sd_deg", "w", "w_sd", "rho_sd", "rho_dot_sd", "compare", "record",
+                  "accuracy_sample")
+#: [campaign] keys of a translational campaign (a [translational] section, Table 6.4)
+_TRANSLATIONAL_CAMPAIGN_KEYS = ("runs", "seed", "rho_sd", "rho_dot_sd")
 
 
 def _section(d, name) -> dict:
@@ -151,97 +134,75 @@ def _sd(value, field_name) -> tuple:
     return (a, b)
 
 
-def _fn(d, cls, field_name):
-    if isinstance(d, (GainFunction, DecayFunction)):
-        return d
-    if not isinstance(d, dict):
-        raise ToolboxInputError(field_name, "must be a table {kind, k, a}")
-    _unknown(d, ("kind", "k", "a"), field_name)
-    try:
-        return cls(**d)
-    except ToolboxInputError as e:
-        raise ToolboxInputError(f"{field_name}.{e.field.split('.')[-1]}", e.problem) from None
+def campaign_section(d: dict) -> dict:
+    """Validate the ``[campaign]`` table of a scenario dict and return its parsed values.
+
+    The initial-state distribution is stated explicitly: ``q`` is one of
+    :data:`~toolbox.batch.distributions.Q_DISTRIBUTIONS` (``"uniform"``: Haar, ...) or
+    ``"initial"`` (around ``[initial]``, dispersed by ``q_sd_deg``, default 0); ``w`` is
+    ``"normal"`` (N(0, w_sd^2 I), w_sd default 0.1) or ``"initial"`` (``[initial].w`` plus
+    N(0, w_sd^2 I), w_sd default 0).  A file with an ``[initial]`` section must name both
+    choices; without one they default to ``"uniform"`` and ``"normal"``.
+    """
+    camp = _section(d, "campaign")
+    translational = "translational" in d
+    _unknown(camp, _TRANSLATIONAL_CAMPAIGN_KEYS if translational else _CAMPAIGN_KEYS, "campaign")
+    out = {
+        "runs": _int(camp.get("runs", 1000), "campaign.runs", 1),
+        "seed": _int(camp.get("seed", 0), "campaign.seed", 0),
+        "rho_sd": _sd(camp["rho_sd"], "campaign.rho_sd") if "rho_sd" in camp else None,
+        "rho_dot_sd": _sd(camp["rho_dot_sd"], "campaign.rho_dot_sd") if "rho_dot_sd" in camp else None,
+    }
+    if translational:
+        return out
+    has_initial = "initial" in d
+    for key, options, default in (("q", Q_DISTRIBUTIONS, "uniform"), ("w", W_DISTRIBUTIONS, "normal")):
+        if key not in camp and has_initial:
+            raise ToolboxInputError(
+                f"campaign.{key}", f"the file has [initial]: say which {'attitudes' if key == 'q' else 'rates'} to "
+                f"draw, {key} = \"initial\" (around [initial]) or {key} = \"{default}\"")
+        value = camp.get(key, default)
+        if not isinstance(value, str) or value not in options:
+            raise ToolboxInputError(f"campaign.{key}", f"unknown distribution {value!r}; expected one of {list(options)}")
+        if value == "initial" and not has_initial:
+            raise ToolboxInputError(f"campaign.{key}", "'initial' draws around the [initial] section; the file has none")
+        out[key] = value
+    if "q_sd_deg" in camp and out["q"] != "initial":
+        raise ToolboxInputError("campaign.q_sd_deg", f"disperses q = \"initial\"; q is {out['q']!r}")
+    out["q_sd_deg"] = _sd(camp.get("q_sd_deg", 0.0), "campaign.q_sd_deg")
+    out["w_sd"] = _sd(camp.get("w_sd", 0.1 if out["w"] == "normal" else 0.0), "campaign.w_sd")
+    record = camp.get("record", [])
+    if not isinstance(record, (list, tuple)):
+        raise ToolboxInputError("campaign.record", "must be a list of run indices")
+    out["record"] = tuple(sorted({_int(r, "campaign.record", 0) for r in record}))
+    out["accuracy_sample"] = _int(camp.get("accuracy_sample", 0), "campaign.accuracy_sample", 0)
+    compare = camp.get("compare")
+    if not (compare is None or compare in ("none", "equilibria") or isinstance(compare, (list, tuple))):
+        raise ToolboxInputError("campaign.compare", f"must be 'equilibria' or a list of controller tables, got {compare!r}")
+    out["compare"] = compare
+    return out
 
 
-def _law_key(name):
-    """Normalised law name (Chapter 3 Law or batched hybrid law), for comparisons."""
-    for h in _HYBRID_KEYS:
-        if name == h.value or name is h:
-            return h.value
-    return Law.parse(name).value
-
-
-def _hybrid_from_dict(d: dict, where: str) -> HybridLawSpec:
-    law = HybridLaw.parse(d["law"])
-    _unknown(d, _COMMON_CTRL + _HYBRID_KEYS[law] + ("name",), where)
-    eq = d.get("equilibrium", "shortest")
-    if eq not in ("shortest", "+", "-"):
-        raise ToolboxInputError(f"{where}.equilibrium", f"a hybrid law's h(0) rule is 'shortest', '+' or '-', got {eq!r}")
-    try:
-        return law_spec(law, {k: d[k] for k in _HYBRID_KEYS[law] if k in d},
-                        disturbance_known=d.get("disturbance_known", False),
-                        torque_limit=d.get("torque_limit", math.inf))
-    except ToolboxInputError as e:
-        f = e.field.split(".")[-1]
-        raise ToolboxInputError(f"{where}.{f}", e.problem) from None
-
-
-def controller_from_dict(d: dict, where: str = "controller"):
-    """A :class:`Controller` (or a batched hybrid :class:`HybridLawSpec`) from a [controller]-style table."""
-    if not isinstance(d, dict):
-        raise ToolboxInputError(where, "must be a table")
-    if d.get("law") in [h.value for h in _HYBRID_KEYS]:
-        return _hybrid_from_dict(d, where)
-    try:
-        law = Law.parse(d.get("law", "pd+"))
-    except ToolboxInputError as e:
-        raise ToolboxInputError(f"{where}.law", e.problem) from None
-    _unknown(d, _COMMON_CTRL + _GAIN_KEYS[law] + ("name",), where)
-    g = {k: d[k] for k in _GAIN_KEYS[law] if k in d}
-    try:
-        if law is Law.PD_PLUS:
-            gains = PDPlusGains(**g)
-        elif law is Law.PD_EXP:
-            gains = ExpGains(**g)
-        elif law is Law.SLIDING:
-            gains = SlidingGains(**g)
-        else:
-            for k, cls in (("alpha", GainFunction), ("beta", GainFunction), ("nu", DecayFunction)):
-                if k in g:
-                    g[k] = _fn(g[k], cls, f"{where}.{k}")
-            gains = NonlinearGains(**g)
-        return Controller(
-            law=law,
-            gains=gains,
-            equilibrium=d.get("equilibrium", "shortest"),
-            disturbance_known=d.get("disturbance_known", False),
-            torque_limit=d.get("torque_limit", math.inf),
-        )
-    except ToolboxInputError as e:
-        if e.field.startswith(where):
-            raise
-        raise ToolboxInputError(f"{where}.{e.field}", e.problem) from None
+def _law_name(c) -> str:
+    return c.law.value
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One compared quantity: a controller, and optionally a fixed equilibrium sign."""
+    """One compared quantity: a controller, and optionally a fixed equilibrium sign (h(0) of a hybrid law)."""
 
     name: str
-    controller: Controller
+    controller: object  # Controller or HybridLawSpec
     sign: Optional[int] = None  # +1 / -1 forces the equilibrium; None: the controller's rule
 
 
-def _reference(d: dict) -> Reference:
-    if not d:
-        return Reference()
-    _unknown(d, ("kind", "q_d", "scale"), "reference")
-    kind = d.get("kind", "regulation")
-    if kind == "regulation":
-        return Reference.regulation(d.get("q_d", (1.0, 0.0, 0.0, 0.0)))
-    if kind == "sinusoid":
-        return Reference.sinusoid(scale=d.get("scale", 1e-3), q_d0=d.get("q_d", (1.0, 0.0, 0.0, 0.0)))
-    raise ToolboxInputError("reference.kind", f"unknown reference {kind!r}; expected 'regulation' or 'sinusoid'")
+def _batched(c, where: str):
+    """``c`` itself if the batched kernels run its law; else a one-line error naming ``<where>.law``."""
+    name = _law_name(c)
+    if not LAWS[name].batched:
+        raise ToolboxInputError(f"{where}.law", f"law {name!r} has no batched kernel; campaigns run {batched_laws()} "
+                                               f"(simulate runs every law)")
+    return c
 
 
 @dataclass(frozen=True)
@@ -252,7 +213,7 @@ class CampaignSpec:
     reference: Reference = field(default_factory=Reference)
     variants: tuple = ()
     compare: str = "none"  # "none" | "equilibria" | "list"
-    base: Controller = field(default_factory=Controller)
+    base: object = field(default_factory=Controller)
     t_final: float = 30.0
     dt: float = 0.01
     solver: str = "rk4"
@@ -266,6 +227,11 @@ class CampaignSpec:
     accuracy_sample: int = 0
     translational: Optional[object] = None  # TranslationalSpec of a [translational] section
     noise: Optional[MeasurementNoise] = None
+    disturbance: Optional[Disturbance] = None
+    w: str = "normal"
+    q_initial: Optional[tuple] = None  # [initial].q for q = "initial"
+    q_sd_deg: tuple = (0.0, 0.0)
+    w_initial: Optional[tuple] = None  # [initial].w for w = "initial"
     source: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -277,6 +243,10 @@ class CampaignSpec:
         positive(self.dt, "simulation.dt")
         if self.q not in Q_DISTRIBUTIONS:
             raise ToolboxInputError("campaign.q", f"unknown distribution {self.q!r}; expected one of {list(Q_DISTRIBUTIONS)}")
+        if self.w not in W_DISTRIBUTIONS:
+            raise ToolboxInputError("campaign.w", f"unknown distribution {self.w!r}; expected one of {list(W_DISTRIBUTIONS)}")
+        if (self.q == "initial") != (self.q_initial is not None) or (self.w == "initial") != (self.w_initial is not None):
+            raise ToolboxInputError("campaign.q", "q / w = 'initial' need the [initial] state (q_initial / w_initial)")
         if self.solver != "rk4":
             raise ToolboxInputError("simulation.solver", f"campaigns run the batched RK4 kernels; got {self.solver!r}")
         n = int(round(self.t_final / self.dt))
@@ -292,60 +262,56 @@ class CampaignSpec:
     # ------------------------------------------------------------------
     @classmethod
     def from_dict(cls, d: dict, *, ignore_sections=()) -> "CampaignSpec":
-        """Validate the parsed scenario dict; ``ignore_sections`` lists sections owned by others."""
+        """Validate a parsed scenario dict (the same file ``simulate`` and ``check`` read).
+
+        Every section is validated by its owner (the scenario reader for the attitude
+        sections, :func:`campaign_section` for ``[campaign]``, the checker for ``[bounds]``);
+        ``ignore_sections`` lists further top-level sections owned by a caller.
+        """
         if not isinstance(d, dict):
             raise ToolboxInputError("scenario", "must be a table")
-        for k in d:
-            if k not in SECTIONS and k not in ignore_sections:
-                raise ToolboxInputError(k, f"unknown section; expected one of {list(SECTIONS)}")
-        sc = _section(d, "spacecraft")
-        _unknown(sc, ("inertia", "mass"), "spacecraft")
-        try:
-            body = RigidBody(J_B=sc.get("inertia", (4.35, 4.33, 3.664)), mass=sc.get("mass", 100.0))
-        except ToolboxInputError as e:
-            raise ToolboxInputError(f"spacecraft.{e.field}", e.problem) from None
-        ctrl_d = _section(d, "controller")
-        base = controller_from_dict(ctrl_d, "controller")
-        sim = _section(d, "simulation")
-        _unknown(sim, ("t_final", "solver", "dt"), "simulation")
-        solver = str(sim.get("solver", "rk4")).lower()
-        t_final = positive(sim.get("t_final", 30.0), "simulation.t_final")
-        dt = positive(sim.get("dt", 0.01), "simulation.dt")
-        camp = _section(d, "campaign")
-        _unknown(camp, _CAMPAIGN_KEYS, "campaign")
-        runs = _int(camp.get("runs", 1000), "campaign.runs", 1)
-        seed = _int(camp.get("seed", 0), "campaign.seed", 0)
-        q = camp.get("q", "uniform")
-        w_sd = _sd(camp.get("w_sd", 0.1), "campaign.w_sd")
-        rho_sd = _sd(camp["rho_sd"], "campaign.rho_sd") if "rho_sd" in camp else None
-        rho_dot_sd = _sd(camp["rho_dot_sd"], "campaign.rho_dot_sd") if "rho_dot_sd" in camp else None
-        record = camp.get("record", [])
-        if not isinstance(record, (list, tuple)):
-            raise ToolboxInputError("campaign.record", "must be a list of run indices")
-        record = tuple(sorted({_int(r, "campaign.record", 0) for r in record}))
-        acc = _int(camp.get("accuracy_sample", 0), "campaign.accuracy_sample", 0)
-        compare, variants = _variants(camp.get("compare"), ctrl_d, base)
-        noise = None
-        if "noise" in camp and camp["noise"] not in (False, None):
-            nd = {} if camp["noise"] is True else camp["noise"]
-            if not isinstance(nd, dict):
-                raise ToolboxInputError("campaign.noise", "must be true or a table {sigma_q, sigma_w, seed}")
-            _unknown(nd, ("sigma_q", "sigma_w", "seed"), "campaign.noise")
-            try:
-                noise = MeasurementNoise(sigma_q=nd.get("sigma_q", 0.05), sigma_w=nd.get("sigma_w", 0.01),
-                                         seed=nd.get("seed", seed))
-            except ToolboxInputError as e:
-                raise ToolboxInputError(f"campaign.noise.{e.field.split('.')[-1]}", e.problem) from None
-        trans = None
         if "translational" in d:
-            from .translational import translational_from_dict
+            return cls._translational_from_dict(d, ignore_sections)
+        from ..scenario import scenario_from_dict
 
-            trans = translational_from_dict(d["translational"])
-        return cls(translational=trans, noise=noise, 
-            body=body, reference=_reference(_section(d, "reference")), variants=variants, compare=compare,
-            base=base, t_final=t_final, dt=dt, solver=solver, runs=runs, seed=seed, q=q, w_sd=w_sd,
-            rho_sd=rho_sd, rho_dot_sd=rho_dot_sd, record=record, accuracy_sample=acc, source=d,
+        d_sc = {k: v for k, v in d.items() if k not in ignore_sections}
+        sc = scenario_from_dict(d_sc, source="campaign")
+        camp = campaign_section(d)
+        if sc.solver != "RK4" and not (sc.solver == "auto" and sc.loop.noise is not None):
+            resolved = "DOP853 without noise" if sc.solver == "auto" else sc.solver
+            raise ToolboxInputError("simulation.solver", f"campaigns run the batched RK4 kernels (ODE4); set solver = "
+                                                         f"\"RK4\" so that simulate integrates the same way, got "
+                                                         f"{sc.solver!r} ({resolved})")
+        if "perturbations" in d:
+            raise ToolboxInputError("perturbations", "the orbital disturbance torques are a Python callable; the "
+                                                     "batched kernels take the parametric [disturbance] only")
+        noise = sc.loop.noise
+        if noise is not None and noise.distribution != "ball":
+            raise ToolboxInputError("noise.distribution", f"the batched noise stream draws the ball; "
+                                                          f"{noise.distribution!r} noise runs in simulate only")
+        ctrl_d = _section(d, "controller")
+        base = _batched(sc.hybrid[0] if sc.hybrid is not None else sc.loop.controller, "controller")
+        compare, variants = _variants(camp["compare"], ctrl_d, base)
+        return cls(
+            body=sc.loop.body, reference=sc.loop.reference, variants=variants, compare=compare, base=base,
+            t_final=sc.t_final, dt=sc.dt, solver="rk4", runs=camp["runs"], seed=camp["seed"], q=camp["q"],
+            w_sd=camp["w_sd"], rho_sd=camp["rho_sd"], rho_dot_sd=camp["rho_dot_sd"], record=camp["record"],
+            accuracy_sample=camp["accuracy_sample"], noise=noise, disturbance=sc.loop.disturbance, w=camp["w"],
+            q_initial=tuple(sc.q0) if camp["q"] == "initial" else None, q_sd_deg=camp["q_sd_deg"],
+            w_initial=tuple(sc.w0) if camp["w"] == "initial" else None, source=d,
         )
+
+    @classmethod
+    def _translational_from_dict(cls, d: dict, ignore_sections) -> "CampaignSpec":
+        """A [translational] campaign (Table 6.4): [campaign] runs, seed, rho_sd, rho_dot_sd."""
+        from .translational import translational_from_dict
+
+        for k in d:
+            if k not in ("campaign", "translational", "name", "description") and k not in ignore_sections:
+                raise ToolboxInputError(k, "unknown section; a translational campaign takes [campaign] and [translational]")
+        camp = campaign_section(d)
+        return cls(translational=translational_from_dict(d["translational"]), runs=camp["runs"], seed=camp["seed"],
+                   rho_sd=camp["rho_sd"], rho_dot_sd=camp["rho_dot_sd"], source=d)
 
     def with_overrides(self, *, runs=None, seed=None) -> "CampaignSpec":
         kw = {}
@@ -358,8 +324,10 @@ class CampaignSpec:
     def loop(self, variant: Variant):
         """The variant's closed loop: a ClosedLoop, or a batched HybridLoop for the hybrid laws."""
         if isinstance(variant.controller, HybridLawSpec):
-            return HybridLoop(body=self.body, law=variant.controller, reference=self.reference, noise=self.noise)
-        return ClosedLoop(body=self.body, controller=variant.controller, reference=self.reference, noise=self.noise)
+            return HybridLoop(body=self.body, law=variant.controller, reference=self.reference,
+                              disturbance=self.disturbance, noise=self.noise)
+        return ClosedLoop(body=self.body, controller=variant.controller, reference=self.reference,
+                          disturbance=self.disturbance, noise=self.noise)
 
     def rule_sign_loop(self):
         """The loop whose equilibrium rule is scored (compare = "equilibria")."""
@@ -370,15 +338,15 @@ class CampaignSpec:
         return int(round(self.t_final / self.dt))
 
     def describe(self) -> dict:
-        """Plain-dict provenance of the spec (law, gains, equilibrium, solver, ...)."""
+        """Plain-dict provenance of the spec (law, gains, equilibrium, solver, initial states, ...)."""
 
         def ctrl(c):
             g = c.gains
             gd = {k: (v.__dict__ if hasattr(v, "__dict__") else v) for k, v in g.__dict__.items()}
             if isinstance(c, HybridLawSpec):
-                eq = "(4.9)-(4.11)" if c.law is HybridLaw.HYBRID_PD else "(4.15)-(4.17)"
-                return {"law": c.law.value, "equation": eq, "gains": gd, "equilibrium": "h(0) = sign eta~(0)",
-                        "disturbance_known": c.disturbance_known, "torque_limit": c.torque_limit}
+                return {"law": c.law.value, "equation": LAWS[c.law.value].equation, "gains": gd,
+                        "equilibrium": "h(0) = sign eta~(0)", "disturbance_known": c.disturbance_known,
+                        "torque_limit": c.torque_limit}
             return {"law": c.law.value, "equation": c.equation, "gains": gd, "equilibrium": c.equilibrium,
                     "disturbance_known": c.disturbance_known, "torque_limit": c.torque_limit}
 
@@ -386,25 +354,29 @@ class CampaignSpec:
             "inertia": self.body.J_B.tolist(),
             "reference": self.reference.name,
             "t_final": self.t_final, "dt": self.dt, "solver": "RK4 (batched, compiled)",
-            "runs": self.runs, "seed": self.seed, "q": self.q, "w_sd": list(self.w_sd),
+            "runs": self.runs, "seed": self.seed, "q": self.q, "w": self.w, "w_sd": list(self.w_sd),
+            "q_initial": None if self.q_initial is None else list(self.q_initial),
+            "q_sd_deg": list(self.q_sd_deg) if self.q == "initial" else None,
+            "w_initial": None if self.w_initial is None else list(self.w_initial),
             "rho_sd": None if self.rho_sd is None else list(self.rho_sd),
             "rho_dot_sd": None if self.rho_dot_sd is None else list(self.rho_dot_sd),
             "compare": self.compare,
             "noise": None if self.noise is None else {"sigma_q": self.noise.sigma_q, "sigma_w": self.noise.sigma_w,
                                                       "seed": self.noise.seed, "stream": "toolbox.batch._kernels.noise_stream"},
+            "disturbance": None if self.disturbance is None else self.disturbance.packed().tolist(),
             "translational": None if self.translational is None else self.translational.describe(),
             "variants": {v.name: {**ctrl(v.controller), "sign": v.sign} for v in self.variants},
         }
 
 
 def _h0(d: dict, c):
-    """A hybrid law's fixed h(0) ("+" / "-"), else None (the rule decides)."""
+    """A hybrid law's fixed h(0) (``h0 = +1`` / ``-1``), else None (sign of eta~(0), as simulate)."""
     if isinstance(c, HybridLawSpec):
-        return {"+": 1, "-": -1}.get(d.get("equilibrium", "shortest"))
+        return hybrid_state_from_dict(d).get("h0")
     return None
 
 
-def _variants(compare, ctrl_d: dict, base: Controller):
+def _variants(compare, ctrl_d: dict, base):
     if compare is None or compare == "none":
         return "none", (Variant("base", base, _h0(ctrl_d, base)),)
     if compare == "equilibria":
@@ -413,6 +385,7 @@ def _variants(compare, ctrl_d: dict, base: Controller):
         if not compare:
             raise ToolboxInputError("campaign.compare", "must list at least one variant")
         out = []
+        common = ("law", "disturbance_known", "torque_limit", "equilibrium", "theorem")
         for i, over in enumerate(compare):
             where = f"campaign.compare[{i}]"
             if not isinstance(over, dict):
@@ -420,12 +393,15 @@ def _variants(compare, ctrl_d: dict, base: Controller):
             name = over.get("name", f"variant{i}")
             if not isinstance(name, str) or not name:
                 raise ToolboxInputError(f"{where}.name", "must be a non-empty string")
-            if "law" in over and _law_key(over["law"]) != _law_key(ctrl_d.get("law", "pd+")):
-                merged = {k: ctrl_d[k] for k in _COMMON_CTRL if k in ctrl_d}
+            law = over.get("law", ctrl_d.get("law", "pd+"))
+            law_schema(law, where)
+            if law != ctrl_d.get("law", "pd+"):  # another law: inherit only the law-independent keys it takes
+                keys = LAWS[law].keys
+                merged = {k: ctrl_d[k] for k in common if k in ctrl_d and k in keys}
             else:
                 merged = dict(ctrl_d)
             merged.update({k: v for k, v in over.items() if k != "name"})
-            c = controller_from_dict(merged, where)
+            c = _batched(controller_from_dict(merged, where), where)
             out.append(Variant(name, c, _h0(merged, c)))
         return "list", tuple(out)
     raise ToolboxInputError("campaign.compare", f"must be 'equilibria' or a list of controller tables, got {compare!r}")

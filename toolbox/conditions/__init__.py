@@ -12,17 +12,17 @@ r"""Gain-feasibility conditions of the thesis theorems (Appendix B), two levels 
 
 Modules: :mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter6`, :mod:`.chapter8` (one function
 per theorem), :mod:`.certificate` (numerical machinery), :mod:`.verdict` (results),
-:mod:`.params` (Bounds and gains), :mod:`.verify` (simulation check).
+:mod:`.params` (Bounds, the Chapter 6/8 gains, and re-exports of the laws' gains), :mod:`.verify` (simulation check).
 """
 
 from .api import LAW_THEOREM, THEOREMS, check, check_from_scenario, certify, design, verify
-from .params import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, NSBGains,
-                     OutputFeedbackGains)
+from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
+                     HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Certificate, Condition, Verdict
 from .linearized import LinearCertificate, linearized_certificate
 
 __all__ = [
     "check", "certify", "design", "verify", "check_from_scenario", "Verdict", "Condition", "Certificate", "Bounds",
-    "OutputFeedbackGains", "HybridPDGains", "HybridSlidingGains", "HybridOutputFeedbackGains", "CascadeGains",
+    "OutputFeedbackGains", "ExpOutputFeedbackGains", "HybridPDGains", "HybridSlidingGains", "HybridOutputFeedbackGains", "CascadeGains",
     "NSBGains", "THEOREMS", "LAW_THEOREM", "LinearCertificate", "linearized_certificate",
 ]

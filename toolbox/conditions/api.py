@@ -5,19 +5,21 @@ r"""Public entry points: :func:`check`, :func:`certify`, :func:`design`, :func:`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import replace
 
 import numpy as np
 
-from ..control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
+from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
+from ..control.schema import LAWS, controller_from_dict, gains_from_table, law_schema
 from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
 from . import chapter6 as c6
 from . import chapter8 as c8
-from .params import (Bounds, CascadeGains, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains,
-                     NSBGains, OutputFeedbackGains)
+from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
+                     HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
 
 __all__ = ["THEOREMS", "LAW_THEOREM", "check", "certify", "design", "verify", "check_from_scenario"]
@@ -27,7 +29,7 @@ THEOREMS = {
     "C3.1": (c3.corollary_3_1, PDPlusGains),
     "3.9": (c3.theorem_3_9, ExpGains),
     "3.10": (c3.theorem_3_10, NonlinearGains),
-    "3.11": (c3.theorem_3_11, OutputFeedbackGains),
+    "3.11": (c3.theorem_3_11, ExpOutputFeedbackGains),
     "C3.2": (c3.corollary_3_2, OutputFeedbackGains),
     "3.12": (c3.theorem_3_12, OutputFeedbackGains),
     "4.1": (c4.theorem_4_1, HybridPDGains),
@@ -40,19 +42,10 @@ THEOREMS = {
     "8": (c8.theorem_8, NSBGains),
 }
 
-#: Scenario law -> theorem.  "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2;
-#: Theorem 3.12 (restricted domain) is selectable with ``theorem = "3.12"``.
-LAW_THEOREM = {
-    "sliding": "3.5",
-    "pd+": "C3.1",
-    "pd+exp": "3.9",
-    "pd+nonlinear": "3.10",
-    "output-feedback-exp": "3.11",
-    "output-feedback": "C3.2",
-    "hybrid-pd+": "4.1",
-    "hybrid-sliding": "4.2",
-    "hybrid-output-feedback": "4.3",
-}
+#: Scenario law -> theorem, read from the law table :data:`toolbox.control.schema.LAWS`.
+#: "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2; Theorem 3.12 (restricted
+#: domain) is selectable with ``theorem = "3.12"``.
+LAW_THEOREM = {name: s.theorem for name, s in LAWS.items() if s.theorem is not None}
 
 
 def _theorem(theorem) -> str:
@@ -155,8 +148,7 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
             lam_c = next(c.lambda_max for c in v.conditions if c.name == name)
             lam_used = v.lam
     elif t in ("3.11", "C3.2", "3.12"):
-        g = OutputFeedbackGains(gains.kp, gains.kd, gains.lp, gains.ld, 0, 0, 0) if t == "C3.2" else gains
-        cl, cp, lam_t, pm_t = c3.certify_3_11(g, bounds, lam=v.lam, **kw)
+        cl, cp, lam_t, pm_t = c3.certify_3_11(gains, bounds, lam=v.lam, **kw)
         lam_c = min(next(c.lambda_max for c in v.conditions if c.name == "lambda interval nonempty"), 1.0)
         lam_used = v.lam
     elif t == "4.3":
@@ -221,7 +213,8 @@ def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: flo
         return g, check(t, g, b)
     if t in ("4.3", "3.11", "C3.2", "3.12"):
         jM, A, bw = b.j_M, b.A_bar, b.w_d
-        dq = fixed.get("delta_q", b.eta_e_min if t != "4.3" else 0.5)
+        # Theorem 4.3: delta_q is the law's reset level delta (4.33), default the Section 4.4.3 value
+        dq = fixed.get("delta", b.eta_e_min if t != "4.3" else HybridOutputFeedbackGains().delta)
         kd = fixed.get("kd", 0.5 * jM * ((4 if t == "4.3" else 6) * bw + b.delta_w) * m)
         half = 0.5 if t == "4.3" else 1.0
         ld = fixed.get("ld", (kd + 0.5 * jM * (4 * bw + b.delta_w)) / (dq * half) * m)
@@ -229,7 +222,7 @@ def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: flo
         lp = fixed.get("lp", 4 * (2 * kd + 2 * jM * bw + half * ld) * m)
         if t == "4.3":
             lp = max(lp, c4.lp_triple_star(kp, ld, 1.0, dq, b) * m)
-            g = HybridOutputFeedbackGains(kp, kd, lp, ld, fixed.get("sigma", 0.1), dq)
+            g = HybridOutputFeedbackGains(kp, kd, lp, ld, fixed.get("sigma", 0.1), dq, lam=None)  # check picks lambda
         else:
             g = OutputFeedbackGains(kp, kd, lp, ld)
         v = check(t, g, b)
@@ -256,55 +249,40 @@ def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: flo
 
 
 # ---------------------------------------------------------------------------
-_GAIN_KEYS = {
-    SlidingGains: ("kq", "kw", "gamma"),
-    PDPlusGains: ("kp", "kd"),
-    ExpGains: ("kp", "kd", "k1", "k2"),
-    NonlinearGains: ("kp", "kd", "alpha", "beta", "nu"),
-    OutputFeedbackGains: ("kp", "kd", "lp", "ld", "k1", "k2", "k3"),
-    HybridPDGains: ("kp", "kd", "sigma"),
-    HybridSlidingGains: ("kq", "kw", "gamma", "sigma"),
-    HybridOutputFeedbackGains: ("kp", "kd", "lp", "ld", "sigma", "delta_q", "lam"),
-    CascadeGains: ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f", "kfp", "kfd", "gamma", "gamma_f"),
-    NSBGains: ("kp", "kd", "gamma", "lam1", "lam2", "lam_o", "kp_max", "kd_max"),
-}
-_BOUND_KEYS = ("w_d", "w_d_dot", "disturbance", "delta_w", "j_bounds", "eta_e_min", "z_max", "residual", "force",
-               "pos_err", "vel_err", "task_err")
-
-
-def _fn(value, cls, field):
-    if isinstance(value, dict):
-        try:
-            return cls(**value)
-        except TypeError as e:
-            raise ToolboxInputError(f"controller.{field}", str(e)) from None
-    if isinstance(value, str):
-        return cls(value)
-    raise ToolboxInputError(f"controller.{field}", "must be a function name or a table {kind, k, a}")
+#: Chapter 6 / 8 gains of the checker (no simulated law of their own in [controller]):
+#: their keys are the dataclass fields
+_CHECK_ONLY = (CascadeGains, NSBGains)
+_BOUND_KEYS = tuple(f.name for f in dataclasses.fields(Bounds) if f.name != "inertia")
 
 
 def gains_from_dict(theorem, ctrl: dict):
-    """Build the theorem's gains dataclass from a [controller] table (unknown keys raise)."""
-    cls = THEOREMS[_theorem(theorem)][1]
-    keys = _GAIN_KEYS[cls]
-    args = {}
-    for k, v in ctrl.items():
-        if k in ("law", "theorem", "equilibrium", "disturbance_known", "torque_limit"):
-            continue
-        if k not in keys:
-            raise ToolboxInputError(f"controller.{k}", f"not a gain of Theorem {theorem}; expected {list(keys)}")
-        if k in ("alpha", "beta"):
-            v = _fn(v, GainFunction, k)
-        elif k == "nu":
-            v = _fn(v, DecayFunction, k)
-        args[k] = v
-    try:
-        return cls(**args)
-    except ToolboxInputError as e:
-        raise ToolboxInputError(f"controller.{e.field}", e.problem) from None
+    """The theorem's gains dataclass from a [controller] table (unknown keys raise).
+
+    For the attitude laws the gains are those of ``ctrl["law"]`` (the simulator's class, keys
+    from :data:`toolbox.control.schema.LAWS`); the Chapter 6 / 8 theorems take
+    :class:`CascadeGains` / :class:`NSBGains`, whose keys are their fields.
+    """
+    t = _theorem(theorem)
+    cls = THEOREMS[t][1]
+    if cls in _CHECK_ONLY:
+        keys = {f.name for f in dataclasses.fields(cls)}
+        for k in ctrl:
+            if k not in keys and k not in ("law", "theorem"):
+                raise ToolboxInputError(f"controller.{k}", f"not a gain of Theorem {t}; expected {sorted(keys)}")
+        args = {k: v for k, v in ctrl.items() if k in keys}
+        try:
+            return cls(**args)
+        except ToolboxInputError as e:
+            raise ToolboxInputError(f"controller.{e.field}", e.problem) from None
+    law = ctrl.get("law", "pd+")
+    controller_from_dict(ctrl)  # every key of the law is validated, as simulate does
+    return gains_from_table(law, ctrl)
 
 
 def bounds_from_dict(bd: dict, inertia) -> Bounds:
+    """The [bounds] table (keys: the :class:`Bounds` fields but ``inertia``, which is [spacecraft])."""
+    if not isinstance(bd, dict):
+        raise ToolboxInputError("bounds", "must be a table")
     for k in bd:
         if k not in _BOUND_KEYS:
             raise ToolboxInputError(f"bounds.{k}", f"unknown bound; expected one of {list(_BOUND_KEYS)}")
@@ -312,36 +290,13 @@ def bounds_from_dict(bd: dict, inertia) -> Bounds:
     if inertia is not None:
         args["inertia"] = inertia
     if "j_bounds" in args:
+        if not isinstance(args["j_bounds"], (list, tuple)):
+            raise ToolboxInputError("bounds.j_bounds", "must be a pair [j_m, j_M]")
         args["j_bounds"] = tuple(args["j_bounds"])
     return Bounds(**args)
 
 
-def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
-    """What ``toolbox check FILE [--tight]`` calls: the parsed TOML with [spacecraft],
-    [controller] (``law``, optional ``theorem`` override, gains) and [bounds].
-
-    Bounds are validated (negative beta, Delta <= 0, ... raise ToolboxInputError naming the field).
-    ``tight=True`` runs :func:`certify` where it exists (else the closed-form verdict with a note).
-    """
-    if not isinstance(scenario_dict, dict):
-        raise ToolboxInputError("scenario", "must be a table")
-    ctrl = scenario_dict.get("controller")
-    if not isinstance(ctrl, dict):
-        raise ToolboxInputError("controller", "missing [controller] table")
-    theorem = ctrl.get("theorem")
-    if theorem is None:
-        law = ctrl.get("law")
-        if law not in LAW_THEOREM:
-            raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected one of {list(LAW_THEOREM)}")
-        theorem = LAW_THEOREM[law]
-    theorem = _theorem(theorem)
-    sc = scenario_dict.get("spacecraft", {}) or {}
-    inertia = sc.get("inertia")
-    bd = scenario_dict.get("bounds", {}) or {}
-    if not isinstance(bd, dict):
-        raise ToolboxInputError("bounds", "must be a table")
-    bounds = bounds_from_dict(bd, inertia)
-    gains = gains_from_dict(theorem, ctrl)
+def _verdict(theorem, gains, bounds, tight):
     if tight:
         try:
             return certify(theorem, gains, bounds)
@@ -351,6 +306,58 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
             v = check(theorem, gains, bounds)
             return replace(v, notes=tuple(v.notes) + (f"no tight certificate for Theorem {theorem}",))
     return check(theorem, gains, bounds)
+
+
+def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
+    """What ``toolbox check FILE [--tight]`` calls: the parsed scenario, the same file that
+    ``simulate``, ``campaign`` and ``report`` read.
+
+    ``kind = "attitude"`` (default): the whole scenario is validated as ``simulate`` does, the
+    gains are the law's own class (:data:`toolbox.control.schema.LAWS`) and the theorem is the
+    law's (``[controller] theorem`` overrides it; the theorem must take that law's gains).
+    ``kind = "synchronization"`` / ``"formation"`` go to their Chapter 6 theorem
+    (:func:`toolbox.conditions.chapter6.cascade_from_scenario`).  ``[bounds]`` is validated
+    (negative beta, Delta <= 0, unknown keys, ... raise ToolboxInputError naming the field).
+    ``tight=True`` runs :func:`certify` where it exists (else the closed-form verdict with a note).
+    """
+    if not isinstance(scenario_dict, dict):
+        raise ToolboxInputError("scenario", "must be a table")
+    kind = scenario_dict.get("kind", "attitude")
+    sc = scenario_dict.get("spacecraft", {}) or {}
+    bd = scenario_dict.get("bounds", {}) or {}
+    if kind != "attitude":
+        from .chapter6 import cascade_from_scenario
+        from ..scenario import KINDS
+
+        if kind not in KINDS:
+            raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
+        theorem, gains, inertia = cascade_from_scenario(scenario_dict)
+        return _verdict(theorem, gains, bounds_from_dict(bd, inertia), tight)
+    from ..scenario import scenario_from_dict
+
+    scenario_from_dict(scenario_dict, source="check")  # the file is valid for simulate (all sections)
+    ctrl = scenario_dict.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ToolboxInputError("controller", "missing [controller] table")
+    law = ctrl.get("law", "pd+")
+    schema = law_schema(law)
+    theorem = ctrl.get("theorem", schema.theorem)
+    if theorem is None:
+        raise ToolboxInputError("controller.law", f"law {law!r} has no stability theorem to check; laws with one: "
+                                                  f"{list(LAW_THEOREM)}")
+    try:
+        theorem = _theorem(theorem)
+    except ToolboxInputError as e:
+        raise ToolboxInputError("controller.theorem", e.problem) from None
+    gains = gains_from_table(law, ctrl)
+    bounds = bounds_from_dict(bd, sc.get("inertia"))
+    try:
+        return _verdict(theorem, gains, bounds, tight)
+    except ToolboxInputError as e:
+        if e.field == "gains":
+            raise ToolboxInputError("controller.theorem", f"Theorem {theorem} does not apply to law {law!r}: "
+                                                          f"{e.problem}") from None
+        raise
 
 
 from .verify import verify  # noqa: E402  (simulation-based check, imports the simulator lazily)

@@ -35,7 +35,7 @@ import numpy as np
 from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
 from . import certificate as cert
-from .params import Bounds, OutputFeedbackGains
+from .params import Bounds, ExpOutputFeedbackGains, OutputFeedbackGains
 from .verdict import Condition, Verdict
 
 __all__ = [
@@ -58,7 +58,8 @@ SQRT2 = math.sqrt(2.0)
 
 def _check_type(gains, cls, theorem):
     if not isinstance(gains, cls):
-        raise ToolboxInputError("gains", f"Theorem {theorem} takes {getattr(cls, '__name__', cls)}, got {type(gains).__name__}")
+        names = " or ".join(c.__name__ for c in cls) if isinstance(cls, tuple) else cls.__name__
+        raise ToolboxInputError("gains", f"Theorem {theorem} takes {names}, got {type(gains).__name__}")
 
 
 def _j_grid(b: Bounds):
@@ -473,7 +474,7 @@ def theorem_3_11(gains: OutputFeedbackGains, bounds: Bounds, *, _theorem="3.11",
     Assumption 3.5 (``eta_e >= delta_q``, ``bounds.eta_e_min``) enters psi; the ultimate bound must
     also keep ``eta_e >= delta_q``: ``R < sqrt(2 (1 - delta_q))``.
     """
-    _check_type(gains, OutputFeedbackGains, _theorem)
+    _check_type(gains, (ExpOutputFeedbackGains, OutputFeedbackGains), _theorem)
     g, b = gains, bounds
     eqs = {"phi": "B.140", "psi": "B.140", "kp": "B.154", "lp": "B.155", "P": "B.132", "lam": "B.156"}
     if _theorem == "3.12":
@@ -493,7 +494,7 @@ def theorem_3_11(gains: OutputFeedbackGains, bounds: Bounds, *, _theorem="3.11",
 def corollary_3_2(gains: OutputFeedbackGains, bounds: Bounds) -> Verdict:
     """Corollary 3.2, (3.30)-(3.32): the constant-gain controller-observer, by the Theorem 3.11 proof (k1=k2=k3=0)."""
     _check_type(gains, OutputFeedbackGains, "C3.2")
-    g = OutputFeedbackGains(gains.kp, gains.kd, gains.lp, gains.ld, 0.0, 0.0, 0.0)
+    g = gains  # k1 = k2 = k3 = 0
     return theorem_3_11(g, bounds, _theorem="C3.2", _title="controller-observer, constant gains (3.30)-(3.32)")
 
 

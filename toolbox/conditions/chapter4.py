@@ -17,6 +17,10 @@ r"""Gain conditions of the Chapter 4 hybrid theorems (proofs B.16-B.18).
   ``|eps_e|^2 = 1 - delta_q^2`` the reset decreases V iff
   ``l_p > lp*** = [(l_d + lambda j_M/2)(A + A_z)|eps_e| + (lambda l_d/2 - l_d^2/(2 j_M))|eps_e|^2] / (1 - delta_q)``.
 
+``delta_q`` of Theorem 4.3 is the gains' ``delta``, the observer reset level of (4.33): the flow
+set C2 keeps ``eta_eb >= delta``.  ``lam`` is the lambda of the flow set (4.32) and of the proof;
+``lam=None`` asks the check to choose the best admissible value.
+
 Lemma 4.1 caveat (tests/proofs): ``e^T T_h T_h^T e >= e^T e/8`` needs ``h eta >= 0``; the exact
 ratio is ``(1 + h eta)/8``.  On the flow sets ``h eta`` can be slightly negative (down to ``-sigma``);
 the thesis's 1/8 is kept in the closed form, and the tight level uses the hemisphere ``h eta >= 0``.
@@ -167,13 +171,13 @@ def theorem_4_3(gains: HybridOutputFeedbackGains, bounds: Bounds) -> Verdict:
     g, b = gains, bounds
     eqs = {"phi": "B.223", "psi": "B.223", "kp": "B.223", "lp": "B.224", "P": "B.207", "lam": "B.224"}
     conds, delta, lam, R, parts = _output_feedback_closed(
-        g.kp, g.kd, g.lp, g.ld / 2, g.delta_q, b, kd_lo=g.kd, kp_hi=g.kp, lp_hi=g.lp, c_phi=4.0, eqs=eqs,
+        g.kp, g.kd, g.lp, g.ld / 2, g.delta, b, kd_lo=g.kd, kp_hi=g.kp, lp_hi=g.lp, c_phi=4.0, eqs=eqs,
         lam_fixed=g.lam)
     # psi is stated in terms of ld (not ld/2)
     conds[1] = Condition("psi positive (ld above ld*)", "B.223", g.ld, 2 * parts["ld_star"], "lower",
                          note="psi = ld delta_q/2 - kd - j_M (4 beta_w + Delta)/2 > 0")
     lam_j = lam if (lam is not None and math.isfinite(lam)) else 0.0
-    lp3 = lp_triple_star(g.kp, g.ld, lam_j, g.delta_q, b)
+    lp3 = lp_triple_star(g.kp, g.ld, lam_j, g.delta, b)
     conds += [
         Condition("ultimate bound inside operating region", "B.227", R, b.delta_w, "upper",
                   note="R = sqrt(p_M/p_m) delta (B.227)-(B.228)"),
@@ -182,8 +186,14 @@ def theorem_4_3(gains: HybridOutputFeedbackGains, bounds: Bounds) -> Verdict:
         Condition("observer reset decrease (lp above lp***)", "B.235", g.lp, lp3, "lower"),
     ]
     conds += _residual_target(delta, b, "B.226")
-    notes = [f"q_m = {parts['q_m']:.6g} at lambda = {lam_j:.6g}" + ("" if g.lam else " (choose this lambda in (4.32))"),
+    notes = [f"q_m = {parts['q_m']:.6g} at lambda = {lam_j:.6g}" + (" (chosen by the check: use this lambda in (4.32))"
+                                                                      if g.lam is None else " (the law's lambda)"),
              "Lemma 4.1 needs h eta >= 0; exact ratio (1 + h eta)/8 (see tests/proofs)"]
+    if g.lam is not None and not parts["q_m"] > 0:
+        best = _output_feedback_closed(g.kp, g.kd, g.lp, g.ld / 2, g.delta, b, kd_lo=g.kd, kp_hi=g.kp, lp_hi=g.lp,
+                                       c_phi=4.0, eqs=eqs, lam_fixed=None)[2]
+        notes.append(f"the proof needs lambda > 0 with q_m > 0; lam = {g.lam:.6g} gives q_m = {parts['q_m']:.6g}; "
+                     f"lam = None lets the check choose (it picks {best:.6g})")
     return Verdict("4.3", "hybrid controller-observer (4.29)-(4.38)", tuple(conds), delta=delta,
                    delta_equation="B.226", lam=lam_j, gains=_gd(g), bounds=b.to_dict(), notes=tuple(notes))
 
@@ -195,7 +205,7 @@ def certify_4_3(gains: HybridOutputFeedbackGains, bounds: Bounds, *, lam=None, s
     g, b = gains, bounds
     J = ca.DM(b.inertia)
     jM = float(np.linalg.eigvalsh(b.inertia)[-1])
-    region = [("quat", "q", 0.0), ("ball", "e_w", b.delta_w, 3), ("quat", "q_e", g.delta_q),
+    region = [("quat", "q", 0.0), ("ball", "e_w", b.delta_w, 3), ("quat", "q_e", g.delta),
               ("ball", "w_d", b.w_d, 3)]
     if lam is None:
         lam = g.lam if g.lam is not None else theorem_4_3(g, b).lam

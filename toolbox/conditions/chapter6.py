@@ -33,12 +33,15 @@ import math
 
 import numpy as np
 
+from .._validate import positive
 from ..control.gains import SlidingGains
+from ..errors import ToolboxInputError
 from .chapter3 import _gd, _residual_target, theorem_3_5
 from .params import Bounds, CascadeGains
 from .verdict import Condition, Verdict
 
-__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5", "growth_bound_B248", "b254_ball"]
+__all__ = ["theorem_6_1", "theorem_6_2", "theorem_6_4", "theorem_6_5", "growth_bound_B248", "b254_ball",
+           "cascade_from_scenario"]
 
 SQRT2 = math.sqrt(2.0)
 
@@ -158,3 +161,79 @@ def theorem_6_5(gains: CascadeGains, bounds: Bounds) -> Verdict:
                    delta_equation="B.292", gains=_gd(g), bounds=b.to_dict(),
                    notes=("bounds.force is used for a_d (bound of b(t), Assumption 6.4): conservative",
                           "upper Lyapunov bound (B.287) is exponential: no ultimate-bound ratio"))
+
+
+# ---------------------------------------------------------------------------
+# scenario files of kind "synchronization" / "formation" -> the Chapter 6 theorem and its gains
+# ---------------------------------------------------------------------------
+_SYNC_THEOREM = {"pd+": "6.1", "sliding": "6.2"}
+_TRANS_THEOREM = {"sliding": "6.4", "i2-exp": "6.5"}
+
+
+def _scalar_gain(K, field: str) -> float:
+    K = np.asarray(K, float)
+    k = float(K[0, 0])
+    if not np.allclose(K, k * np.eye(3), rtol=1e-12, atol=0.0):
+        raise ToolboxInputError(field, "the Theorem 6.4/6.5 conditions take a scalar gain (K = k I); got a matrix")
+    return k
+
+
+def cascade_from_scenario(raw: dict):
+    """(theorem, CascadeGains, inertia) of a ``synchronization`` or ``formation`` scenario.
+
+    The gains are read under the scenario's own names (the keys ``simulate`` reads, with the
+    simulator's defaults): synchronization ``pd+`` -> Theorem 6.1 with leader ``kp, kd`` and
+    follower ``kp, kd`` as ``kfp, kfd``; ``sliding`` -> Theorem 6.2 with ``kq, kw, gamma`` of
+    leader and follower.  Formation ``mode = "translation"`` (or the translational part of
+    ``"6dof"``): ``sliding`` (6.19) -> Theorem 6.4, ``i2-exp`` (6.23) -> Theorem 6.5, with
+    ``K_p = k I``, ``K_d``, ``gamma`` (6.5: ``k_i/k_xi``) and the follower mass.  A
+    ``[controller] theorem`` must be that theorem.  Kinds and laws without a Chapter 6
+    theorem raise ToolboxInputError naming the key.
+    """
+    from ..formation.scenario import check_pair_sections
+
+    kind = raw.get("kind")
+    ctrl = check_pair_sections(raw)
+    L, F = raw.get("leader", {}), raw.get("follower", {})
+    if kind == "synchronization":
+        law = ctrl.get("law", "pd+")
+        if F.get("feedback", "state") == "output":
+            raise ToolboxInputError("follower.feedback", "output-feedback synchronization (future work 9.2.2) has no "
+                                                         "Chapter 6 theorem to check")
+        theorem = _SYNC_THEOREM[law]
+
+        def num(section, t, key, default):
+            return positive(t.get(key, default), f"{section}.{key}")
+
+        if law == "pd+":
+            g = CascadeGains(kp=num("leader", L, "kp", 1.0), kd=num("leader", L, "kd", 2.0),
+                             kfp=num("follower", F, "kp", 1.0), kfd=num("follower", F, "kd", 2.0))
+        else:
+            g = CascadeGains(kp=num("leader", L, "kq", 1.0), kd=num("leader", L, "kw", 2.0),
+                             gamma=num("leader", L, "gamma", 1.0), kfp=num("follower", F, "kq", 1.0),
+                             kfd=num("follower", F, "kw", 2.0), gamma_f=num("follower", F, "gamma", 1.0))
+        inertia = F.get("inertia", L.get("inertia"))
+    elif kind == "formation":
+        from ..formation.translational import TranslationalGains
+
+        mode = raw.get("mode", "translation")
+        if mode == "rotation":
+            raise ToolboxInputError("mode", "the rotational formation (Theorem 6.3) has no closed-form gain check; "
+                                            "mode = 'translation' or '6dof' checks Theorem 6.4 / 6.5")
+        law = ctrl.get("law", "sliding")
+        if law not in _TRANS_THEOREM:
+            raise ToolboxInputError("controller.law", f"law {law!r} has no Chapter 6 theorem; laws with one: "
+                                                      f"{list(_TRANS_THEOREM)}")
+        theorem = _TRANS_THEOREM[law]
+        kw = {k: ctrl[k] for k in ("K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi") if k in ctrl}
+        tg = TranslationalGains(law, **kw)
+        g = CascadeGains(kpt=_scalar_gain(tg.K_p, "controller.K_p"), kdt=_scalar_gain(tg.K_d, "controller.K_d"),
+                         gamma_t=tg.gamma_eff, m_f=positive(F.get("mass", 100.0), "follower.mass"))
+        inertia = None
+    else:
+        raise ToolboxInputError("kind", f"toolbox check takes attitude, synchronization and formation scenarios; "
+                                        f"kind {kind!r} has no theorem mapping")
+    if "theorem" in ctrl and str(ctrl["theorem"]).strip() != theorem:
+        raise ToolboxInputError("controller.theorem", f"a {kind!r} scenario with law {law!r} is Theorem {theorem}, "
+                                                      f"got {ctrl['theorem']!r}")
+    return theorem, g, inertia

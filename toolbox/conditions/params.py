@@ -1,5 +1,11 @@
-r"""Frozen, validated inputs of the gain-condition checks: :class:`Bounds` and the gains
-of the Chapter 3.4, 4, 6 and 8 laws that :mod:`toolbox.control.gains` does not define.
+r"""Frozen, validated inputs of the gain-condition checks: :class:`Bounds` and the gains of the
+Chapter 6 cascade and Chapter 8 NSB conditions.
+
+The attitude laws' gains are the simulator's own classes, defined once next to their laws
+and re-exported here: :class:`OutputFeedbackGains` and :class:`ExpOutputFeedbackGains`
+(:mod:`toolbox.control.observer`, (3.27)-(3.32)), :class:`HybridPDGains`,
+:class:`HybridSlidingGains` (:mod:`toolbox.control.hybrid`, (4.9)-(4.17)) and
+:class:`HybridOutputFeedbackGains` ((4.29)-(4.38)).
 
 Symbols (thesis Assumptions 3.2-3.5): ``beta_w = sup |w_d|`` (``w_d``),
 ``beta_w_dot = sup |w_d_dot|`` (``w_d_dot``), ``beta_d = sup |tau_d|`` (``disturbance``),
@@ -17,11 +23,14 @@ from typing import Optional
 import numpy as np
 
 from .._validate import finite_float, inertia as _inertia, nonnegative, positive
+from ..control.hybrid import HybridPDGains, HybridSlidingGains
+from ..control.observer import ExpOutputFeedbackGains, HybridOutputFeedbackGains, OutputFeedbackGains
 from ..errors import ToolboxInputError
 
 __all__ = [
     "Bounds",
     "OutputFeedbackGains",
+    "ExpOutputFeedbackGains",
     "HybridPDGains",
     "HybridSlidingGains",
     "HybridOutputFeedbackGains",
@@ -119,83 +128,6 @@ class Bounds:
 def _pos(obj, names):
     for n in names:
         object.__setattr__(obj, n, positive(getattr(obj, n), n))
-
-
-def _nonneg(obj, names):
-    for n in names:
-        object.__setattr__(obj, n, nonnegative(getattr(obj, n), n))
-
-
-@dataclass(frozen=True)
-class OutputFeedbackGains:
-    """Controller-observer (3.27)-(3.29) gains; k1 = k2 = k3 = 0 gives Corollary 3.2, (3.30)-(3.32)."""
-
-    kp: float = 1.0
-    kd: float = 3.0
-    lp: float = 40.0
-    ld: float = 25.0
-    k1: float = 0.0
-    k2: float = 0.0
-    k3: float = 0.0
-
-    def __post_init__(self):
-        _pos(self, ("kp", "kd", "lp", "ld"))
-        _nonneg(self, ("k1", "k2", "k3"))
-
-
-@dataclass(frozen=True)
-class HybridPDGains:
-    """Hybrid PD+ (4.9)-(4.11): kp, kd > 0, hysteresis sigma (thesis: sigma in (0, 1))."""
-
-    kp: float = 1.0
-    kd: float = 2.0
-    sigma: float = 0.1
-
-    def __post_init__(self):
-        _pos(self, ("kp", "kd"))
-        _nonneg(self, ("sigma",))
-
-
-@dataclass(frozen=True)
-class HybridSlidingGains:
-    """Hybrid sliding surface (4.15)-(4.17): kq, kw, gamma > 0, hysteresis sigma (torque units)."""
-
-    kq: float = 1.0
-    kw: float = 2.0
-    gamma: float = 1.0
-    sigma: float = 0.1
-
-    def __post_init__(self):
-        _pos(self, ("kq", "kw", "gamma"))
-        _nonneg(self, ("sigma",))
-
-
-@dataclass(frozen=True)
-class HybridOutputFeedbackGains:
-    """Hybrid output feedback (4.29)-(4.38).
-
-    ``sigma`` hysteresis of (4.32)/(4.34), ``delta_q`` observer reset level of (4.33)/(4.35),
-    ``lam`` the lambda of the flow set (4.32) (it is also the proof's lambda); ``None``
-    lets :func:`check` choose the best admissible value and report it.
-    """
-
-    kp: float = 1.0
-    kd: float = 3.0
-    lp: float = 40.0
-    ld: float = 25.0
-    sigma: float = 0.1
-    delta_q: float = 0.5
-    lam: Optional[float] = None
-
-    def __post_init__(self):
-        _pos(self, ("kp", "kd", "lp", "ld"))
-        _nonneg(self, ("sigma",))
-        d = finite_float(self.delta_q, "delta_q")
-        if not 0.0 < d < 1.0:
-            raise ToolboxInputError("delta_q", f"must be in (0, 1) ((4.33)), got {d}")
-        object.__setattr__(self, "delta_q", d)
-        if self.lam is not None:
-            object.__setattr__(self, "lam", positive(self.lam, "lam"))
 
 
 @dataclass(frozen=True)

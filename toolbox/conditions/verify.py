@@ -95,7 +95,7 @@ simulation shows (``details["jump_decrease_margin"]``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -378,20 +378,6 @@ def _qmul1(a, b):
 # ---------------------------------------------------------------------------
 # Chapter 4 hybrid laws and the Section 3.4 output-feedback laws (hybrid engine, compiled RK4)
 # ---------------------------------------------------------------------------
-def _of_exp_gains(kp, kd, lp, ld, k1, k2, k3):
-    """control.observer.ExpOutputFeedbackGains, admitting k1, k2, k3 >= 0 (Theorem 3.11 allows k = 0)."""
-    from ..control.observer import ExpOutputFeedbackGains
-
-    if min(k1, k2, k3) > 0:
-        return ExpOutputFeedbackGains(kp, kd, lp, ld, k1, k2, k3)
-
-    class _NonnegExpGains(ExpOutputFeedbackGains):
-        def __post_init__(self):  # validated by conditions.OutputFeedbackGains (kp..ld > 0, k >= 0)
-            pass
-
-    return _NonnegExpGains(kp, kd, lp, ld, k1, k2, k3)
-
-
 def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_every, eta_min, ball):
     from ..attitude.dynamics import RigidBody
     from ..control import hybrid as hc
@@ -420,34 +406,32 @@ def _verify_attitude_hybrid(t, gains, b, *, runs, seed, t_final, dt, record_ever
     observer = t in ("4.3", "3.11", "C3.2", "3.12")
     k1 = k3 = 0.0
     if t == "4.1":
-        spec = hc.law_spec("hybrid-pd+", {"kp": g.kp, "kd": g.kd, "sigma": g.sigma})
+        spec = hc.HybridLawSpec(law=hc.HybridLaw.HYBRID_PD, gains=g)
         lam_flow = lam if b.disturbance > 0 else 0.0  # Corollary 4.2: Y = V + lambda W (Theorem 3.9 flows)
         lam_jump, jump_h = 0.0, 2 * g.sigma * g.kp  # (B.177) on V of (B.173)
         cm, cM = pd_lyapunov_bounds(g.kp, g.kp, lam_flow, b)
         dq = None
     elif t == "4.2":
-        spec = hc.law_spec("hybrid-sliding", {"kq": g.kq, "kw": g.kw, "gamma": g.gamma, "sigma": g.sigma})
+        spec = hc.HybridLawSpec(law=hc.HybridLaw.HYBRID_SLIDING, gains=g)
         lam_flow = lam_jump = 0.0
         jump_h = 2 * g.sigma  # (B.199)
         cm, cM = 0.5 * min(g.kq, b.j_m), 0.5 * max(g.kq, b.j_M)
         dq = None
     elif t == "4.3":
-        spec = hc.law_spec("hybrid-output-feedback", {"kp": g.kp, "kd": g.kd, "lp": g.lp, "ld": g.ld,
-                                                      "sigma": g.sigma, "delta": g.delta_q, "lam": lam})
+        # the simulated law carries the lambda the check used ((4.32) and the proof share it)
+        spec = hc.HybridLawSpec(law=hc.HybridLaw.HYBRID_OUTPUT_FEEDBACK, gains=replace(g, lam=lam))
         lam_flow = lam_jump = lam
         jump_h = 2 * g.sigma * g.kp  # (B.231)
         c1 = pd_lyapunov_bounds(g.kp, g.kp, lam, b)
         c2 = pd_lyapunov_bounds(g.lp, g.lp, lam, b)
         cm, cM = min(c1[0], c2[0]), max(c1[1], c2[1])
-        dq = g.delta_q
+        dq = g.delta
     else:  # 3.11, C3.2, 3.12: continuous output feedback, fixed sign +1
-        kk = (0.0, 0.0, 0.0) if t == "C3.2" else (g.k1, g.k2, g.k3)
-        if max(kk) == 0.0:
-            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK,
-                                    gains=hc.OutputFeedbackGains(g.kp, g.kd, g.lp, g.ld))
+        kk = (g.k1, g.k2, g.k3)  # zero for the constant-gain OutputFeedbackGains
+        if isinstance(g, hc.OutputFeedbackGains):
+            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK, gains=g)
         else:
-            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK_EXP,
-                                    gains=_of_exp_gains(g.kp, g.kd, g.lp, g.ld, *kk))
+            spec = hc.HybridLawSpec(law=hc.HybridLaw.OUTPUT_FEEDBACK_EXP, gains=g)
         k1, k3 = kk[0], kk[2]
         lam_flow = lam_jump = lam
         jump_h = 0.0

@@ -121,6 +121,11 @@ def _sigma(value, field_name="sigma", allow_zero=False, upper=1.0):
     return v
 
 
+def _flag(value, field_name):
+    if not isinstance(value, bool):
+        raise ToolboxInputError(field_name, f"must be true or false, got {value!r}")
+
+
 @dataclass(frozen=True)
 class HybridPDGains:
     """Hybrid PD+ (4.9)/(4.14): kp, kd > 0 and hysteresis sigma in (0, 1) (4.10).
@@ -137,7 +142,8 @@ class HybridPDGains:
     def __post_init__(self):
         object.__setattr__(self, "kp", positive(self.kp, "kp"))
         object.__setattr__(self, "kd", positive(self.kd, "kd"))
-        object.__setattr__(self, "sigma", _sigma(self.sigma, allow_zero=bool(self.sign_feedback)))
+        _flag(self.sign_feedback, "sign_feedback")
+        object.__setattr__(self, "sigma", _sigma(self.sigma, allow_zero=self.sign_feedback))
 
 
 @dataclass(frozen=True)
@@ -157,7 +163,8 @@ class HybridSlidingGains:
     def __post_init__(self):
         for name in ("kq", "kw", "gamma"):
             object.__setattr__(self, name, positive(getattr(self, name), name))
-        object.__setattr__(self, "sigma", _sigma(self.sigma, allow_zero=bool(self.sign_feedback), upper=self.kq))
+        _flag(self.sign_feedback, "sign_feedback")
+        object.__setattr__(self, "sigma", _sigma(self.sigma, allow_zero=self.sign_feedback, upper=self.kq))
 
 
 _DEFAULT_PARTITION = (-0.8, 0.05, 0.85)  # (4.22): Lambda_1..Lambda_3 (Lambda_0 = -1, Lambda_4 = 1)
@@ -200,7 +207,7 @@ class SupervisorGains:
                 )
         if len(self.laws) != 4 or any(v not in ("pd+", "sliding") for v in self.laws):
             raise ToolboxInputError("laws", "must be 4 entries, each 'pd+' or 'sliding'")
-        if len(self.signs) != 4 or any(v not in (1, -1) for v in self.signs):
+        if len(self.signs) != 4 or any(isinstance(v, bool) or v not in (1, -1) for v in self.signs):
             raise ToolboxInputError("signs", "must be 4 entries, each +1 or -1")
         object.__setattr__(self, "partition", lam)
         object.__setattr__(self, "hysteresis", chi)
@@ -251,6 +258,9 @@ class HybridLawSpec:
             object.__setattr__(self, "torque_limit", positive(self.torque_limit, "torque_limit"))
         if not isinstance(self.disturbance_known, bool):
             raise ToolboxInputError("disturbance_known", "must be true or false")
+        if law is HybridLaw.HYBRID_OUTPUT_FEEDBACK and self.gains.lam is None:
+            raise ToolboxInputError("lam", "is None ('let check choose'); the flow set (4.32) of a simulated law "
+                                           "needs a number >= 0")
 
     @property
     def is_output_feedback(self) -> bool:

@@ -55,11 +55,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from numba import njit
 
-from .._validate import finite_float, positive
+from .._validate import finite_float, nonnegative, positive
 from ..attitude.quaternion import _kinematics, _qconj, _qmul, _rotation_matrix
 from ..errors import ToolboxInputError
 
@@ -124,6 +125,12 @@ class OutputFeedbackGains:
     def __post_init__(self):
         _check_gains(self, ("kp", "kd", "lp", "ld"))
 
+    # the exponential rates of (3.27)-(3.29) are zero for the constant-gain law (3.30)-(3.32);
+    # the Theorem 3.11 checks read them, so both gain classes answer the same attributes
+    k1 = property(lambda self: 0.0)
+    k2 = property(lambda self: 0.0)
+    k3 = property(lambda self: 0.0)
+
     def packed(self) -> tuple:
         """(kp, kd, lp, ld, k1, k2, k3)."""
         return (self.kp, self.kd, self.lp, self.ld, 0.0, 0.0, 0.0)
@@ -131,7 +138,8 @@ class OutputFeedbackGains:
 
 @dataclass(frozen=True)
 class ExpOutputFeedbackGains:
-    """Exponential-gain controller-observer, Theorem 3.11, (3.27)-(3.29): all gains > 0.
+    """Exponential-gain controller-observer, Theorem 3.11, (3.27)-(3.29): kp, kd, lp, ld > 0 and
+    exponential rates k1, k2, k3 >= 0 (k = 0 is a constant gain; all zero is the law (3.30)-(3.32)).
 
     Defaults are the Section 3.5.3 values (kp = 10, kd = 7, lp = 100, ld = 75, k1 = k2 = k3 = 1).
     """
@@ -145,7 +153,9 @@ class ExpOutputFeedbackGains:
     k3: float = 1.0
 
     def __post_init__(self):
-        _check_gains(self, ("kp", "kd", "lp", "ld", "k1", "k2", "k3"))
+        _check_gains(self, ("kp", "kd", "lp", "ld"))
+        for name in ("k1", "k2", "k3"):
+            object.__setattr__(self, name, nonnegative(getattr(self, name), name))
 
     def packed(self) -> tuple:
         return (self.kp, self.kd, self.lp, self.ld, self.k1, self.k2, self.k3)
@@ -153,14 +163,19 @@ class ExpOutputFeedbackGains:
 
 @dataclass(frozen=True)
 class HybridOutputFeedbackGains:
-    r"""Hybrid controller-observer (4.29)-(4.38).
+    r"""Hybrid controller-observer (4.29)-(4.38), the gains of the law and of Theorem 4.3.
 
     kp, kd, lp, ld > 0 (constant gains); ``sigma`` in (0, 1) is the hysteresis of
     the h switch (4.32)/(4.34) (the thesis's delta_eta = 0.1 in Section 4.4.3);
     ``delta`` in (0, 1) the observer reset threshold: reset when eta_eb <= delta
-    (4.33)/(4.35) (0.9 in Section 4.4.3); ``lam`` >= 0 the weight lambda of the
-    cross term W of (B.204) in the switching criterion (0: criterion h eta~).
-    Defaults are Section 4.4.3: kp = 1, kd = 3, lp = 40, ld = 25.
+    (4.33)/(4.35) (0.9 in Section 4.4.3).  The flow set C2 keeps eta_eb >= delta, so
+    ``delta`` is also the delta_q that Theorem 4.3's psi of (B.223) and the reset
+    bound (B.235) use.  ``lam`` >= 0 is the lambda of the flow set (4.32), the weight of
+    the cross term W of (B.204) (0: criterion h eta~); it is also the proof's lambda.
+    ``lam=None`` is the explicit request "let :func:`toolbox.conditions.check` choose the
+    best admissible lambda and report it"; a law with ``lam=None`` cannot be simulated
+    (:class:`toolbox.control.hybrid.HybridLawSpec` refuses it).
+    Defaults are Section 4.4.3: kp = 1, kd = 3, lp = 40, ld = 25, sigma = 0.1, delta = 0.9.
     """
 
     kp: float = 1.0
@@ -169,7 +184,7 @@ class HybridOutputFeedbackGains:
     ld: float = 25.0
     sigma: float = 0.1
     delta: float = 0.9
-    lam: float = 0.0
+    lam: Optional[float] = 0.0
 
     def __post_init__(self):
         _check_gains(self, ("kp", "kd", "lp", "ld"))
@@ -178,10 +193,8 @@ class HybridOutputFeedbackGains:
             if not 0.0 < v < 1.0:
                 raise ToolboxInputError(name, f"must lie in (0, 1), got {v}")
             object.__setattr__(self, name, v)
-        lam = finite_float(self.lam, "lam")
-        if lam < 0.0:
-            raise ToolboxInputError("lam", f"must be >= 0, got {lam}")
-        object.__setattr__(self, "lam", lam)
+        if self.lam is not None:
+            object.__setattr__(self, "lam", nonnegative(self.lam, "lam"))
 
     def packed(self) -> tuple:
         return (self.kp, self.kd, self.lp, self.ld, 0.0, 0.0, 0.0)

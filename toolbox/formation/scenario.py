@@ -229,24 +229,66 @@ def _pair_common(raw, F):
     return mode, dist, noise, _sim(raw.get("simulation", {}), 100.0, 0.01)
 
 
+#: sections other commands read: [bounds] (toolbox check) is validated by the checker
+_OTHER_SECTIONS = {"bounds"}
+
+
+def check_pair_sections(raw: dict) -> dict:
+    """Validate the sections and keys of a ``synchronization`` or ``formation`` scenario (what
+    ``simulate`` reads plus ``[bounds]``) without simulating; returns the [controller] table."""
+    from ..scenario import validate_other_sections
+
+    if not isinstance(raw, dict):
+        raise ToolboxInputError("scenario", "must be a TOML table")
+    kind = raw.get("kind")
+    if kind == "synchronization":
+        _top(raw, {"controller", "leader", "follower", "reference", "relative_reference", "disturbance", "noise",
+                   "simulation"} | _OTHER_SECTIONS, "synchronization")
+        c = _check("controller", raw.get("controller", {}), {"law", "disturbance_known", "theorem"})
+        law = c.get("law", "pd+")
+        if law not in ("pd+", "sliding"):
+            raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected 'pd+' or 'sliding'")
+        gain_keys = {"kp", "kd"} if law == "pd+" else {"kq", "kw", "gamma"}
+        common = {"inertia", "mass", "q", "w", "normalize", "equilibrium", "feedback"}
+        F0 = raw.get("follower", {}) if isinstance(raw.get("follower", {}), dict) else {}
+        if F0.get("feedback", "state") == "output":
+            gain_keys = gain_keys | {"lp", "ld"}
+        _check("leader", raw.get("leader", {}), common | gain_keys)
+        _check("follower", raw.get("follower", {}), common | gain_keys | {"mode", "rotate_coupling"})
+    elif kind == "formation":
+        mode = raw.get("mode", "translation")
+        if mode not in ("rotation", "translation", "6dof"):
+            raise ToolboxInputError("mode", f"unknown mode {mode!r}; expected 'rotation', 'translation' or '6dof'")
+        rot_keys = {"inertia", "mass", "q", "w", "normalize", "kq", "kw", "gamma", "sigma", "h0"}
+        sections = {"mode", "leader", "follower", "simulation"} | _OTHER_SECTIONS
+        lk, fk = set(), set()
+        if mode in ("translation", "6dof"):
+            sections |= {"orbit", "controller", "disturbance", "perturbations", "noise"}
+            lk |= {"mass"}
+            fk |= {"mass", "rho", "rho_dot", "rho_d"}
+        if mode in ("rotation", "6dof"):
+            sections |= {"reference", "relative_reference", "disturbance_torque", "noise"}
+            lk |= rot_keys
+            fk |= rot_keys | {"torque_feedforward"}
+        _top(raw, sections, "formation")
+        _check("leader", raw.get("leader", {}), lk)
+        _check("follower", raw.get("follower", {}), fk)
+        c = _check("controller", raw.get("controller", {}), {"law", "K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi",
+                                                             "theorem"})
+    else:
+        raise ToolboxInputError("kind", f"expected 'synchronization' or 'formation', got {kind!r}")
+    validate_other_sections(raw)
+    return c
+
+
 def simulate_synchronization(raw: dict) -> dict:
     """``kind = "synchronization"``: Section 6.2 (format in the module docstring)."""
     from .sync import SyncLoop, simulate_sync
 
-    _top(raw, {"controller", "leader", "follower", "reference", "relative_reference", "disturbance", "noise",
-               "simulation"}, "synchronization")
-    c = _check("controller", raw.get("controller", {}), {"law", "disturbance_known"})
+    c = check_pair_sections({**raw, "kind": "synchronization"} if isinstance(raw, dict) else raw)
     law = c.get("law", "pd+")
-    if law not in ("pd+", "sliding"):
-        raise ToolboxInputError("controller.law", f"unknown law {law!r}; expected 'pd+' or 'sliding'")
-    gain_keys = {"kp", "kd"} if law == "pd+" else {"kq", "kw", "gamma"}
-    common = {"inertia", "mass", "q", "w", "normalize", "equilibrium", "feedback"}
-    F0 = raw.get("follower", {}) if isinstance(raw.get("follower", {}), dict) else {}
-    output = F0.get("feedback", "state") == "output"
-    if output:
-        gain_keys = gain_keys | {"lp", "ld"}
-    L = _check("leader", raw.get("leader", {}), common | gain_keys)
-    F = _check("follower", raw.get("follower", {}), common | gain_keys | {"mode", "rotate_coupling"})
+    L, F = raw.get("leader", {}) or {}, raw.get("follower", {}) or {}
+    output = F.get("feedback", "state") == "output"
     if output:
         return _output_feedback_sync(raw, c, law, L, F)
     for sec, t in (("leader", L), ("follower", F)):
@@ -326,7 +368,7 @@ def _translation(raw):
     pert, _ = perturbations_from_dict(raw.get("perturbations"))
     L = raw.get("leader", {})
     F = raw.get("follower", {})
-    c = _check("controller", raw.get("controller", {}), {"law", "K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi"})
+    c = raw.get("controller", {}) or {}  # keys checked by check_pair_sections
     kw = {k: c[k] for k in ("K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi") if k in c}
     gains = _relabel("controller", lambda: TranslationalGains(c.get("law", "sliding"), **kw))
     d = _check("disturbance", raw.get("disturbance", {}), _DIST_KEYS)
@@ -399,24 +441,8 @@ def simulate_formation(raw: dict) -> dict:
     """``kind = "formation"``: Sections 6.3-6.4 (format in the module docstring)."""
     if not isinstance(raw, dict):
         raise ToolboxInputError("scenario", "must be a TOML table")
+    check_pair_sections({**raw, "kind": "formation"})
     mode = raw.get("mode", "translation")
-    if mode not in ("rotation", "translation", "6dof"):
-        raise ToolboxInputError("mode", f"unknown mode {mode!r}; expected 'rotation', 'translation' or '6dof'")
-    rot_keys = {"inertia", "mass", "q", "w", "normalize", "kq", "kw", "gamma", "sigma", "h0"}
-    tr_f = {"mass", "rho", "rho_dot", "rho_d"}
-    sections = {"mode", "leader", "follower", "simulation"}
-    lk, fk = set(), set()
-    if mode in ("translation", "6dof"):
-        sections |= {"orbit", "controller", "disturbance", "perturbations", "noise"}
-        lk |= {"mass"}
-        fk |= tr_f
-    if mode in ("rotation", "6dof"):
-        sections |= {"reference", "relative_reference", "disturbance_torque", "noise"}
-        lk |= rot_keys
-        fk |= rot_keys | {"torque_feedforward"}
-    _top(raw, sections, "formation")
-    _check("leader", raw.get("leader", {}), lk)
-    _check("follower", raw.get("follower", {}), fk)
     out = {"kind": "formation", "mode": mode}
     if mode == "translation":
         out.update(_translation(raw))
