@@ -177,7 +177,7 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     for name, value in (("runs", runs), ("seed", seed), ("workers", workers)):
         if value is not None and value < (0 if name == "seed" else 1):
             raise ToolboxInputError(f"--{name}", f"must be {'>= 0' if name == 'seed' else '>= 1'}, got {value}")
-    spec = CampaignSpec.from_dict(raw, ignore_sections=("name", "description", "initial"))
+    spec = CampaignSpec.from_dict(raw)
     res = run_campaign(spec, runs=runs, seed=seed, workers=workers, dask=use_dask, scheduler=scheduler,
                        progress=None if not as_json else False)
     Path(out_path).parent.mkdir(parents=True, exist_ok=True)

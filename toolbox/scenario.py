@@ -37,24 +37,28 @@ An attitude scenario (the default ``kind = "attitude"``)::
 ``{kind = "cosh", k = 1.0}`` (Table 3.1 names, see :mod:`toolbox.control.gains`).
 ``[initial] euler = [roll, pitch, yaw]`` (degrees, z-y-x) may replace ``q``.
 
-Hybrid and output-feedback laws (Chapter 4, Sections 3.4 and 4.3), simulated on
-the HyEQ-semantics engine :mod:`toolbox.sim.hybrid`:
+The ``[controller]`` keys of every law come from one table,
+:data:`toolbox.control.schema.LAWS`: the fields of the law's gains class, the law's extra
+keys, and ``law``, ``disturbance_known``, ``torque_limit``, ``theorem`` (the checked
+theorem's override).  The hybrid and output-feedback laws (Chapter 4, Sections 3.4 and 4.3)
+are simulated on the HyEQ-semantics engine :mod:`toolbox.sim.hybrid`:
 
 ==========================  =============================================
 ``law``                     gain keys
 ==========================  =============================================
-``hybrid-pd+``              kp, kd, sigma (hysteresis, in (0, 1))
-``hybrid-sliding``          kq, kw, gamma, sigma
+``hybrid-pd+``              kp, kd, sigma (hysteresis, in (0, 1)), sign_feedback
+``hybrid-sliding``          kq, kw, gamma, sigma, sign_feedback
 ``supervisor``              pd = {kp, kd}, sliding = {kq, kw, gamma},
                             partition, hysteresis, laws, signs
 ``output-feedback``         kp, kd, lp, ld (Corollary 3.2)
 ``output-feedback-exp``     kp, kd, lp, ld, k1, k2, k3 ((3.27)-(3.29))
-``hybrid-output-feedback``  kp, kd, lp, ld, sigma, delta, lam
+``hybrid-output-feedback``  kp, kd, lp, ld, sigma, delta, lam ((4.29)-(4.38))
 ==========================  =============================================
 
-plus ``h0`` (initial h, default sgn eta~(t0), +1 at 0), ``q_e0`` (initial attitude
-estimate, unit) and ``z0`` (observer state).  ``toolbox simulate --json`` then
-also reports ``jumps``, ``jump_times`` and the final ``h``.
+plus ``h0`` (initial h, default sgn eta~(t0), +1 at 0; not the supervisor, whose region sets
+h) and, for the observer laws, ``q_e0`` (initial attitude estimate, unit) and ``z0``
+(observer state).  ``toolbox simulate --json`` then also reports ``jumps``,
+``jump_times`` and the final ``h``.
 
 ``[orbit]`` with ``[perturbations]`` adds the Section 2.8.1 disturbance torques
 (gravity gradient and the drag/J2 forces at the centre-of-mass offset), see
@@ -69,8 +73,9 @@ also reports ``jumps``, ``jump_times`` and the final ``h``.
 
 Other kinds (``relative-orbit``, ``synchronization``, ``formation``,
 ``reconfiguration``, ``pointing``) are simulated by their own modules
-(:data:`KIND_HANDLERS`); sections used by other commands (``[campaign]``,
-``[bounds]``) are kept in :attr:`Scenario.raw` and validated by their owners.
+(:data:`KIND_HANDLERS`).  Sections used by other commands (``[campaign]``,
+``[bounds]``) are kept in :attr:`Scenario.raw` and validated here too, by their owners'
+functions (:func:`validate_other_sections`), so every command rejects the same file.
 Any other key is an error that names it: nothing is ignored quietly.
 """
 
@@ -88,12 +93,13 @@ import numpy as np
 from ._validate import positive, unit_quaternion, vector
 from .errors import ToolboxInputError
 
-__all__ = ["Scenario", "load_scenario", "scenario_from_dict", "simulate_any", "parse_toml", "DEFAULT_SCENARIO", "KIND_HANDLERS"]
+__all__ = ["Scenario", "load_scenario", "scenario_from_dict", "simulate_any", "parse_toml", "DEFAULT_SCENARIO", "KIND_HANDLERS",
+           "controller_from_dict", "validate_other_sections"]
 
 # Top-level sections and the keys each accepts.  None: validated elsewhere.
 _SECTIONS: dict[str, set[str] | None] = {
     "spacecraft": {"inertia", "mass"},
-    "controller": None,  # law-dependent, checked in _controller
+    "controller": None,  # law-dependent: toolbox.control.schema.LAWS
     "initial": {"q", "w", "euler", "normalize"},
     "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model"},
     "reference": {"type", "q_d", "scale"},

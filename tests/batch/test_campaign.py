@@ -46,8 +46,8 @@ def test_bad_specs_name_the_field(section, key, value, field):
 
 def test_unknown_section_and_compare_entry():
     with pytest.raises(ToolboxInputError) as e:
-        CampaignSpec.from_dict({**_spec(), "noise": {}})
-    assert e.value.field == "noise"
+        CampaignSpec.from_dict({**_spec(), "noize": {}})
+    assert e.value.field == "noize"
     assert CampaignSpec.from_dict({**_spec(), "output": {}}, ignore_sections=("output",)).runs == 100000
     with pytest.raises(ToolboxInputError) as e:
         CampaignSpec.from_dict(_spec(compare=[{"law": "pd+exp", "kq": 1}]))

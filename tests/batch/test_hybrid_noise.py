@@ -191,7 +191,11 @@ def test_campaign_hybrid_law_and_determinism():
     d["controller"] = {"law": "hybrid-pd+", "kq": 1.0}
     with pytest.raises(ToolboxInputError, match="controller.kq"):
         CampaignSpec.from_dict(d)
-    d["controller"] = {"law": "hybrid-pd+", "sigma": 0.1, "equilibrium": "-"}
+    d["controller"] = {"law": "hybrid-pd+", "sigma": 0.1, "equilibrium": "-"}  # a Chapter 3 key
+    with pytest.raises(ToolboxInputError) as e:
+        CampaignSpec.from_dict(d)
+    assert e.value.field == "controller.equilibrium"
+    d["controller"] = {"law": "hybrid-pd+", "sigma": 0.1, "h0": -1}  # h(0), as simulate reads it
     assert np.all(run_campaign(d, runs=10)["base"]["sign"] == -1)
 
 
@@ -200,11 +204,12 @@ def test_noisy_campaign_deterministic_across_chunks_and_workers():
 
     d = {k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()}
     d["simulation"]["t_final"] = 2.0
-    d["campaign"].update(runs=600, seed=8, noise={"sigma_q": 0.05, "sigma_w": 0.01})
+    d["campaign"].update(runs=600, seed=8)
+    d["noise"] = {"sigma_q": 0.05, "sigma_w": 0.01, "seed": 8}  # the scenario's [noise], as simulate reads it
     a = run_campaign(d, workers=1, chunk_size=600, progress=False)
     b = run_campaign(d, workers=2, chunk_size=77, progress=False)
     np.testing.assert_array_equal(a["base"]["J_p"], b["base"]["J_p"])
-    d["campaign"]["noise"] = {"sigma_q": 0.0, "sigma_w": 0.0}
+    d["noise"] = {"sigma_q": 0.0, "sigma_w": 0.0}
     clean = run_campaign(d, progress=False)
     assert not np.any(a["base"]["J_p"] == clean["base"]["J_p"])
     assert a.to_json_dict()["provenance"]["spec"]["noise"]["seed"] == 8

@@ -1,41 +1,42 @@
 r"""Campaign specification: a frozen, validated description of a Monte Carlo study.
 
-Built from a plain dict that mirrors the scenario TOML (the scenario reader
-passes the parsed dict)::
+A campaign reads the same scenario file as ``toolbox simulate``, ``check`` and ``report``
+(:mod:`toolbox.scenario`): ``[spacecraft]``, ``[controller]`` (any law with a batched kernel,
+keys from :data:`toolbox.control.schema.LAWS`), ``[initial]``, ``[simulation]``,
+``[reference]``, ``[noise]``, ``[disturbance]`` and ``[bounds]`` are validated exactly as
+there, plus the ``[campaign]`` section::
 
-    [spacecraft]
-    inertia = [4.35, 4.33, 3.664]      # principal moments or a 3x3 matrix [kg m^2]
-    [controller]
-    law = "pd+"                        # pd+ | pd+exp | pd+nonlinear | sliding | hybrid-pd+ | hybrid-sliding
-    kp = 1.0                           # gains of that law (see below)
-    kd = 2.0
-    equilibrium = "shortest"           # "+", "-", "shortest", or a registered selector
     [simulation]
     t_final = 30.0
-    solver = "rk4"                     # the batched kernels are fixed-step RK4 (ODE4)
-    dt = 0.01
+    solver = "RK4"                     # required: the batched kernels are fixed-step RK4 (ODE4),
+    dt = 0.01                          # so simulate integrates the same way
     [campaign]
     runs = 100000
     seed = 1
-    q = "uniform"                      # uniform | uniform-angle | cube | euler
+    q = "uniform"                      # uniform (Haar) | uniform-angle | cube | euler | initial
+    q_sd_deg = 0.0                     # q = "initial": rotation-vector sd [deg] around [initial]
+    w = "normal"                       # normal: N(0, w_sd^2 I) | initial: [initial].w + N(0, w_sd^2 I)
     w_sd = 0.1                         # or [a, b]: sd stepped evenly from a to b over the runs
+                                       # (default 0.1 for "normal", 0 for "initial")
     compare = "equilibria"             # optional, see below
     record = [0, 1]                    # optional: runs whose trajectories are kept
-    noise = {sigma_q = 0.05, sigma_w = 0.01}   # optional: Section 2.8.1 measurement noise (batched
-                                       # stream keyed by (noise seed, run index); seed defaults to the campaign's)
     accuracy_sample = 4                # optional: re-run 4 runs with DOP853 at 1e-12
 
-Gains by law: ``pd+``: kp, kd; ``pd+exp``: kp, kd, k1, k2; ``pd+nonlinear``:
-kp, kd and ``alpha``, ``beta``, ``nu`` tables ``{kind, k, a}`` (Table 3.1);
-``sliding``: kq, kw, gamma; ``hybrid-pd+`` (4.9)-(4.11): kp, kd, sigma;
-``hybrid-sliding`` (4.15)-(4.17): kq, kw, gamma, sigma (the batched hybrid kernels:
-per-run h, jump set checked at every step start, h -> -h; ``equilibrium`` then sets
-h(0): "shortest" (sign of eta~(0)), "+" or "-").  All laws also take ``disturbance_known`` and
-``torque_limit``.  An optional ``[reference]`` section (``kind = "regulation"``
-with ``q_d``, or ``kind = "sinusoid"`` with ``scale``) selects the reference;
-default regulation to the identity.  Optional ``rho_sd`` and ``rho_dot_sd``
-(numbers or [a, b]) draw relative positions/velocities (Table 6.4) for the
-translational models that will register with :mod:`toolbox.batch.models`.
+A file with an ``[initial]`` section must say which ``q`` and ``w`` it draws (an error names
+the missing choice): a 180 degree slew never turns into random attitudes quietly.  With
+``q = "initial"``, ``q_sd_deg = 0``, ``w = "initial"`` and ``w_sd = 0`` every run is the
+scenario's own manoeuvre, equal to ``toolbox simulate`` (RK4 at the same dt) to rounding.
+
+Batched laws: ``pd+``, ``sliding``, ``pd+exp``, ``pd+nonlinear``, ``hybrid-pd+`` and
+``hybrid-sliding`` (per-run h, jump set checked at every step start, h -> -h; ``h0`` fixes
+h(0), default sign eta~(0) as in simulate).  The observer laws and the supervisor have no
+batched kernel: a one-line error names ``controller.law``.  ``[noise]`` (ball distribution)
+is drawn in the kernels from a counter-based stream keyed by ([noise] seed, run index), so
+a noisy run is statistically, not sample-for-sample, the single-run simulator's; ``[noise]
+distribution = "box"`` and the ``[perturbations]`` torques (a Python callable) are errors.
+The parametric ``[disturbance]`` and ``torque_limit`` run in the kernels.  Optional
+``rho_sd`` and ``rho_dot_sd`` (numbers or [a, b]) draw relative positions/velocities
+(Table 6.4) for a ``[translational]`` section.
 
 The ``compare`` key
 -------------------
@@ -48,9 +49,9 @@ The ``compare`` key
   ``compare = [{name = "static", law = "pd+", kp = 2, kd = 1},
   {name = "exp", law = "pd+exp", kp = 2, kd = 1, k1 = 1, k2 = 1}]``: each table
   overrides the [controller] section (if it names another law, only the
-  law-independent keys -- equilibrium, disturbance_known, torque_limit -- are
-  inherited); ``name`` defaults to ``"variant<i>"``.  Use it for two laws, two
-  gain sets, or several selectors (``{equilibrium = "statistical"}``).
+  law-independent keys -- equilibrium, disturbance_known, torque_limit, theorem -- that
+  the other law takes are inherited); ``name`` defaults to ``"variant<i>"``.  Use it for
+  two laws, two gain sets, or several selectors (``{equilibrium = "statistical"}``).
   The summary adds pairwise win rates (fraction of runs in which a variant's
   functional is strictly smaller).
 
@@ -134,6 +135,11 @@ def _sd(value, field_name) -> tuple:
     return (a, b)
 
 
+def _translational_only(d: dict) -> bool:
+    """A [translational] campaign without an attitude loop (Table 6.4)."""
+    return "translational" in d and not any(k in d for k in ("spacecraft", "controller", "simulation", "initial"))
+
+
 def campaign_section(d: dict) -> dict:
     """Validate the ``[campaign]`` table of a scenario dict and return its parsed values.
 
@@ -145,7 +151,7 @@ def campaign_section(d: dict) -> dict:
     choices; without one they default to ``"uniform"`` and ``"normal"``.
     """
     camp = _section(d, "campaign")
-    translational = "translational" in d
+    translational = _translational_only(d)
     _unknown(camp, _TRANSLATIONAL_CAMPAIGN_KEYS if translational else _CAMPAIGN_KEYS, "campaign")
     out = {
         "runs": _int(camp.get("runs", 1000), "campaign.runs", 1),
@@ -270,11 +276,15 @@ class CampaignSpec:
         """
         if not isinstance(d, dict):
             raise ToolboxInputError("scenario", "must be a table")
-        if "translational" in d:
+        if _translational_only(d):
             return cls._translational_from_dict(d, ignore_sections)
+        kind = d.get("kind", "attitude")
+        if kind != "attitude":
+            raise ToolboxInputError("kind", f"campaigns run attitude scenarios on the batched kernels; kind {kind!r} "
+                                            f"has none (a [translational] section runs the Table 6.4 campaign)")
         from ..scenario import scenario_from_dict
 
-        d_sc = {k: v for k, v in d.items() if k not in ignore_sections}
+        d_sc = {k: v for k, v in d.items() if k not in ignore_sections and k != "translational"}
         sc = scenario_from_dict(d_sc, source="campaign")
         camp = campaign_section(d)
         if sc.solver != "RK4" and not (sc.solver == "auto" and sc.loop.noise is not None):
@@ -292,7 +302,12 @@ class CampaignSpec:
         ctrl_d = _section(d, "controller")
         base = _batched(sc.hybrid[0] if sc.hybrid is not None else sc.loop.controller, "controller")
         compare, variants = _variants(camp["compare"], ctrl_d, base)
-        return cls(
+        trans = None
+        if "translational" in d:
+            from .translational import translational_from_dict
+
+            trans = translational_from_dict(d["translational"])
+        return cls(translational=trans,
             body=sc.loop.body, reference=sc.loop.reference, variants=variants, compare=compare, base=base,
             t_final=sc.t_final, dt=sc.dt, solver="rk4", runs=camp["runs"], seed=camp["seed"], q=camp["q"],
             w_sd=camp["w_sd"], rho_sd=camp["rho_sd"], rho_dot_sd=camp["rho_dot_sd"], record=camp["record"],
