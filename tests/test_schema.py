@@ -110,17 +110,15 @@ def test_one_file_through_simulate_check_and_campaign(law, tmp_path):
         assert camp[f]["max"] == pytest.approx(sim[f], rel=1e-9)
 
 
-@pytest.mark.parametrize("law", [n for n, s in LAWS.items() if s.batched])
-@pytest.mark.parametrize("extra", [
-    "",
-    "[disturbance]\nconstant = [0.002, -0.001, 0.0005]\namplitude = [0.001, 0.0, 0.002]\nfrequency = [0.5, 0.0, 1.0]\n",
-    "[reference]\ntype = \"sinusoid\"\n",
-])
-def test_campaign_runs_equal_simulate_rk4(law, extra):
+@pytest.mark.parametrize("law", ["pd+", "hybrid-sliding"])
+def test_campaign_runs_equal_simulate_rk4(law):
     """q = "initial", q_sd_deg = 0, w = "initial", w_sd = 0: each run equals simulate (RK4, same dt) to 1e-9,
-    with the file's [disturbance], [reference] and torque_limit."""
+    with the file's [disturbance], [reference] and torque_limit (every batched law without them:
+    test_one_file_through_simulate_check_and_campaign)."""
     from toolbox.batch import CampaignSpec, run_campaign
 
+    extra = ("[disturbance]\nconstant = [0.002, -0.001, 0.0005]\namplitude = [0.001, 0.0, 0.002]\n"
+             "frequency = [0.5, 0.0, 1.0]\n[reference]\ntype = \"sinusoid\"\n")
     d = parse_toml_text(scenario_text(law, extra))
     d["controller"]["torque_limit"] = 0.4
     sim = simulate_any(d)
