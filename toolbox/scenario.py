@@ -82,7 +82,6 @@ Any other key is an error that names it: nothing is ignored quietly.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path

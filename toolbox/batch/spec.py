@@ -62,7 +62,6 @@ rejected.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
@@ -70,7 +69,7 @@ import numpy as np
 
 from .._validate import finite_float, positive
 from ..attitude.dynamics import RigidBody
-from ..control.hybrid import HybridLaw, HybridLawSpec
+from ..control.hybrid import HybridLawSpec
 from ..control.law import Controller
 from ..control.schema import LAWS, batched_laws, controller_from_dict, hybrid_state_from_dict, law_schema
 from ..errors import ToolboxInputError

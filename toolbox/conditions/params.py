@@ -16,7 +16,6 @@ Symbols (thesis Assumptions 3.2-3.5): ``beta_w = sup |w_d|`` (``w_d``),
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 from typing import Optional
 
