@@ -93,7 +93,7 @@ def test_observer_lyapunov_decreases_over_jumps_when_gains_satisfy_b235():
         (lambda: HybridOutputFeedbackGains(lp=0.0), "lp"),
         (lambda: HybridOutputFeedbackGains(ld=-2.0), "ld"),
         (lambda: OutputFeedbackGains(kd=-1.0), "kd"),
-        (lambda: ExpOutputFeedbackGains(k3=0.0), "k3"),
+        (lambda: ExpOutputFeedbackGains(k3=-0.1), "k3"),  # k = 0 is the constant gain (3.30)-(3.32)
         (lambda: SupervisorGains(partition=(0.1, 0.05, 0.85)), "partition"),
         (lambda: SupervisorGains(hysteresis=(-0.85, 0.1, 0.8)), "hysteresis"),
         (lambda: law_spec("hybrid-pd+", {"kq": 1.0}), "gains"),
