@@ -187,8 +187,10 @@ def cascade_from_scenario(raw: dict):
     leader and follower.  Formation ``mode = "translation"`` (or the translational part of
     ``"6dof"``): ``sliding`` (6.19) -> Theorem 6.4, ``i2-exp`` (6.23) -> Theorem 6.5, with
     ``K_p = k I``, ``K_d``, ``gamma`` (6.5: ``k_i/k_xi``) and the follower mass.  A
-    ``[controller] theorem`` must be that theorem.  Kinds and laws without a Chapter 6
-    theorem raise ToolboxInputError naming the key.
+    ``[controller] theorem`` must be that theorem.  The inertia of the bounds is the
+    follower's (the leader's if the follower gives none): (B.248) and the follower's
+    ultimate bound use it.  Kinds and laws without a Chapter 6 theorem raise
+    ToolboxInputError naming the key.
     """
     from ..formation.scenario import check_pair_sections
 
