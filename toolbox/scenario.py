@@ -211,14 +211,14 @@ def controller_from_dict(c: dict, where: str = "controller"):
 
 def validate_other_sections(d: dict) -> None:
     """Validate the sections other commands read, so every command rejects the same mistakes:
-    ``[campaign]`` (:func:`toolbox.batch.spec.campaign_section`) and ``[bounds]``
-    (:func:`toolbox.conditions.api.bounds_from_dict`)."""
+    ``[campaign]`` (:func:`toolbox.batch.campaign_section.campaign_section`) and ``[bounds]``
+    (:func:`toolbox.conditions.params.bounds_from_dict`)."""
     if "campaign" in d:
-        from .batch.spec import campaign_section
+        from .batch.campaign_section import campaign_section
 
         campaign_section(d)
     if "bounds" in d:
-        from .conditions.api import bounds_from_dict
+        from .conditions.params import bounds_from_dict
 
         sc = d.get("spacecraft", {})
         bounds_from_dict(d["bounds"], sc.get("inertia") if isinstance(sc, dict) else None)

@@ -20,7 +20,7 @@ from .campaign import CampaignResult, accuracy_check, run_campaign
 from .engine import BatchRun, HybridLoop, equilibrium_signs, simulate_batch
 from .models import BATCH_MODELS, register_model
 from .spec import DEFAULT_CAMPAIGN, CampaignSpec, Variant, controller_from_dict
-from .translational import run_translational_campaign
+from .campaign import run_translational_campaign
 
 __all__ = [
     "CampaignSpec",

@@ -39,6 +39,7 @@ from ._kernels import BLOCK
 from .distributions import initial_states
 from .engine import equilibrium_signs, simulate_batch
 from .spec import CampaignSpec
+from .translational import TRANS_FUNCTIONALS
 
 __all__ = ["run_campaign", "CampaignResult", "accuracy_check", "FUNCTIONALS"]
 
@@ -406,3 +407,55 @@ def accuracy_check(result: CampaignResult, *, sample: int = 4, rtol: float = 1e-
     tol = 1e-6
     return {"solver": solver, "rtol": rtol, "atol": rtol, "dt": spec.dt, "indices": [int(i) for i in indices],
             "max_rel_diff": rel, "tolerance": tol, "passed": bool(max(rel.values()) <= tol)}
+
+
+# ---------------------------------------------------------------------------
+# translational campaigns (Chapter 6 follower position)
+# ---------------------------------------------------------------------------
+def _translational_stats(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
+            "p50": float(np.median(x)), "p95": float(np.percentile(x, 95)), "max": float(x.max())}
+
+
+def run_translational_campaign(spec, *, runs: Optional[int] = None, seed: Optional[int] = None,
+                               chunk_size: int = 4096, orbit=None) -> dict:
+    """Run every law of ``spec.translational`` on the campaign's seeded initial relative states.
+
+    ``spec``: a CampaignSpec (or its dict form) with ``[campaign] rho_sd`` and ``rho_dot_sd`` and a
+    ``[translational]`` section.  ``runs``/``seed`` override the spec; ``chunk_size`` bounds the
+    memory and never changes a result; ``orbit``: leader orbit (default Section 2.8.1).
+
+    Returns ``{"runs", "seed", "rho0" (runs, 3), "rho_dot0" (runs, 3), "laws": {name: {"J_pos",
+    "J_vel", "J_pow", "final_error" (per-run arrays), "summary": {functional: stats}}},
+    "wall_s", "runs_per_s", "provenance"}``.
+    """
+    from ..formation.translational import batch_translational
+    from .distributions import initial_states
+
+    spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
+    ts = spec.translational
+    if ts is None:
+        raise ToolboxInputError("translational", "the campaign has no [translational] section")
+    if spec.rho_sd is None or spec.rho_dot_sd is None:
+        raise ToolboxInputError("campaign.rho_sd", "a translational campaign needs rho_sd and rho_dot_sd")
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ToolboxInputError("chunk_size", f"must be >= 1, got {chunk_size}")
+    t0 = time.perf_counter()
+    st = initial_states(spec.seed, 0, spec.runs, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd)
+    out = {}
+    for name, g in ts.laws:
+        parts = []
+        for a in range(0, spec.runs, chunk_size):
+            b = min(a + chunk_size, spec.runs)
+            parts.append(batch_translational(g, st["rho0"][a:b], st["rho_dot0"][a:b], t_final=ts.t_final, dt=ts.dt,
+                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f))
+        res = {k: np.concatenate([p[k] for p in parts]) for k in TRANS_FUNCTIONALS + ("final_error",)}
+        res["summary"] = {k: _translational_stats(res[k]) for k in TRANS_FUNCTIONALS}
+        out[name] = res
+    wall = time.perf_counter() - t0
+    return {"runs": spec.runs, "seed": spec.seed, "rho0": st["rho0"], "rho_dot0": st["rho_dot0"], "laws": out,
+            "wall_s": wall, "runs_per_s": spec.runs * len(ts.laws) / wall if wall > 0 else float("inf"),
+            "provenance": {"spec": spec.describe(), "translational": ts.describe(),
+                           "integrator": "toolbox.formation.translational.batch_translational"}}

@@ -24,22 +24,19 @@ Scenario form (a ``[translational]`` section next to ``[campaign]``)::
     laws = [{name = "(6.23)", law = "i2-exp", K_p = 0.1, K_d = 10.0, gamma = 1e-3, k1 = 1e-4, k2 = 1e-2},
             {name = "(6.19)", law = "sliding", K_p = 0.1, K_d = 10.0, gamma = 1e-3}]
 
-Call :func:`run_translational_campaign` (``spec`` a :class:`~toolbox.batch.spec.CampaignSpec`
+Call :func:`toolbox.batch.campaign.run_translational_campaign` (``spec`` a :class:`~toolbox.batch.spec.CampaignSpec`
 or that dict).
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
-from typing import Optional
+from dataclasses import dataclass
 
-import numpy as np
 
 from ..validate import positive, vector
 from ..errors import ToolboxInputError
 
-__all__ = ["TranslationalSpec", "translational_from_dict", "run_translational_campaign", "TRANS_FUNCTIONALS"]
+__all__ = ["TranslationalSpec", "translational_from_dict", "TRANS_FUNCTIONALS"]
 
 TRANS_FUNCTIONALS = ("J_pos", "J_vel", "J_pow")  # (2.125)
 _LAW_KEYS = ("law", "K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi")
@@ -106,53 +103,3 @@ def translational_from_dict(d: dict) -> TranslationalSpec:
     rho_d = tuple(float(v) for v in vector(d.get("rho_d", (10.0, 20.0, -30.0)), "translational.rho_d", 3))
     m_f = positive(d.get("m_f", 100.0), "translational.m_f")
     return TranslationalSpec(laws=tuple(laws), t_final=t_final, dt=dt, rho_d=rho_d, m_f=m_f)
-
-
-def _stats(x) -> dict:
-    x = np.asarray(x, dtype=float)
-    return {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
-            "p50": float(np.median(x)), "p95": float(np.percentile(x, 95)), "max": float(x.max())}
-
-
-def run_translational_campaign(spec, *, runs: Optional[int] = None, seed: Optional[int] = None,
-                               chunk_size: int = 4096, orbit=None) -> dict:
-    """Run every law of ``spec.translational`` on the campaign's seeded initial relative states.
-
-    ``spec``: a CampaignSpec (or its dict form) with ``[campaign] rho_sd`` and ``rho_dot_sd`` and a
-    ``[translational]`` section.  ``runs``/``seed`` override the spec; ``chunk_size`` bounds the
-    memory and never changes a result; ``orbit``: leader orbit (default Section 2.8.1).
-
-    Returns ``{"runs", "seed", "rho0" (runs, 3), "rho_dot0" (runs, 3), "laws": {name: {"J_pos",
-    "J_vel", "J_pow", "final_error" (per-run arrays), "summary": {functional: stats}}},
-    "wall_s", "runs_per_s", "provenance"}``.
-    """
-    from ..formation.translational import batch_translational
-    from .campaign import _as_spec
-    from .distributions import initial_states
-
-    spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
-    ts = spec.translational
-    if ts is None:
-        raise ToolboxInputError("translational", "the campaign has no [translational] section")
-    if spec.rho_sd is None or spec.rho_dot_sd is None:
-        raise ToolboxInputError("campaign.rho_sd", "a translational campaign needs rho_sd and rho_dot_sd")
-    chunk_size = int(chunk_size)
-    if chunk_size < 1:
-        raise ToolboxInputError("chunk_size", f"must be >= 1, got {chunk_size}")
-    t0 = time.perf_counter()
-    st = initial_states(spec.seed, 0, spec.runs, spec.runs, spec.q, spec.w_sd, spec.rho_sd, spec.rho_dot_sd)
-    out = {}
-    for name, g in ts.laws:
-        parts = []
-        for a in range(0, spec.runs, chunk_size):
-            b = min(a + chunk_size, spec.runs)
-            parts.append(batch_translational(g, st["rho0"][a:b], st["rho_dot0"][a:b], t_final=ts.t_final, dt=ts.dt,
-                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f))
-        res = {k: np.concatenate([p[k] for p in parts]) for k in TRANS_FUNCTIONALS + ("final_error",)}
-        res["summary"] = {k: _stats(res[k]) for k in TRANS_FUNCTIONALS}
-        out[name] = res
-    wall = time.perf_counter() - t0
-    return {"runs": spec.runs, "seed": spec.seed, "rho0": st["rho0"], "rho_dot0": st["rho_dot0"], "laws": out,
-            "wall_s": wall, "runs_per_s": spec.runs * len(ts.laws) / wall if wall > 0 else float("inf"),
-            "provenance": {"spec": spec.describe(), "translational": ts.describe(),
-                           "integrator": "toolbox.formation.translational.batch_translational"}}

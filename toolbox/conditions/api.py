@@ -12,58 +12,23 @@ from dataclasses import replace
 import numpy as np
 
 from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
-from ..control.schema import LAWS, controller_from_dict, gains_from_table, law_schema
+from ..control.schema import controller_from_dict, gains_from_table, law_schema
 from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
-from . import chapter6 as c6
-from . import chapter8 as c8
-from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
-                     HybridSlidingGains, NSBGains, OutputFeedbackGains)
+from .params import bounds_from_dict
+from .params import (
+    Bounds,
+    CascadeGains,
+    HybridOutputFeedbackGains,
+    HybridPDGains,
+    NSBGains,
+    OutputFeedbackGains,
+)
+from .theorems import LAW_THEOREM, THEOREMS, check, theorem_id as _theorem
 from .verdict import Verdict
 
 __all__ = ["THEOREMS", "LAW_THEOREM", "check", "certify", "design", "verify", "check_from_scenario"]
-
-THEOREMS = {
-    "3.5": (c3.theorem_3_5, SlidingGains),
-    "C3.1": (c3.corollary_3_1, PDPlusGains),
-    "3.9": (c3.theorem_3_9, ExpGains),
-    "3.10": (c3.theorem_3_10, NonlinearGains),
-    "3.11": (c3.theorem_3_11, ExpOutputFeedbackGains),
-    "C3.2": (c3.corollary_3_2, OutputFeedbackGains),
-    "3.12": (c3.theorem_3_12, OutputFeedbackGains),
-    "4.1": (c4.theorem_4_1, HybridPDGains),
-    "4.2": (c4.theorem_4_2, HybridSlidingGains),
-    "4.3": (c4.theorem_4_3, HybridOutputFeedbackGains),
-    "6.1": (c6.theorem_6_1, CascadeGains),
-    "6.2": (c6.theorem_6_2, CascadeGains),
-    "6.4": (c6.theorem_6_4, CascadeGains),
-    "6.5": (c6.theorem_6_5, CascadeGains),
-    "8": (c8.theorem_8, NSBGains),
-}
-
-#: Scenario law -> theorem, read from the law table :data:`toolbox.control.schema.LAWS`.
-#: "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2; Theorem 3.12 (restricted
-#: domain) is selectable with ``theorem = "3.12"``.
-LAW_THEOREM = {name: s.theorem for name, s in LAWS.items() if s.theorem is not None}
-
-
-def _theorem(theorem) -> str:
-    t = str(theorem).strip()
-    if t.lower().startswith("corollary"):
-        t = "C" + t.split()[-1]
-    if t not in THEOREMS:
-        raise ToolboxInputError("theorem", f"unknown theorem {theorem!r}; expected one of {list(THEOREMS)}")
-    return t
-
-
-def check(theorem, gains, bounds: Bounds) -> Verdict:
-    """Closed-form (thesis-level) check of every condition of ``theorem``."""
-    t = _theorem(theorem)
-    if not isinstance(bounds, Bounds):
-        raise ToolboxInputError("bounds", "must be a toolbox.conditions.Bounds")
-    return THEOREMS[t][0](gains, bounds)
-
 
 def _with_tight(v: Verdict, lam_tight, certs, delta_tight=None, conservatism=None, extra_notes=(), linearized=None):
     conds = []
@@ -252,7 +217,6 @@ def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: flo
 #: Chapter 6 / 8 gains of the checker (no simulated law of their own in [controller]):
 #: their keys are the dataclass fields
 _CHECK_ONLY = (CascadeGains, NSBGains)
-_BOUND_KEYS = tuple(f.name for f in dataclasses.fields(Bounds) if f.name != "inertia")
 
 
 def gains_from_dict(theorem, ctrl: dict):
@@ -277,23 +241,6 @@ def gains_from_dict(theorem, ctrl: dict):
     law = ctrl.get("law", "pd+")
     controller_from_dict(ctrl)  # every key of the law is validated, as simulate does
     return gains_from_table(law, ctrl)
-
-
-def bounds_from_dict(bd: dict, inertia) -> Bounds:
-    """The [bounds] table (keys: the :class:`Bounds` fields but ``inertia``, which is [spacecraft])."""
-    if not isinstance(bd, dict):
-        raise ToolboxInputError("bounds", "must be a table")
-    for k in bd:
-        if k not in _BOUND_KEYS:
-            raise ToolboxInputError(f"bounds.{k}", f"unknown bound; expected one of {list(_BOUND_KEYS)}")
-    args = dict(bd)
-    if inertia is not None:
-        args["inertia"] = inertia
-    if "j_bounds" in args:
-        if not isinstance(args["j_bounds"], (list, tuple)):
-            raise ToolboxInputError("bounds.j_bounds", "must be a pair [j_m, j_M]")
-        args["j_bounds"] = tuple(args["j_bounds"])
-    return Bounds(**args)
 
 
 def _verdict(theorem, gains, bounds, tight):

@@ -223,7 +223,7 @@ def linearized_certificate(theorem_or_law, gains, bounds: Optional[Bounds] = Non
         lam_eval = 0.0
     else:
         if lam is None:
-            from .api import check
+            from .theorems import check
 
             lam = check(theorem if theorem in ("C3.1", "3.9", "3.10") else "C3.1",
                         gains if theorem in ("C3.1", "3.9", "3.10") else PDPlusGains(gains.kp, gains.kd), b).lam

@@ -16,6 +16,8 @@ Symbols (thesis Assumptions 3.2-3.5): ``beta_w = sup |w_d|`` (``w_d``),
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import asdict, dataclass, field
 from typing import Optional
 
@@ -182,3 +184,23 @@ class NSBGains:
             if v < lo:
                 raise ToolboxInputError(n, f"the upper gain bound must be >= the lower one ({lo}), got {v}")
             object.__setattr__(self, n, v)
+
+
+BOUND_KEYS = tuple(f.name for f in dataclasses.fields(Bounds) if f.name != "inertia")
+
+
+def bounds_from_dict(bd: dict, inertia) -> Bounds:
+    """The [bounds] table (keys: the :class:`Bounds` fields but ``inertia``, which is [spacecraft])."""
+    if not isinstance(bd, dict):
+        raise ToolboxInputError("bounds", "must be a table")
+    for k in bd:
+        if k not in BOUND_KEYS:
+            raise ToolboxInputError(f"bounds.{k}", f"unknown bound; expected one of {list(BOUND_KEYS)}")
+    args = dict(bd)
+    if inertia is not None:
+        args["inertia"] = inertia
+    if "j_bounds" in args:
+        if not isinstance(args["j_bounds"], (list, tuple)):
+            raise ToolboxInputError("bounds.j_bounds", "must be a pair [j_m, j_M]")
+        args["j_bounds"] = tuple(args["j_bounds"])
+    return Bounds(**args)
