@@ -1,8 +1,8 @@
 """Every file in examples/ through ``simulate --json``, ``report``, ``check`` and ``campaign``.
 
-``check`` and ``campaign`` do not yet take every scenario file as it is; the examples they
-reject today are listed in PENDING_CHECK and PENDING_CAMPAIGN and expected to fail (not
-strictly: they pass as soon as the commands accept them, and the lists can then be emptied).
+Every example runs through every command unchanged. Where a command has nothing to run for a
+kind or law (no theorem behind ``check``, no batched kernel behind ``campaign``), it says so in
+one line naming the field, and exits 2: NO_THEOREM and NO_KERNEL list those examples.
 """
 
 from __future__ import annotations
@@ -25,19 +25,23 @@ from toolbox.cli import main
 EXAMPLES_DIR = Path(__file__).resolve().parents[1] / "examples"
 NAMES = sorted(p.stem for p in EXAMPLES_DIR.glob("*.toml"))
 
-#: Examples that ``toolbox check`` rejects today (kinds and laws it has no theorem table for yet).
-PENDING_CHECK = [
-    "formation_6dof", "formation_rotation", "formation_translation", "hybrid_output_feedback",
-    "pointing_nadir", "pointing_target", "reconfiguration_dynamic", "reconfiguration_static",
-    "relative_orbit_follower_body", "relative_orbit_leader_orbit", "relative_orbit_true_anomaly", "supervisor",
-]
-#: Examples that ``toolbox campaign`` rejects today (only single-body Chapter 3 and hybrid laws run).
-PENDING_CAMPAIGN = [
-    "formation_6dof", "formation_rotation", "formation_translation", "hybrid_output_feedback", "output_feedback",
-    "output_feedback_exp", "pointing_nadir", "pointing_target", "reconfiguration_dynamic", "reconfiguration_static",
-    "relative_orbit_follower_body", "relative_orbit_leader_orbit", "relative_orbit_true_anomaly", "supervisor",
-    "synchronization",
-]
+#: Examples whose law or kind has no theorem behind ``toolbox check``: the field its one-line error names.
+NO_THEOREM = {
+    "supervisor": "controller.law",  # the supervisor (4.21)-(4.28) has no stability theorem of its own
+    "formation_rotation": "mode",  # Theorem 6.3 has no closed-form check
+    "pointing_nadir": "kind", "pointing_target": "kind",
+    "reconfiguration_dynamic": "kind", "reconfiguration_static": "kind",
+    "relative_orbit_follower_body": "kind", "relative_orbit_leader_orbit": "kind", "relative_orbit_true_anomaly": "kind",
+}
+#: Examples with no batched kernel behind ``toolbox campaign``: the field its one-line error names.
+NO_KERNEL = {
+    "supervisor": "controller.law", "output_feedback": "controller.law", "output_feedback_exp": "controller.law",
+    "hybrid_output_feedback": "controller.law",
+    **{n: "kind" for n in ("formation_6dof", "formation_rotation", "formation_translation", "pointing_nadir",
+                           "pointing_target", "reconfiguration_dynamic", "reconfiguration_static",
+                           "relative_orbit_follower_body", "relative_orbit_leader_orbit",
+                           "relative_orbit_true_anomaly", "synchronization")},
+}
 
 LAWS = ["pd+", "sliding", "pd+exp", "pd+nonlinear", "output-feedback", "output-feedback-exp", "hybrid-pd+",
         "hybrid-sliding", "supervisor", "hybrid-output-feedback"]
@@ -83,11 +87,6 @@ def _variant(raw: dict):
     if kind == "reconfiguration":
         return kind, raw["avoidance"]["task"]
     return kind, None
-
-
-def _pending(names, pending, reason):
-    return [pytest.param(n, marks=pytest.mark.xfail(strict=False, reason=reason)) if n in pending else n
-            for n in names]
 
 
 def _invoke(*args):
@@ -224,15 +223,15 @@ def test_report_of_kind_variants_keeps_the_summary(variant):
 
 
 # --------------------------------------------------------------------------- check and campaign
-@pytest.mark.parametrize("name", _pending(NAMES, PENDING_CHECK, "toolbox check does not take this scenario file yet"))
+@pytest.mark.parametrize("name", [n for n in NAMES if n not in NO_THEOREM])
 def test_example_checks(name):
     res = _invoke("check", _path(name), "--json")
     assert res.exit_code == 0, res.output
-    assert isinstance(json.loads(res.stdout), dict)
+    verdict = json.loads(res.stdout)
+    assert verdict["theorem"] and isinstance(verdict["feasible"], bool)
 
 
-@pytest.mark.parametrize("name", _pending(NAMES, PENDING_CAMPAIGN,
-                                          "toolbox campaign does not take this scenario file yet"))
+@pytest.mark.parametrize("name", [n for n in NAMES if n not in NO_KERNEL])
 def test_example_campaign(name, tmp_path):
     res = _invoke("campaign", _path(name), "--runs", 4, "--seed", 1, "--json", "--out", tmp_path / "c.npz")
     assert res.exit_code == 0, res.output
@@ -240,8 +239,19 @@ def test_example_campaign(name, tmp_path):
     assert out["runs"] == 4 and (tmp_path / "c.npz").exists()
 
 
-def test_pending_lists_name_existing_examples():
-    assert set(PENDING_CHECK) <= set(NAMES) and set(PENDING_CAMPAIGN) <= set(NAMES)
+@pytest.mark.parametrize("command, name, field", [("check", n, f) for n, f in sorted(NO_THEOREM.items())]
+                         + [("campaign", n, f) for n, f in sorted(NO_KERNEL.items())])
+def test_commands_say_what_they_cannot_run(command, name, field, tmp_path):
+    extra = ("--runs", 4, "--out", tmp_path / "c.npz") if command == "campaign" else ()
+    res = _invoke(command, _path(name), *extra)
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {field}:"), res.output
+    assert not (tmp_path / "c.npz").exists()
+
+
+def test_unsupported_lists_name_existing_examples():
+    assert set(NO_THEOREM) <= set(NAMES) and set(NO_KERNEL) <= set(NAMES)
 
 
 # --------------------------------------------------------------------------- figures

@@ -199,10 +199,12 @@ def test_campaign_solver_noise_and_perturbations_are_stated():
     from toolbox.batch import CampaignSpec, run_campaign
 
     d = parse_toml_text(scenario_text("pd+"))
-    d["simulation"]["solver"] = "auto"
+    d["simulation"]["solver"] = "RK45"  # an adaptive solver asked for by name: the kernels cannot honour it
     with pytest.raises(ToolboxInputError) as e:
         CampaignSpec.from_dict(d)
-    assert e.value.field == "simulation.solver" and "DOP853 without noise" in e.value.problem
+    assert e.value.field == "simulation.solver" and "adaptive" in e.value.problem
+    d["simulation"]["solver"] = "auto"  # the default: campaigns run RK4 at dt, as their provenance says
+    assert CampaignSpec.from_dict(d).solver == "rk4"
     d["simulation"]["solver"] = "RK4"
     d["noise"] = {"sigma_q": 0.05, "sigma_w": 0.01, "seed": 4, "distribution": "box"}
     with pytest.raises(ToolboxInputError) as e:

@@ -8,8 +8,8 @@ there, plus the ``[campaign]`` section::
 
     [simulation]
     t_final = 30.0
-    solver = "RK4"                     # required: the batched kernels are fixed-step RK4 (ODE4),
-    dt = 0.01                          # so simulate integrates the same way
+    solver = "RK4"                     # campaigns always run the batched fixed-step RK4 (ODE4) at dt;
+    dt = 0.01                          # "RK4" makes simulate integrate the same way ("auto" is accepted)
     [campaign]
     runs = 100000
     seed = 1
@@ -188,12 +188,12 @@ class CampaignSpec:
 
         d_sc = {k: v for k, v in d.items() if k not in ignore_sections and k != "translational"}
         sc = scenario_from_dict(d_sc, source="campaign")
+        base = _batched(sc.hybrid[0] if sc.hybrid is not None else sc.loop.controller, "controller")
         camp = campaign_section(d)
-        if sc.solver != "RK4" and not (sc.solver == "auto" and sc.loop.noise is not None):
-            resolved = "DOP853 without noise" if sc.solver == "auto" else sc.solver
-            raise ToolboxInputError("simulation.solver", f"campaigns run the batched RK4 kernels (ODE4); set solver = "
-                                                         f"\"RK4\" so that simulate integrates the same way, got "
-                                                         f"{sc.solver!r} ({resolved})")
+        if sc.solver not in ("RK4", "auto"):
+            raise ToolboxInputError("simulation.solver", f"campaigns run the batched RK4 kernels (ODE4) at [simulation] "
+                                                         f"dt; solver = {sc.solver!r} asks for an adaptive solver: use "
+                                                         f"\"RK4\" or \"auto\"")
         if "perturbations" in d:
             raise ToolboxInputError("perturbations", "the orbital disturbance torques are a Python callable; the "
                                                      "batched kernels take the parametric [disturbance] only")
@@ -202,7 +202,6 @@ class CampaignSpec:
             raise ToolboxInputError("noise.distribution", f"the batched noise stream draws the ball; "
                                                           f"{noise.distribution!r} noise runs in simulate only")
         ctrl_d = _section(d, "controller")
-        base = _batched(sc.hybrid[0] if sc.hybrid is not None else sc.loop.controller, "controller")
         compare, variants = _variants(camp["compare"], ctrl_d, base)
         trans = None
         if "translational" in d:

@@ -28,6 +28,9 @@ from .params import (
 from .theorems import LAW_THEOREM, THEOREMS, check, theorem_id as _theorem
 from .verdict import Verdict
 
+#: scenario kinds whose laws have a theorem that ``check`` evaluates
+CHECKED_KINDS = ("attitude", "synchronization", "formation")
+
 __all__ = ["THEOREMS", "LAW_THEOREM", "check", "certify", "design", "verify", "check_from_scenario"]
 
 def _with_tight(v: Verdict, lam_tight, certs, delta_tight=None, conservatism=None, extra_notes=(), linearized=None):
@@ -278,6 +281,9 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
 
         if kind not in KINDS:
             raise ToolboxInputError("kind", f"unknown scenario kind {kind!r}; expected one of {sorted(KINDS)}")
+        if kind not in CHECKED_KINDS:
+            raise ToolboxInputError("kind", f"toolbox check has no theorem for {kind!r} scenarios; it checks "
+                                            f"{', '.join(CHECKED_KINDS)} scenarios")
         theorem, gains, inertia = cascade_from_scenario(scenario_dict)
         return _verdict(theorem, gains, bounds_from_dict(bd, inertia), tight)
     from ..scenario import scenario_from_dict

@@ -220,7 +220,7 @@ def cascade_from_scenario(raw: dict):
 
         mode = raw.get("mode", "translation")
         if mode == "rotation":
-            raise ToolboxInputError("mode", "the rotational formation (Theorem 6.3) has no closed-form gain check; "
+            raise ToolboxInputError("mode", "toolbox check has no closed-form check of Theorem 6.3 (the rotational formation); "
                                             "mode = 'translation' or '6dof' checks Theorem 6.4 / 6.5")
         law = ctrl.get("law", "sliding")
         if law not in _TRANS_THEOREM:
