@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.quaternion import qconj as _qconj, qmul as _qmul
-from .style import figure, finish, hybrid_plot, legend, mark_jumps
+from .style import figure, finish_panels, hybrid_plot, mark_jumps
 
 __all__ = ["plot_response", "plot_comparison", "plot_lyapunov", "plot_hybrid_states"]
 
@@ -62,11 +62,7 @@ def plot_response(traj, title: str = "", path=None):
     ax[3].set_xlabel("time [s]")
     if len(_jump_times(traj)):
         mark_jumps(ax, _jump_times(traj))
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_comparison(trajs: dict, title: str = "", path=None):
@@ -98,11 +94,7 @@ def plot_comparison(trajs: dict, title: str = "", path=None):
     ax[2].set_ylabel(r"$\|\tau\|$ [N m]")
     ax[3].set_ylabel(r"$J_p(t)$ [N$^2$m$^2$s]")
     ax[3].set_xlabel("time [s]")
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_lyapunov(t, V, Vdot=None, title: str = "", path=None):
@@ -132,11 +124,7 @@ def plot_lyapunov(t, V, Vdot=None, title: str = "", path=None):
         ax[1].plot(t, Vdot, label=r"$\dot V$ (closed form)")
         ax[1].set_ylabel(r"$\dot V$ [1/s]")
     ax[-1].set_xlabel("time [s]")
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_hybrid_states(traj, title: str = "", path=None):
@@ -177,8 +165,4 @@ def plot_hybrid_states(traj, title: str = "", path=None):
     ax[-1].set_xlabel("time [s]")
     if len(_jump_times(traj)):
         mark_jumps(ax, _jump_times(traj))
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)

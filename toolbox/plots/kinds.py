@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import DPI, figure, finish, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
+from .style import DPI, figure, finish_panels, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
 
 __all__ = ["plot_relative_orbit", "plot_synchronization", "plot_formation_rotation", "plot_formation_translation",
            "plot_pointing", "plot_reconfiguration"]
@@ -51,11 +51,7 @@ def plot_relative_orbit(traj, controlled: bool, title: str = "", path=None):
         ax[3].semilogy(traj.t, np.maximum(traj.J_pow, 1e-300), label=r"$J_{pow}$ [N$^2$s]")
         ax[3].set_ylabel("running (2.125) [see legend]")
     ax[-1].set_xlabel("time [s]")
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_synchronization(traj, title: str = "", path=None):
@@ -97,11 +93,7 @@ def plot_synchronization(traj, title: str = "", path=None):
             ax[4].semilogy(t, np.maximum(np.linalg.norm(ew, axis=1), 1e-300), label=rf"$\|\omega-\hat\omega\|$ {body}")
         ax[4].set_ylabel("rate-estimate error [rad/s]")
     ax[-1].set_xlabel("time [s]")
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_formation_rotation(run, title: str = "", path=None):
@@ -142,11 +134,7 @@ def plot_formation_rotation(run, title: str = "", path=None):
     jt = t[jump_indices(t, j)] if len(t) else []
     if len(jt):
         mark_jumps(ax, jt)
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_formation_translation(traj, title: str = "", path=None):
@@ -171,11 +159,7 @@ def plot_formation_translation(traj, title: str = "", path=None):
     ax[3].plot(traj.t, traj.x[:, 14], label=r"$J_{pow}(t)$")
     ax[3].set_ylabel(r"$J_{pow}$ [N$^2$s]")
     ax[-1].set_xlabel("time [s]")
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_pointing(traj, title: str = "", path=None):
@@ -223,11 +207,7 @@ def plot_pointing(traj, title: str = "", path=None):
     ax[-1].set_xlabel("time [s]")
     if jumps:
         mark_jumps(ax, t[jump_indices(t)])
-    for a in ax:
-        legend(a)
-    if title:
-        ax[0].set_title(title, fontsize=9)
-    return finish(fig, path)
+    return finish_panels(fig, ax, title, path)
 
 
 def plot_reconfiguration(result, title: str = "", path=None):

@@ -16,7 +16,7 @@ import numpy as np
 #: Resolution of the written PNGs [dots per inch].
 DPI = 100
 
-__all__ = ["DPI", "figure", "finish", "legend", "flow_intervals", "jump_indices", "hybrid_plot", "mark_jumps"]
+__all__ = ["DPI", "figure", "finish", "finish_panels", "legend", "flow_intervals", "jump_indices", "hybrid_plot", "mark_jumps"]
 
 
 def figure(nrows: int, ncols: int = 1, height: float = 2.2, width: float = 9.0, sharex: bool = True):
@@ -79,6 +79,31 @@ def finish(fig, path=None):
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=DPI, bbox_inches="tight")
     return fig
+
+
+def finish_panels(fig, axes, title: str = "", path=None):
+    """Legends outside every panel, the title on the first, then :func:`finish`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    axes : sequence of matplotlib.axes.Axes
+        The panels, top first.
+    title : str
+        Figure title (none when empty).
+    path : str or Path, optional
+        PNG to write.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    for a in axes:
+        legend(a)
+    if title:
+        axes[0].set_title(title, fontsize=9)
+    return finish(fig, path)
 
 
 def flow_intervals(t, j=None) -> list:
