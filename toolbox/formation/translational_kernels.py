@@ -127,22 +127,6 @@ def _law_force_s(P, m, mu, rl0, rl1, rl2, vl0, vl1, vl2, p0, p1, p2, v0, v1, v2,
     return F0, F1, F2, s0, s1, s2
 
 
-@njit(cache=True)
-def _law_force(P, m, mu, rl, vl, p, pdot, zeta, xi, p_d):
-    """F_a of (6.19)/(6.23)/(6.31) from measured leader state (rl, vl in F^l) and p, p_dot; returns (F, s).
-
-    Array form of :func:`_law_force_s` (the single source of the three laws).
-    """
-    F0, F1, F2, s0, s1, s2 = _law_force_s(P, m, mu, rl[0], rl[1], rl[2], vl[0], vl[1], vl[2], p[0], p[1], p[2],
-                                          pdot[0], pdot[1], pdot[2], zeta[0], zeta[1], zeta[2], xi[0], xi[1], xi[2],
-                                          p_d[0], p_d[1], p_d[2])
-    F = np.empty(3)
-    s = np.empty(3)
-    F[0], F[1], F[2] = F0, F1, F2
-    s[0], s[1], s[2] = s0, s1, s2
-    return F, s
-
-
 @njit(cache=True, inline="always")
 def translational_rhs_into(t, x, P, m, mu, a, e, M0, p_d, dist, fe0, fe1, fe2, noise, dx):
     """Flow of (2.62) in closed loop written into dx (allocation-free); returns F_a (3 scalars).

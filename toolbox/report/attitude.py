@@ -145,10 +145,8 @@ def _attitude_runs(rep: Report, runs: dict, plot_comparison, plot_response) -> N
 
 
 def _default_report() -> Report:
-    from analysis import table_5_2
-
     from ..plots import plot_comparison, plot_response
-    from ..reproduce import ROW_HEADERS, table_rows
+    from ..reproduce import ROW_HEADERS, run_study, table_rows
     from ..scenario import DEFAULT_SCENARIO, controller_from_dict, scenario_from_dict
     from ..sim.simulate import simulate
 
@@ -181,7 +179,7 @@ def _default_report() -> Report:
             f"{_label(ctrl2)}, eq. {tr2.sign:+d}": (ctrl2, tr2, loop2)}
     rep.trajectories.update({k: t for k, (_, t, _) in runs.items()})
     _attitude_runs(rep, runs, plot_comparison, plot_response)
-    res = table_5_2.run()
+    res = run_study("table-5.2")
     rep.doc.heading("Equilibrium choice: Table 5.2")
     rep.doc.para(
         "PD+ (3.15), kp = 1, kd = 2, 30 s, simulated toward both equilibria. The cheaper equilibrium is not "
