@@ -423,7 +423,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 elif NOISE == NOISE_STREAM:
                     n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
                 if HYB != HYB_NONE:
-                    # jump set at the step start, on the measured state (as _hyb_rk4_run)
+                    # jump set at the step start, on the measured state (as toolbox.control.hybrid_kernels.hybrid_rk4)
                     m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n0, n1, n2, n3)
                     e, x, y, z, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
                         m0, m1, m2, m3, Da0, Da1, Da2, Da3, w0 + nw0, w1 + nw1, w2 + nw2,

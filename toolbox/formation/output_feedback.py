@@ -7,7 +7,7 @@ constant-gain controller-observer of Corollary 3.2, (3.30)-(3.32), for *both* bo
 measures its attitude q only (no rate gyro) and reconstructs its own rate.  It is a
 **demonstration by simulation; no stability proof is claimed** (see "What a proof would need").
 
-Leader (Corollary 3.2, the kernel :func:`toolbox.control.observer._of_law`, unchanged):
+Leader (Corollary 3.2, the kernel :func:`toolbox.control.observer.output_feedback_law`, unchanged):
 
 .. math:: \tau_l = J_l a_{ld} - S(J_l\hat\omega_l)\omega_{ld} - k_{lp} T_{le}^T e_{lq} - k_{ld}(\hat\omega_l - \omega_{ld}),
           \quad \dot z_l = a_{ld} + J_l^{-1}[l_{lp} T_{le,e}^T e_{le,q} - k_{lp}T_{le}^T e_{lq}],
