@@ -8,10 +8,11 @@ second.  A user mistake prints one line on stderr and exits with code 2.
 from __future__ import annotations
 
 import json
-import math
 import sys
 
 import click
+
+from .jsonable import jsonable as _jsonable
 
 EXIT_USAGE = 2
 
@@ -44,21 +45,6 @@ class _OneLineGroup(click.Group):
             sys.exit(rv)
 
 
-def _jsonable(obj):
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def _echo_json(obj) -> None:

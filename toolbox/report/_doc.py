@@ -14,6 +14,9 @@ import math
 
 import numpy as np
 
+from ..jsonable import jsonable as _jsonable
+
+
 def figure_samples(t_final: float) -> int:
     """Number of output samples for the figures of a run.
 
@@ -195,19 +198,6 @@ def _summary_value(v) -> str:
     return str(v)
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def _header(rep: Report, raw: dict, source: str, kind: str) -> None:
