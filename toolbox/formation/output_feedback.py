@@ -93,7 +93,7 @@ from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
-from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, integrate_pair
+from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, held_pair_noise, integrate_pair
 
 __all__ = [
     "LeaderFeedback",
@@ -198,13 +198,7 @@ def _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
 @njit(cache=True)
 def _of_model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_of_sync_rhs` with the noise of step k held; no output row."""
-    noise = P[16]
-    nl = P[17]
-    nf = P[17]
-    if noise.shape[0] > 0:
-        kk = min(k, noise.shape[0] - 1)
-        nl = noise[kk, 0:7]
-        nf = noise[kk, 7:14]
+    nl, nf = held_pair_noise(P[16], k, P[17])
     dx = _of_sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
                       P[14], P[15], nl, nf)
     return dx, P[18]

@@ -70,7 +70,6 @@ from ..core.quaternion import (
     qconj as _qconj,
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
-    skew as _skew,
 )
 from ..core.laws import (
     LAW_PD,
@@ -242,16 +241,20 @@ def sync_rhs(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl
     return sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, mode, nl, nf)[0]
 
 
+@njit(cache=True, inline="always")
+def held_pair_noise(noise, k, zero):
+    """(leader, follower) measurement noise of fixed step ``k``: rows of ``noise`` [q (4), w (3)] each,
+    the last row past the end, ``zero`` for both when there is no noise."""
+    if noise.shape[0] == 0:
+        return zero, zero
+    kk = min(k, noise.shape[0] - 1)
+    return noise[kk, 0:7], noise[kk, 7:14]
+
+
 @njit(cache=True)
 def _sync_model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: :func:`sync_rhs` with the noise of step k held; no output row."""
-    noise = P[16]
-    nl = P[17]
-    nf = P[17]
-    if noise.shape[0] > 0:
-        kk = min(k, noise.shape[0] - 1)
-        nl = noise[kk, 0:7]
-        nf = noise[kk, 7:14]
+    nl, nf = held_pair_noise(P[16], k, P[17])
     dx = sync_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12], P[13],
                    P[14], P[15], nl, nf)
     return dx, P[18]
