@@ -42,6 +42,18 @@ def _output_options(sc) -> dict:
     return {"record_every": max(1, steps // (n - 1))}
 
 
+def _manoeuvre_rows(sc) -> list:
+    """(quantity, value) rows of an attitude scenario: inertia, initial state, horizon, reference, noise."""
+    return [
+        ("inertia J [kg m^2]", "; ".join("[" + ", ".join(f"{v:g}" for v in r) + "]" for r in sc.loop.body.J_B)),
+        ("q0 (scalar first)", "[" + ", ".join(f"{v:+.4f}" for v in sc.q0) + "]"),
+        ("w0 [rad/s]", "[" + ", ".join(f"{v:+.4f}" for v in sc.w0) + "]"),
+        ("t_final [s]", f"{sc.t_final:g}"),
+        ("reference", sc.loop.reference.name),
+        ("measurement noise", "none" if sc.loop.noise is None else str(sc.loop.noise)),
+    ]
+
+
 def _attitude_report(raw: dict, source: str) -> Report:
     from ..plots import plot_comparison, plot_hybrid_states, plot_response
     from ..scenario import scenario_from_dict, simulate_any
@@ -51,15 +63,8 @@ def _attitude_report(raw: dict, source: str) -> Report:
     dense = _output_options(sc)
     rep = Report(_Doc(f"Design report: {sc.name}"))
     _header(rep, raw, source, "attitude")
-    J = sc.loop.body.J_B
     rep.doc.heading("Spacecraft and manoeuvre")
-    rep.doc.table(["quantity", "value"], [
-        ("inertia J [kg m^2]", "; ".join("[" + ", ".join(f"{v:g}" for v in r) + "]" for r in J)),
-        ("q0 (scalar first)", "[" + ", ".join(f"{v:+.4f}" for v in sc.q0) + "]"),
-        ("w0 [rad/s]", "[" + ", ".join(f"{v:+.4f}" for v in sc.w0) + "]"),
-        ("t_final [s]", f"{sc.t_final:g}"),
-        ("reference", sc.loop.reference.name),
-        ("measurement noise", "none" if sc.loop.noise is None else str(sc.loop.noise)),
+    rep.doc.table(["quantity", "value"], _manoeuvre_rows(sc) + [
         ("disturbance", "none" if sc.loop.disturbance is None else "see [disturbance] / [perturbations]"),
         ("solver", f"{sc.solver} (rtol={sc.rtol:g}, atol={sc.atol:g}; RK4 dt={sc.dt:g} s when noise is on)"),
     ])
@@ -159,16 +164,8 @@ def _default_report() -> Report:
         f"{__version__}. Solver: {sc.solver} (rtol={sc.rtol:g}, atol={sc.atol:g}; "
         f"RK4 dt={sc.dt:g} s when noise is on)."
     )
-    J = sc.loop.body.J_B
     rep.doc.heading("Spacecraft and manoeuvre")
-    rep.doc.table(["quantity", "value"], [
-        ("inertia J [kg m^2]", "; ".join("[" + ", ".join(f"{v:g}" for v in r) + "]" for r in J)),
-        ("q0 (scalar first)", "[" + ", ".join(f"{v:+.4f}" for v in sc.q0) + "]"),
-        ("w0 [rad/s]", "[" + ", ".join(f"{v:+.4f}" for v in sc.w0) + "]"),
-        ("t_final [s]", f"{sc.t_final:g}"),
-        ("reference", sc.loop.reference.name),
-        ("measurement noise", "none" if sc.loop.noise is None else str(sc.loop.noise)),
-    ])
+    rep.doc.table(["quantity", "value"], _manoeuvre_rows(sc))
     grid = np.linspace(0.0, sc.t_final, figure_samples(sc.t_final))
     base = sc.loop.controller
     tr = sc.simulate(t_eval=grid)
