@@ -100,7 +100,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "spacecraft": {"inertia", "mass"},
     "controller": None,  # law-dependent: toolbox.control.schema.LAWS
     "initial": {"q", "w", "euler", "normalize"},
-    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model"},
+    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model", "settle_deg"},
     "reference": {"type", "q_d", "scale"},
     "noise": {"sigma_q", "sigma_w", "seed", "distribution"},
     "disturbance": {"constant", "amplitude", "frequency", "phase"},
@@ -176,6 +176,7 @@ class Scenario:
     atol: float
     source: str = "<dict>"
     hybrid: Any = None  # (HybridLawSpec, {"h0", "q_e0", "z0"}) for the Chapter 4 / output-feedback laws
+    settle_deg: float = 1.0  # settling threshold of the design metrics (toolbox.sim.metrics)
 
     def simulate(self, **overrides):
         """Trajectory of the scenario (a HybridTrajectory for the hybrid and output-feedback laws)."""
@@ -322,6 +323,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     atol = _prefixed("simulation", positive, sim.get("atol", 1e-9), "simulation.atol")
     if "model" in sim:
         raise ToolboxInputError("simulation.model", "only applies to kind = 'relative-orbit'")
+    from .sim.metrics import DEFAULT_SETTLE_DEG, settle_deg_value
+
+    settle_deg = settle_deg_value(sim.get("settle_deg", DEFAULT_SETTLE_DEG))
     if noise is not None and solver not in ("auto", "RK4"):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     if solver == "RK4" or (solver == "auto" and noise is not None):
@@ -336,7 +340,7 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         base = disturbance if disturbance is not None else Disturbance()
         disturbance = dataclasses.replace(base, torque=torque)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
-    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid)
+    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid, settle_deg)
 
 
 def parse_toml(path) -> dict:
@@ -358,7 +362,9 @@ def simulate_any(d: dict, source: str = "<dict>") -> dict:
     kind = d.get("kind", "attitude") if isinstance(d, dict) else "attitude"
     if kind == "attitude":
         sc = scenario_from_dict(d, source)
-        summary = sc.simulate().summary()
+        traj = sc.simulate()
+        summary = traj.summary()
+        summary.update(traj.metrics(sc.settle_deg))
         if sc.hybrid is None:
             summary["law"] = sc.loop.controller.law.value
             summary["equation"] = sc.loop.controller.equation

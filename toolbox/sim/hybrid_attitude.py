@@ -144,6 +144,12 @@ class HybridTrajectory:
         jt = self.jump_times
         return np.array([tt for tt, k in zip(jt, self.jump_kinds) if k == kind])
 
+    def metrics(self, settle_deg: float = 1.0) -> dict:
+        """peak_torque, peak_torque_axis, settling_time (:mod:`toolbox.sim.metrics`) on the samples."""
+        from .metrics import attitude_metrics
+
+        return attitude_metrics(self.t, self.q_err[:, 0], self.tau, settle_deg)
+
     @property
     def q_err(self) -> np.ndarray:
         return np.array([_qmul(_qconj(qd), q) for qd, q in zip(self.q_d, self.q)])

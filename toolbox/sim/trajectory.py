@@ -85,6 +85,12 @@ class Trajectory:
     def t_final(self) -> float:
         return float(self.t[-1])
 
+    def metrics(self, settle_deg: float = 1.0) -> dict:
+        """peak_torque, peak_torque_axis, settling_time (:mod:`toolbox.sim.metrics`) on the recorded samples."""
+        from .metrics import attitude_metrics
+
+        return attitude_metrics(self.t, self.q_err[:, 0], self.tau, settle_deg)
+
     def summary(self) -> dict:
         return {
             **self.functionals,
