@@ -226,9 +226,11 @@ def test_report_of_kind_variants_keeps_the_summary(variant):
 @pytest.mark.parametrize("name", [n for n in NAMES if n not in NO_THEOREM])
 def test_example_checks(name):
     res = _invoke("check", _path(name), "--json")
-    assert res.exit_code == 0, res.output
     verdict = json.loads(res.stdout)
     assert verdict["theorem"] and isinstance(verdict["feasible"], bool)
+    # exit 0 exactly when the conditions hold and cover the scenario, 1 otherwise
+    assert verdict["passed"] == (verdict["feasible"] and verdict.get("covers_scenario", {}).get("covers") is not False)
+    assert res.exit_code == (0 if verdict["passed"] else 1), res.output
 
 
 @pytest.mark.parametrize("name", [n for n in NAMES if n not in NO_KERNEL])

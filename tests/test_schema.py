@@ -92,9 +92,9 @@ def test_one_file_through_simulate_check_and_campaign(law, tmp_path):
     if theorem is None:
         assert code == 2 and "controller.law" in out and "no stability theorem" in out
     else:
-        assert code == 0, out
         v = json.loads(out)
         assert v["theorem"] == theorem
+        assert code == (0 if v["passed"] else 1), out
 
     code, out = cli("campaign", path, "--json", "--out", str(tmp_path / "c.npz"))
     if not LAWS[law].batched:
@@ -272,8 +272,8 @@ t_final = 20.0
 def test_check_on_a_formation_goes_to_its_chapter_6_theorem(law, extra, theorem, gamma_t, tmp_path):
     path = write(tmp_path, textwrap.dedent(FORMATION.format(law=law, extra=extra)))
     code, out = cli("check", path, "--json")
-    assert code == 0, out
     v = json.loads(out)
+    assert code == (0 if v["passed"] else 1), out
     assert v["theorem"] == theorem
     assert (v["gains"]["kpt"], v["gains"]["kdt"], v["gains"]["m_f"]) == (0.2, 3.0, 80.0)
     assert v["gains"]["gamma_t"] == pytest.approx(gamma_t, rel=1e-15)

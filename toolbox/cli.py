@@ -129,7 +129,12 @@ def reproduce(study_id, list_ids, as_json, quick):
 @click.option("--tight", is_flag=True, help="Also certify numerically (CasADi/IPOPT, cvxpy) over the operating region.")
 @click.option("--json", "as_json", is_flag=True, help="Print the verdict as one JSON object.")
 def check(file, tight, as_json):
-    """Check the scenario's gains against the conditions of its law's theorem (Appendix B)."""
+    """Check the scenario's gains against the conditions of its law's theorem (Appendix B).
+
+    Also checks that the verdict covers the scenario (initial state inside the proof's region,
+    torque bound below torque_limit) and advises which gain to move.  Exit code 0 when the
+    conditions hold and cover the scenario, 1 when they do not, 2 for input errors.
+    """
     from .conditions import check_from_scenario
     from .scenario import parse_toml
 
@@ -138,6 +143,8 @@ def check(file, tight, as_json):
         _echo_json(verdict.to_dict())
     else:
         click.echo(str(verdict))
+    # 0: the conditions hold and cover the scenario; 1: they do not (2: input errors, raised above)
+    return 0 if verdict.passed else 1
 
 
 @main.command()

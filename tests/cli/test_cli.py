@@ -172,9 +172,9 @@ delta_w = 1.0
 
 def test_check_json_contract(tmp_path):
     res = run_cli("check", str(write(tmp_path, CHECK)), "--json")
-    assert res.returncode == 0, res.stderr
+    assert res.returncode == 1, res.stderr  # NOT FEASIBLE: exit 1, so check can guard a design in CI
     out = json.loads(res.stdout)
-    assert out["theorem"] == "4.3" and out["feasible"] is False
+    assert out["theorem"] == "4.3" and out["feasible"] is False and out["passed"] is False
     names = {c["name"]: c for c in out["conditions"]}
     for c in out["conditions"]:
         assert set(c) >= {"name", "equation", "value", "bound", "holds"}

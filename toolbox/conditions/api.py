@@ -273,7 +273,6 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
     if not isinstance(scenario_dict, dict):
         raise ToolboxInputError("scenario", "must be a table")
     kind = scenario_dict.get("kind", "attitude")
-    sc = scenario_dict.get("spacecraft", {}) or {}
     bd = scenario_dict.get("bounds", {}) or {}
     if kind != "attitude":
         from .chapter6 import cascade_from_scenario
@@ -285,10 +284,11 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
             raise ToolboxInputError("kind", f"toolbox check has no theorem for {kind!r} scenarios; it checks "
                                             f"{', '.join(CHECKED_KINDS)} scenarios")
         theorem, gains, inertia = cascade_from_scenario(scenario_dict)
-        return _verdict(theorem, gains, bounds_from_dict(bd, inertia), tight)
+        bounds = bounds_from_dict(bd, inertia)
+        return with_coverage_and_advice(_verdict(theorem, gains, bounds, tight), theorem, gains, bounds)
     from ..scenario import scenario_from_dict
 
-    scenario_from_dict(scenario_dict, source="check")  # the file is valid for simulate (all sections)
+    sc = scenario_from_dict(scenario_dict, source="check")  # the file is valid for simulate (all sections)
     ctrl = scenario_dict.get("controller")
     if not isinstance(ctrl, dict):
         raise ToolboxInputError("controller", "missing [controller] table")
@@ -303,14 +303,32 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
     except ToolboxInputError as e:
         raise ToolboxInputError("controller.theorem", e.problem) from None
     gains = gains_from_table(law, ctrl)
-    bounds = bounds_from_dict(bd, sc.get("inertia"))
+    bounds = bounds_from_dict(bd, (scenario_dict.get("spacecraft") or {}).get("inertia"))
     try:
-        return _verdict(theorem, gains, bounds, tight)
+        v = _verdict(theorem, gains, bounds, tight)
     except ToolboxInputError as e:
         if e.field == "gains":
             raise ToolboxInputError("controller.theorem", f"Theorem {theorem} does not apply to law {law!r}: "
                                                           f"{e.problem}") from None
         raise
+    return with_coverage_and_advice(v, theorem, gains, bounds, sc)
+
+
+def with_coverage_and_advice(v: Verdict, theorem, gains, bounds: Bounds, sc=None) -> Verdict:
+    """``v`` with the coverage of the attitude scenario ``sc`` (None: not evaluated) and the advice.
+
+    The advice moves one gain at a time against the closed-form check
+    (:func:`toolbox.conditions.advice.advise`); the coverage is
+    :func:`toolbox.conditions.coverage.coverage`.
+    """
+    from .advice import advise
+    from .coverage import coverage, initial_state_from_scenario
+
+    state = initial_state_from_scenario(sc) if sc is not None else None
+    cov = coverage(v, state, gamma=float(getattr(gains, "gamma", 0.0) or 0.0),
+                   unknown_disturbance=bounds.disturbance > 0)
+    adv = advise(lambda g: check(theorem, g, bounds), gains, v)
+    return replace(v, coverage=cov, advice=tuple(adv))
 
 
 from .verify import verify  # noqa: E402  (simulation-based check, imports the simulator lazily)

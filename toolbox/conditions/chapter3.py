@@ -87,12 +87,15 @@ def _two_by_two_min(a, b, c):
     return 0.5 * (a + c) - math.sqrt(0.25 * (a - c) ** 2 + b * b)
 
 
-def _best_lambda(fun, lam_max, n=400):
-    """argmax of a scalar lower bound fun(lambda) over (0, lam_max] on a dense grid."""
+def _best_lambda(fun, lam_max, n=400, vectorized=False):
+    """argmax of a scalar lower bound fun(lambda) over (0, lam_max] on a dense grid.
+
+    ``vectorized``: ``fun`` takes the whole grid (an array) and returns an array.
+    """
     if not lam_max > 0:
         return math.nan, -math.inf
     grid = lam_max * np.concatenate((np.geomspace(1e-4, 1.0, n // 2), np.linspace(0.0025, 1.0, n // 2)))
-    vals = np.array([fun(l) for l in grid])
+    vals = np.asarray(fun(grid), dtype=float) if vectorized else np.array([fun(l) for l in grid])
     i = int(np.argmax(vals))
     return float(grid[i]), float(vals[i])
 
@@ -137,7 +140,7 @@ def theorem_3_5(gains: SlidingGains, bounds: Bounds) -> Verdict:
                   note="R = sqrt(c7/c6) delta < sqrt 2 keeps eta > 0 (Assumption 3.1, (3.11))"),
     ] + _residual_target(delta, b, "B.41")
     return Verdict("3.5", "sliding surface, unknown disturbance (3.17)", tuple(conds), delta=delta,
-                   delta_equation="B.41", gains=_gd(gains), bounds=b.to_dict(),
+                   delta_equation="B.41", gains=_gd(gains), bounds=b.to_dict(), sandwich=(c6, c7),
                    notes=("proof holds in the large; delta_w is not used",))
 
 
@@ -228,6 +231,7 @@ def _pd_practical(kp, kd, alpha_hi, beta_M, nu_m, b: Bounds, *, route, eqs, lemm
         R = math.sqrt(c_M / c_m) * delta
     else:
         delta, R = math.inf, math.inf
+        c_m = c_M = None
     conds = [
         Condition("kp above triangulation threshold", eqs["kp"], kp, kp_star, "lower", strict=False,
                   required=not schur, note="kp >= 4 (kd beta(Delta^2) + j_M A), re-derived (B.89)"),
@@ -241,7 +245,7 @@ def _pd_practical(kp, kd, alpha_hi, beta_M, nu_m, b: Bounds, *, route, eqs, lemm
     conds += _region_conditions(R, b, eqs["delta"])
     conds += _residual_target(delta, b, eqs["delta"])
     parts = {"kp_star": kp_star, "lam_tri": lam_tri, "lam_schur": lam_schur, "lam_Y": lam_Y, "p_m": pm,
-             "lam_max": lam_max}
+             "lam_max": lam_max, "sandwich": None if c_m is None else (c_m, c_M)}
     return conds, delta, lam, R, parts
 
 
@@ -266,7 +270,7 @@ def theorem_3_9(gains, bounds: Bounds) -> Verdict:
         gains.kp, gains.kd, math.exp(2 * gains.k1), beta_M, 1.0, b, route="schur",
         eqs={"kp": "B.91", "lam_tri": "B.91", "lam_schur": "B.97", "Y": "B.83", "delta": "B.92"})
     return Verdict("3.9", "PD+ with exponential gains, unknown disturbance (3.20)", tuple(conds), delta=delta,
-                   delta_equation="B.92", lam=lam, gains=_gd(gains), bounds=b.to_dict(),
+                   delta_equation="B.92", lam=lam, gains=_gd(gains), bounds=b.to_dict(), sandwich=parts["sandwich"],
                    notes=(f"p_m = {parts['p_m']:.6g} at lambda = {lam:.6g}",))
 
 
@@ -275,7 +279,7 @@ def corollary_3_1(gains: PDPlusGains, bounds: Bounds) -> Verdict:
     _check_type(gains, PDPlusGains, "C3.1")
     v = theorem_3_9(gains, bounds)
     return Verdict("C3.1", "PD+, unknown disturbance (3.15)", v.conditions, delta=v.delta, delta_equation="B.92",
-                   lam=v.lam, gains=_gd(gains), bounds=v.bounds, notes=v.notes)
+                   lam=v.lam, gains=_gd(gains), bounds=v.bounds, notes=v.notes, sandwich=v.sandwich)
 
 
 def theorem_3_10(gains: NonlinearGains, bounds: Bounds) -> Verdict:
@@ -302,7 +306,7 @@ def theorem_3_10(gains: NonlinearGains, bounds: Bounds) -> Verdict:
     conds[2] = Condition("lambda interval (Schur)", "B.97", parts["lam_schur"], 0.0, "lower", required=False,
                          lambda_max=min(parts["lam_schur"], parts["lam_Y"], 1.0))
     return Verdict("3.10", "PD+ with nonlinear gains, unknown disturbance (3.21)", tuple(conds), delta=delta,
-                   delta_equation="B.110", lam=lam, gains=_gd(gains), bounds=b.to_dict(),
+                   delta_equation="B.110", lam=lam, gains=_gd(gains), bounds=b.to_dict(), sandwich=parts["sandwich"],
                    notes=(f"p_m = {parts['p_m']:.6g} at lambda = {lam:.6g}",))
 
 
@@ -416,18 +420,24 @@ def _output_feedback_closed(kp, kd, lp, ld_eff, delta_q, b: Bounds, *, kd_lo, kp
     lam_max = min(lam_P, lam_Q, 1.0)
 
     def q_m(lam):
-        # lambda_min of the 4x4 matrix of sub-block norm bounds: valid without (B.221)
-        c = lam / 4.0
-        N = np.array([
-            [lam * kp * lemma_c, -c * (kd + jM * A + jM * bw), 0.0, -c * (jM * bw + kd)],
-            [-c * (kd + jM * A + jM * bw), phi - lam * jM / 4, -c * (kd + jM * bw), 0.0],
-            [0.0, -c * (kd + jM * bw), lam * lp * lemma_c, -c * (jM * bw + ld_eff + kd)],
-            [-c * (jM * bw + kd), 0.0, -c * (jM * bw + ld_eff + kd), psi - lam * jM / 4],
-        ])
-        return float(np.linalg.eigvalsh(N)[0])
+        # lambda_min of the 4x4 matrix of sub-block norm bounds: valid without (B.221);
+        # lam a number or an array (one matrix per value, one batched eigvalsh)
+        lam_a = np.atleast_1d(np.asarray(lam, dtype=float))
+        c = lam_a / 4.0
+        N = np.zeros((len(lam_a), 4, 4))
+        N[:, 0, 0] = lam_a * kp * lemma_c
+        N[:, 1, 1] = phi - lam_a * jM / 4
+        N[:, 2, 2] = lam_a * lp * lemma_c
+        N[:, 3, 3] = psi - lam_a * jM / 4
+        N[:, 0, 1] = N[:, 1, 0] = -c * (kd + jM * A + jM * bw)
+        N[:, 0, 3] = N[:, 3, 0] = -c * (jM * bw + kd)
+        N[:, 1, 2] = N[:, 2, 1] = -c * (kd + jM * bw)
+        N[:, 2, 3] = N[:, 3, 2] = -c * (jM * bw + ld_eff + kd)
+        e = np.linalg.eigvalsh(N)[:, 0]
+        return e if np.ndim(lam) else float(e[0])
 
     if lam_fixed is None:
-        lam, qm = _best_lambda(q_m, min(lam_P, 1.0) if lam_Q > 0 else 0.0)
+        lam, qm = _best_lambda(q_m, min(lam_P, 1.0) if lam_Q > 0 else 0.0, vectorized=True)
     else:
         lam, qm = lam_fixed, q_m(lam_fixed)
     if qm > 0:
@@ -435,8 +445,10 @@ def _output_feedback_closed(kp, kd, lp, ld_eff, delta_q, b: Bounds, *, kd_lo, kp
         c1m, c1M = pd_lyapunov_bounds(kp, kp_hi, lam, b)
         c2m, c2M = pd_lyapunov_bounds(lp, lp_hi, lam, b)
         R = math.sqrt(max(c1M, c2M) / min(c1m, c2m)) * delta
+        sandwich = (min(c1m, c2m), max(c1M, c2M))
     else:
         delta = R = math.inf
+        sandwich = None
     conds = [
         Condition("phi positive (kd above kd*)", eqs["phi"], kd, kd_star, "lower", note="phi(kd, Delta) > 0"),
         Condition("psi positive (ld above ld*)", eqs["psi"], ld_eff, ld_star, "lower", note="psi(kd, ld, Delta) > 0"),
@@ -453,7 +465,7 @@ def _output_feedback_closed(kp, kd, lp, ld_eff, delta_q, b: Bounds, *, kd_lo, kp
         conds.append(Condition("lambda below Q bound", eqs["lam"], lam_fixed, min(lam_Q, 1.0), "upper",
                                lambda_max=min(lam_Q, 1.0)))
     parts = dict(phi=phi, psi=psi, kd_star=kd_star, ld_star=ld_star, kp_star=kp_star, lp_star=lp_star,
-                 lam_P=lam_P, lam_phi=lam_phi, lam_psi=lam_psi, lam_max=lam_max, q_m=qm)
+                 lam_P=lam_P, lam_phi=lam_phi, lam_psi=lam_psi, lam_max=lam_max, q_m=qm, sandwich=sandwich)
     return conds, delta, lam, R, parts
 
 
@@ -478,7 +490,7 @@ def theorem_3_11(gains: OutputFeedbackGains, bounds: Bounds, *, _theorem="3.11",
     conds += _residual_target(delta, b, "B.156")
     title = _title or "controller-observer with exponential gains (3.27)-(3.29)"
     return Verdict(_theorem, title, tuple(conds), delta=delta, delta_equation="B.156", lam=lam, gains=_gd(g),
-                   bounds=b.to_dict(), notes=(f"q_m = {parts['q_m']:.6g} at lambda = {lam:.6g}",))
+                   bounds=b.to_dict(), sandwich=parts["sandwich"], notes=(f"q_m = {parts['q_m']:.6g} at lambda = {lam:.6g}",))
 
 
 def corollary_3_2(gains: OutputFeedbackGains, bounds: Bounds) -> Verdict:

@@ -68,15 +68,15 @@ def theorem_4_1(gains: HybridPDGains, bounds: Bounds) -> Verdict:
                   note="sup over D of V(G(x)) - V(x) = -2 sigma kp"),
         _hysteresis(g.sigma, "4.10"),
     ]
-    delta, lam = None, None
+    delta, lam, sandwich = None, None, None
     notes = ["flow: V_dot = -kd |e_w|^2 (B.174)-(B.175)"]
     if b.disturbance > 0:
         v = theorem_3_9(PDPlusGains(g.kp, g.kd), b)
         conds += [c for c in v.conditions if c.name != "ultimate bound keeps eta sign"]
-        delta, lam = v.delta, v.lam
+        delta, lam, sandwich = v.delta, v.lam, v.sandwich
         notes.append("unknown disturbance: Corollary 4.2, flow conditions of Theorem 3.9 with k1 = k2 = 0")
     return Verdict("4.1", "hybrid PD+ (4.9)-(4.11)", tuple(conds), delta=delta, delta_equation="B.92" if delta else "",
-                   lam=lam, gains=_gd(g), bounds=b.to_dict(), notes=tuple(notes))
+                   lam=lam, gains=_gd(g), bounds=b.to_dict(), notes=tuple(notes), sandwich=sandwich)
 
 
 def theorem_4_2(gains: HybridSlidingGains, bounds: Bounds) -> Verdict:
@@ -89,13 +89,13 @@ def theorem_4_2(gains: HybridSlidingGains, bounds: Bounds) -> Verdict:
         _hysteresis(g.sigma, "4.17", upper=g.kq, what="kq (at e_w = 0, D needs h eta < -sigma/kq)"),
         Condition("flow decrease matrix positive", "B.194", min(g.gamma * g.kq / 8, g.kw), 0.0, "lower"),
     ]
-    delta = None
+    delta = sandwich = None
     if b.disturbance > 0:
         v = theorem_3_5(SlidingGains(g.kq, g.kw, g.gamma), b)
-        delta = v.delta
+        delta, sandwich = v.delta, v.sandwich
         conds += _residual_target(delta, b, "B.41")
     return Verdict("4.2", "hybrid sliding surface (4.15)-(4.17)", tuple(conds), delta=delta,
-                   delta_equation="B.41" if delta else "", gains=_gd(g), bounds=b.to_dict())
+                   delta_equation="B.41" if delta else "", gains=_gd(g), bounds=b.to_dict(), sandwich=sandwich)
 
 
 def certify_4_1(gains: HybridPDGains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):
@@ -195,7 +195,8 @@ def theorem_4_3(gains: HybridOutputFeedbackGains, bounds: Bounds) -> Verdict:
         notes.append(f"the proof needs lambda > 0 with q_m > 0; lam = {g.lam:.6g} gives q_m = {parts['q_m']:.6g}; "
                      f"lam = None lets the check choose (it picks {best:.6g})")
     return Verdict("4.3", "hybrid controller-observer (4.29)-(4.38)", tuple(conds), delta=delta,
-                   delta_equation="B.226", lam=lam_j, gains=_gd(g), bounds=b.to_dict(), notes=tuple(notes))
+                   delta_equation="B.226", lam=lam_j, gains=_gd(g), bounds=b.to_dict(), notes=tuple(notes),
+                   sandwich=parts["sandwich"])
 
 
 def certify_4_3(gains: HybridOutputFeedbackGains, bounds: Bounds, *, lam=None, seed=0, n_samples=3000, n_starts=6):

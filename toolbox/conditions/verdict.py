@@ -81,7 +81,9 @@ class Condition:
             "value": _f(self.value),
             "bound": _f(self.bound),
             "relation": "<" if self.kind == "upper" else ">",
-            "holds": self.holds,
+            # an informational row is never a failure: its truth value is reported as "satisfied"
+            "holds": self.holds if self.required else None,
+            "satisfied": self.holds,
             "margin": _f(self.margin),
             "required": self.required,
         }
@@ -158,6 +160,12 @@ class Verdict:
     bounds: Optional[dict] = None
     #: :class:`toolbox.conditions.linearized.LinearCertificate` (certify, Chapter 3 state feedback)
     linearized: Optional[object] = None
+    #: (c_m, c_M) of the proof's sandwich c_m |x|^2 <= V <= c_M |x|^2 (Theorem A.10), where formed
+    sandwich: Optional[tuple] = None
+    #: :class:`toolbox.conditions.coverage.Coverage` of the checked scenario (check_from_scenario)
+    coverage: Optional[object] = None
+    #: :class:`toolbox.conditions.advice.Advice` items for the failing conditions
+    advice: tuple = ()
 
     @property
     def feasible(self) -> bool:
@@ -166,7 +174,18 @@ class Verdict:
 
     @property
     def failed(self) -> list:
-        return [c.name for c in self.conditions if not c.holds]
+        """Names of the required conditions that fail (informational rows never count)."""
+        return [c.name for c in self.conditions if c.required and not c.holds]
+
+    @property
+    def covers_scenario(self) -> Optional[bool]:
+        """Whether the checked scenario is covered (None: no scenario, or coverage not evaluated)."""
+        return None if self.coverage is None else self.coverage.covers
+
+    @property
+    def passed(self) -> bool:
+        """The conditions hold and cover the scenario (where coverage was evaluated): exit code 0."""
+        return self.feasible and self.covers_scenario is not False
 
     def condition(self, name: str) -> Condition:
         for c in self.conditions:
@@ -196,6 +215,10 @@ class Verdict:
                                  for k, v in self.conservatism.items()}
         if self.notes:
             d["notes"] = list(self.notes)
+        if self.coverage is not None:
+            d["covers_scenario"] = self.coverage.to_dict()
+        d["advice"] = [a.to_dict() for a in self.advice]
+        d["passed"] = self.passed
         if self.gains is not None:
             d["gains"] = {k: _f(v) if isinstance(v, (int, float)) else v for k, v in self.gains.items()}
         if self.bounds is not None:
@@ -215,7 +238,8 @@ class Verdict:
         for c in self.conditions:
             rows.append((
                 c.name + ("" if c.required else " (info)"), f"({c.equation})", g(c.value),
-                "<" if c.kind == "upper" else ">", g(c.bound), f"{c.margin:+.3g}", "yes" if c.holds else "NO",
+                "<" if c.kind == "upper" else ">", g(c.bound), f"{c.margin:+.3g}",
+                ("yes" if c.holds else "NO") if c.required else ("info: yes" if c.holds else "info: no"),
                 g(c.lambda_max), g(c.lambda_max_tight),
             ))
         widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
@@ -240,4 +264,15 @@ class Verdict:
             lines.append("conservatism: " + ", ".join(f"{k}={g(v)}" for k, v in self.conservatism.items()))
         for n in self.notes:
             lines.append(f"note: {n}")
+        if self.coverage is not None:
+            cov = self.coverage.covers
+            lines.append("")
+            lines.append("covers the scenario: " + {True: "yes", False: "NO", None: "not evaluated"}[cov])
+            for r in self.coverage.reasons:
+                lines.append(f"  {r}")
+        if self.advice:
+            lines.append("")
+            lines.append("advice:")
+            for a in self.advice:
+                lines.append(f"  {a.text}")
         return "\n".join(lines)
