@@ -199,6 +199,65 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     click.echo(f"per-run results: {out_path}")
 
 
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--grid", type=int, help="Points per varied gain (overrides [tune] grid).")
+@click.option("--runs", type=int, help="Runs of [campaign] per gain point (overrides [tune] runs).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Directory for the feasibility map and the Pareto front (PNG) and tune.json.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def tune(file, grid, runs, out_dir, as_json):
+    """Tune FILE's gains over its [tune] grid: certified by the theorem, scored by simulation.
+
+    Every gain point of the answer satisfies the theorem's conditions, covers the scenario and
+    meets the [tune] constraints; the answer is the Pareto front of the objectives.  Exit 0 when
+    the box holds a certified point, 1 when it holds none, 2 for input errors.
+    """
+    from .errors import ToolboxInputError
+    from .scenario import parse_toml
+    from .tune import tune as run_tune
+
+    for name, value in (("grid", grid), ("runs", runs)):
+        if value is not None and value < (2 if name == "grid" else 1):
+            raise ToolboxInputError(f"--{name}", f"must be >= {2 if name == 'grid' else 1}, got {value}")
+    res = run_tune(parse_toml(file), grid=grid, runs=runs, progress=None if not as_json else False)
+    out = res.to_json_dict()
+    if out_dir:
+        from pathlib import Path
+
+        from .plots.tune import plot_feasibility_map, plot_pareto_front
+
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        import matplotlib.pyplot as plt
+
+        for name, fn in (("feasibility_map.png", plot_feasibility_map), ("pareto_front.png", plot_pareto_front)):
+            plt.close(fn(res, d / name))
+        (d / "tune.json").write_text(json.dumps(_jsonable(out), indent=2))
+        out["written"] = [str(d / n) for n in ("feasibility_map.png", "pareto_front.png", "tune.json")]
+    if as_json:
+        _echo_json(out)
+        return 0 if res.pareto else 1
+    from .report import format_table
+
+    click.echo(f"Theorem {res.theorem}, law {res.law}: {len(res.points)} gain points, {out['feasible_points']} "
+               f"certified and covering the scenario, {out['candidates']} also within the constraints; "
+               f"{res.evaluated} simulated x {res.runs} runs in {res.wall_s:.1f} s")
+    if not res.pareto:
+        click.echo(f"no certified gains in the box: {res.message}")
+        return 1
+    objs = list(res.spec.objectives)
+    cols = list(res.names) + objs + [m for m in ("peak_torque_axis", "settling_time") if m not in objs] + ["certified"]
+    rows = [[f"{r['gains'][k]:.4g}" for k in res.names] + [f"{r[m]:.4g}" for m in cols[len(res.names):-1]]
+            + [r["certified"]] for r in res.pareto]
+    click.echo(format_table(cols, rows))
+    b = res.best
+    click.echo("best: " + ", ".join(f"{k} = {v:.6g}" for k, v in b["gains"].items()))
+    for p in out.get("written", []):
+        click.echo(f"wrote {p}")
+    return 0
+
+
 def _floats(text: str, name: str, n: int | None = None) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",")]

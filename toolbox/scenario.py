@@ -112,6 +112,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "followers": None,
     "perturbations": None,
     "avoidance": None,
+    "tune": None,  # toolbox.tune.section (validated here for attitude scenarios)
 }
 _TOP_KEYS = {"kind", "name", "description"}
 
@@ -339,6 +340,11 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         torque = attitude_disturbance_from_dict(d, body.J_B, body.mass, t_final)
         base = disturbance if disturbance is not None else Disturbance()
         disturbance = dataclasses.replace(base, torque=torque)
+    if "tune" in d:  # validated even by the commands that do not read it
+        from .control.schema import law_schema
+        from .tune.section import tune_section
+
+        tune_section(d, law_schema((d.get("controller") or {}).get("law", "pd+")).gain_keys)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
     return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid, settle_deg)
 

@@ -253,6 +253,15 @@ class CampaignSpec:
     def n_steps(self) -> int:
         return int(round(self.t_final / self.dt))
 
+    def initial_states(self, start: int = 0, stop: Optional[int] = None) -> dict:
+        """The drawn initial states of runs start..stop-1 (``q0``, ``w0``, ...): what the runner integrates."""
+        from .distributions import initial_states
+
+        stop = self.runs if stop is None else stop
+        return initial_states(self.seed, start, stop, self.runs, self.q, self.w_sd, self.rho_sd, self.rho_dot_sd,
+                              w_kind=self.w, q_initial=self.q_initial, q_sd_deg=self.q_sd_deg,
+                              w_initial=self.w_initial)
+
     def describe(self) -> dict:
         """Plain-dict provenance of the spec (law, gains, equilibrium, solver, initial states, ...)."""
 

@@ -285,9 +285,20 @@ def torque_bound(s: InitialState, *, level: Optional[float] = None, radius: Opti
             "tolerances": {"ipopt.tol": 1e-10}, "argmax": arg, "seed": int(seed)}
 
 
+def lyapunov_value(s: InitialState) -> float:
+    """V(x0) of (B.10) / (B.31) (nan for the laws without one here)."""
+    if s.law not in (LAW_PD, LAW_SLIDING):
+        return math.nan
+    qe, ew = _errors(s)
+    return float(_sym_functions(s.law, tuple(s.codes))["V1"](qe, ew, np.asarray(s.p, float), float(s.sign), s.J))
+
+
 def coverage(verdict, s: Optional[InitialState], *, gamma: float = 0.0, unknown_disturbance: bool = False,
-             seed: int = 0, n_samples: int = 4000) -> Coverage:
-    """Coverage of the scenario by the verdict (module docstring).  ``s`` None: not an attitude scenario."""
+             seed: int = 0, n_samples: int = 4000, torque: bool = True) -> Coverage:
+    """Coverage of the scenario by the verdict (module docstring).  ``s`` None: not an attitude scenario.
+
+    ``torque=False`` skips the torque bound (the cheap part only: region and assumed bounds).
+    """
     if s is None:
         return Coverage(evaluated=False, notes=("the initial-state coverage is evaluated for attitude scenarios; "
                                                 "this verdict covers the gains and bounds only",))
@@ -300,8 +311,8 @@ def coverage(verdict, s: Optional[InitialState], *, gamma: float = 0.0, unknown_
     conds.append(Condition("scenario reference rate within beta_w", "Assumption 3.2", s.reference_peak,
                            float(b.get("w_d", 0.0)), "upper", strict=False, note="bound on |omega_d| of [reference]"))
     limit = float(s.p[9])
-    torque = None
-    if math.isfinite(limit):
+    want_torque, torque = torque, None
+    if want_torque and math.isfinite(limit):
         if s.law not in (LAW_PD, LAW_SLIDING):
             conds.append(Condition("torque bound below torque_limit", "-", math.inf, limit, "upper", strict=False,
                                    note="no Lyapunov torque bound for the controller-observers: saturation may act"))
@@ -317,10 +328,7 @@ def coverage(verdict, s: Optional[InitialState], *, gamma: float = 0.0, unknown_
                 else:
                     torque = torque_bound(s, radius=R, gamma=gamma, seed=seed, n_samples=n_samples)
             else:
-                qe, ew = _errors(s)
-                p = np.asarray(s.p, dtype=float).copy()
-                level = float(_sym_functions(s.law, tuple(s.codes))["V1"](qe, ew, p, float(s.sign), s.J))
-                torque = torque_bound(s, level=level, gamma=gamma, seed=seed, n_samples=n_samples)
+                torque = torque_bound(s, level=lyapunov_value(s), gamma=gamma, seed=seed, n_samples=n_samples)
             conds.append(Condition("torque bound below torque_limit", "-", torque["bound"], limit, "upper",
                                    strict=False,
                                    note=f"largest |tau_i| over the {torque['set']} (sampled {torque['sampled']:.6g}); "

@@ -1,0 +1,357 @@
+r"""Certified gain tuning: :func:`tune` evaluates a gain grid against the proofs and the budgets.
+
+For every point of the ``[tune]`` grid (log-spaced ranges of the varied gains, the other gains
+from ``[controller]``):
+
+1. **The theorem.**  The closed-form check of the law's theorem (:func:`toolbox.conditions.check`,
+   the same ``[bounds]``) and the coverage of the scenario's initial states by it (the region of
+   the proof's Lyapunov sandwich, :mod:`toolbox.conditions.coverage`).
+2. **The run.**  The objectives and constraints: means of ``J_p``, ``J_q``, ``J_w`` (2.124) and
+   maxima of ``peak_torque``, ``peak_torque_axis``, ``settling_time`` (:mod:`toolbox.sim.metrics`)
+   over the runs: the ``[campaign]`` distribution when the file has one (the same draws for every
+   gain point), else the ``[initial]`` manoeuvre.  Laws with a batched kernel run every gain point
+   and run in one batched campaign with per-run gains (RK4 at ``[simulation] dt``); the others
+   (the controller-observers) run the single-run simulator with RK4 at dt, only at points whose
+   conditions hold.
+3. **The answer.**  The Pareto front of the objectives over the points that satisfy the theorem,
+   cover the scenario and meet the constraints.  With ``torque_limit``, each front point must also
+   show that saturation never acts (the torque bound over the sublevel set of V, IPOPT); a point that
+   cannot is dropped and the front recomputed.  With ``certify = "tight"`` the front points also
+   carry the tight certificates (:func:`toolbox.conditions.certify`).
+
+Every point of the answer therefore satisfies the theorem's conditions, covers the scenario and
+meets the constraints; ``best`` is the front point with the smallest first objective.  When no
+point in the box qualifies, :attr:`TuneResult.pareto` is empty and :attr:`TuneResult.message` says
+which filter emptied it.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import platform
+import time
+from dataclasses import dataclass, field, replace
+from typing import Optional
+
+import numpy as np
+
+from ..errors import ToolboxInputError
+from .section import TuneSpec, pareto_mask, tune_section
+
+__all__ = ["TuneResult", "tune", "grid_points"]
+
+METRICS = ("J_p", "J_q", "J_w", "peak_torque", "peak_torque_axis", "settling_time")
+_MEAN = ("J_p", "J_q", "J_w")
+
+
+@dataclass
+class TuneResult:
+    """The evaluated grid and its certified Pareto front."""
+
+    theorem: str
+    law: str
+    spec: TuneSpec
+    names: tuple
+    axes: dict  # gain -> grid values
+    points: np.ndarray  # (n, len(names)) gain values
+    metrics: dict  # name -> (n,) aggregated over runs (nan where not evaluated)
+    feasible: np.ndarray  # closed-form conditions hold
+    covered: np.ndarray  # the initial states are inside the proof's region (and assumed bounds hold)
+    meets: np.ndarray  # the constraints hold
+    evaluated: int
+    pareto: list
+    wall_s: float
+    runs: int
+    message: str = ""
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def candidates(self) -> np.ndarray:
+        return self.feasible & self.covered & self.meets
+
+    @property
+    def best(self) -> Optional[dict]:
+        return self.pareto[0] if self.pareto else None
+
+    def to_json_dict(self) -> dict:
+        return {"theorem": self.theorem, "law": self.law, "vary": {k: list(v) for k, v in self.spec.vary.items()},
+                "grid": self.spec.grid, "objectives": list(self.spec.objectives),
+                "constraints": dict(self.spec.constraints), "certify": self.spec.certify,
+                "evaluated": int(self.evaluated), "points": int(len(self.points)),
+                "feasible_points": int(np.sum(self.feasible & self.covered)),
+                "candidates": int(np.sum(self.candidates)), "runs_per_point": int(self.runs),
+                "wall_s": float(self.wall_s), "pareto": list(self.pareto), "best": self.best,
+                "message": self.message, "provenance": dict(self.provenance)}
+
+
+def grid_points(spec: TuneSpec):
+    """(names, axes, points): the log-spaced axes of the varied gains and their product."""
+    names = tuple(spec.vary)
+    axes = {k: np.geomspace(lo, hi, spec.grid) for k, (lo, hi) in spec.vary.items()}
+    pts = np.array(list(itertools.product(*(axes[k] for k in names))), dtype=float)
+    return names, axes, pts
+
+
+def _with_gains(raw: dict, names, values) -> dict:
+    d = copy.deepcopy(raw)
+    d.pop("tune", None)
+    for k, v in zip(names, values):
+        d["controller"][k] = float(v)
+    return d
+
+
+def _versions() -> dict:
+    import casadi
+    import numba
+    import scipy
+
+    return {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "casadi": casadi.__version__}
+
+
+def _states(raw: dict, sc, runs_override):
+    """(q0 (n, 4), w0 (n, 3), description): the [campaign] draws, or the [initial] manoeuvre."""
+    if "campaign" in raw:
+        from ..batch.spec import CampaignSpec
+
+        d = copy.deepcopy(raw)
+        d.pop("tune", None)
+        if runs_override is not None:
+            d["campaign"]["runs"] = runs_override
+        spec = CampaignSpec.from_dict(d)
+        st = spec.initial_states()
+        return st["q0"], st["w0"], {"source": "[campaign]", "runs": spec.runs, "seed": spec.seed, "q": spec.q,
+                                    "w": spec.w}
+    return np.asarray(sc.q0, float)[None, :], np.asarray(sc.w0, float)[None, :], {"source": "[initial]", "runs": 1}
+
+
+def _batched_loop(sc):
+    """The batched loop of the scenario (ClosedLoop or HybridLoop) and its packing function."""
+    if sc.hybrid is None:
+        return sc.loop, lambda s: s.loop.controller.packed()[1]
+    from ..batch.engine import HybridLoop
+
+    def loop_of(s):
+        return HybridLoop(body=s.loop.body, law=s.hybrid[0], reference=s.loop.reference,
+                          disturbance=s.loop.disturbance, noise=s.loop.noise)
+
+    return loop_of(sc), lambda s: loop_of(s).packed()[1]
+
+
+def _evaluate_batched(sc, scenarios, idx, q0, w0, progress):
+    """Metrics (len(idx), runs) of the gain points ``idx`` by one batched campaign with per-run gains."""
+    from ..batch.engine import equilibrium_signs, simulate_batch
+
+    loop, pack = _batched_loop(sc)
+    n_runs = len(q0)
+    state = sc.hybrid[1] if sc.hybrid is not None else {}
+    sign = equilibrium_signs(loop, q0, w0, state.get("h0"))
+    out = {m: np.full((len(idx), n_runs), np.nan) for m in METRICS}
+    if not len(idx):
+        return out
+    P = np.array([pack(scenarios[i]) for i in idx])
+    per_call = max(1, 65536 // n_runs)  # gain points per kernel call (progress granularity)
+    for a in range(0, len(idx), per_call):
+        b = min(a + per_call, len(idx))
+        G = np.repeat(P[a:b], n_runs, axis=0)
+        r = simulate_batch(loop, np.tile(q0, (b - a, 1)), np.tile(w0, (b - a, 1)), sc.t_final, dt=sc.dt,
+                           sign=np.tile(sign, b - a), gains=G, settle_deg=sc.settle_deg,
+                           run_index=np.tile(np.arange(n_runs), b - a))
+        for m in METRICS:
+            out[m][a:b] = np.asarray(getattr(r, m), dtype=float).reshape(b - a, n_runs)
+        if progress is not None:
+            progress.update(b - a)
+    return out
+
+
+def _evaluate_single(scenarios, idx, q0, w0, progress):
+    """Metrics by the single-run simulator, RK4 at dt (laws without a batched kernel)."""
+    n_runs = len(q0)
+    out = {m: np.full((len(idx), n_runs), np.nan) for m in METRICS}
+    for j, i in enumerate(idx):
+        s = scenarios[i]
+        for r in range(n_runs):
+            s_r = replace(s, q0=q0[r], w0=w0[r])
+            tr = s_r.simulate(solver="RK4")
+            vals = {**tr.functionals, **tr.metrics(s.settle_deg)}
+            for m in METRICS:
+                out[m][j, r] = vals[m]
+        if progress is not None:
+            progress.update(1)
+    return out
+
+
+def _aggregate(per_run: dict) -> dict:
+    return {m: (np.mean(v, axis=1) if m in _MEAN else np.max(v, axis=1)) for m, v in per_run.items()}
+
+
+def _progress(progress, total, desc):
+    import sys
+
+    use = progress if progress is not None else sys.stderr.isatty()
+    if not use:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, unit="point")
+
+
+def _coverage_of_runs(v, theorem_gains, bounds, s, q0, w0, *, torque: bool):
+    """Coverage of the runs' initial states: the runs with the largest |x0| and the largest V(x0)."""
+    from ..conditions.coverage import coverage, initial_state_from_scenario, state_norm
+
+    gamma = float(getattr(theorem_gains, "gamma", 0.0) or 0.0)
+    unknown = bounds.disturbance > 0
+    if len(q0) == 1:
+        st = initial_state_from_scenario(replace(s, q0=q0[0], w0=w0[0]))
+        return coverage(v, st, gamma=gamma, unknown_disturbance=unknown, torque=torque)
+    states = [initial_state_from_scenario(replace(s, q0=q0[r], w0=w0[r])) for r in range(len(q0))]
+    norms = [state_norm(st, gamma) for st in states]
+    worst = [int(np.argmax(norms))]
+    if torque:
+        from ..conditions.coverage import lyapunov_value
+
+        worst.append(int(np.argmax([lyapunov_value(st) for st in states])))
+    covs = [coverage(v, states[k], gamma=gamma, unknown_disturbance=unknown, torque=torque) for k in worst]
+    return min(covs, key=lambda c: (bool(c.covers), -len(c.conditions)))
+
+
+def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Optional[int] = None) -> TuneResult:
+    """Tune the ``[controller]`` gains of an attitude scenario dict with a ``[tune]`` section (module docstring).
+
+    ``grid`` and ``runs`` override ``[tune] grid`` and ``runs``; ``progress``: a progress bar
+    (default: on a terminal).
+    """
+    from ..conditions.api import check as closed_form_check, certify
+    from ..conditions.params import bounds_from_dict
+    from ..conditions.theorems import theorem_id
+    from ..control.schema import gains_from_table, law_schema
+    from ..scenario import scenario_from_dict
+
+    t0 = time.perf_counter()
+    if not isinstance(scenario, dict):
+        raise ToolboxInputError("scenario", "must be a table")
+    kind = scenario.get("kind", "attitude")
+    if kind != "attitude":
+        raise ToolboxInputError("kind", f"toolbox tune tunes attitude scenarios; got kind {kind!r}")
+    ctrl = scenario.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ToolboxInputError("controller", "missing [controller] table")
+    law = ctrl.get("law", "pd+")
+    schema = law_schema(law)
+    theorem = ctrl.get("theorem", schema.theorem)
+    if theorem is None:
+        raise ToolboxInputError("controller.law", f"law {law!r} has no stability theorem, so nothing to certify")
+    theorem = theorem_id(theorem)
+    spec = tune_section(scenario, schema.gain_keys)
+    if grid is not None:
+        spec = replace(spec, grid=int(grid))
+    if runs is not None:
+        spec = replace(spec, runs=int(runs))
+    base = copy.deepcopy(scenario)
+    base.pop("tune", None)
+    sc = scenario_from_dict(base, source="tune")
+    if sc.solver not in ("RK4", "auto"):
+        raise ToolboxInputError("simulation.solver", f"tune integrates with RK4 at dt; {sc.solver!r} is not used here "
+                                                     "(set solver = \"RK4\" or \"auto\")")
+    bounds = bounds_from_dict(scenario.get("bounds", {}) or {}, (scenario.get("spacecraft") or {}).get("inertia"))
+    names, axes, pts = grid_points(spec)
+    n = len(pts)
+    q0, w0, states_desc = _states(scenario, sc, spec.runs)
+    # 1. the theorem at every point (closed form) and the region coverage
+    scenarios, gains, verdicts = [None] * n, [None] * n, [None] * n
+    feasible = np.zeros(n, bool)
+    covered = np.zeros(n, bool)
+    bar = _progress(progress, n, "conditions")
+    for i, x in enumerate(pts):
+        d = _with_gains(base, names, x)
+        try:
+            s = scenario_from_dict(d, source="tune")
+            g = gains_from_table(law, d["controller"])
+        except ToolboxInputError:
+            continue  # outside a gain's own domain (e.g. sigma >= 1)
+        scenarios[i], gains[i] = s, g
+        v = closed_form_check(theorem, g, bounds)
+        verdicts[i] = v
+        feasible[i] = v.feasible
+        if v.feasible:
+            covered[i] = bool(_coverage_of_runs(v, g, bounds, s, q0, w0, torque=False).covers)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    # 2. the runs
+    batched = schema.batched
+    idx = [i for i in range(n) if scenarios[i] is not None] if batched else \
+        [i for i in range(n) if feasible[i] and covered[i]]
+    bar = _progress(progress, len(idx), "simulations")
+    per_run = (_evaluate_batched(sc, scenarios, idx, q0, w0, bar) if batched
+               else _evaluate_single(scenarios, idx, q0, w0, bar))
+    if bar is not None:
+        bar.close()
+    agg = _aggregate(per_run)
+    metrics = {m: np.full(n, np.nan) for m in METRICS}
+    for m in METRICS:
+        metrics[m][idx] = agg[m]
+    meets = np.ones(n, bool)
+    for k, lim in spec.constraints.items():
+        meets &= np.nan_to_num(metrics[k], nan=math.inf) <= lim
+    meets[[i for i in range(n) if i not in set(idx)]] = False
+    # 3. the Pareto front, with saturation coverage and (optionally) the tight certificates
+    cand = list(np.flatnonzero(feasible & covered & meets))
+    limit = float(sc.loop.controller.torque_limit if sc.hybrid is None else sc.hybrid[0].torque_limit)
+    dropped = {}
+    front = []
+    message = ""
+    while cand:
+        F = np.array([[metrics[o][i] for o in spec.objectives] for i in cand])
+        fr = [cand[k] for k in pareto_mask(F)]
+        bad = []
+        if math.isfinite(limit):
+            for i in fr:
+                if i not in dropped:
+                    cov = _coverage_of_runs(verdicts[i], gains[i], bounds, scenarios[i], q0, w0, torque=True)
+                    if not cov.covers:
+                        dropped[i] = cov
+                        bad.append(i)
+        if not bad:
+            front = fr
+            break
+        cand = [i for i in cand if i not in set(bad)]
+    if not front:
+        if not np.any(feasible):
+            message = f"no gain point in the box satisfies the conditions of Theorem {theorem}"
+        elif not np.any(feasible & covered):
+            message = "the conditions hold somewhere in the box, but nowhere do they cover the scenario's initial states"
+        elif not np.any(feasible & covered & meets):
+            message = "no certified gain point in the box meets the constraints " + \
+                      ", ".join(f"{k} <= {v:g}" for k, v in spec.constraints.items())
+        else:
+            message = "every certified point that meets the constraints lets saturation act (torque bound above " \
+                      f"torque_limit = {limit:g})"
+    front.sort(key=lambda i: tuple(metrics[o][i] for o in spec.objectives))
+    pareto = []
+    for i in front:
+        row = {"gains": {k: float(pts[i][j]) for j, k in enumerate(names)}}
+        row.update({m: float(metrics[m][i]) for m in METRICS})
+        row["certified"] = "closed-form"
+        row["delta"] = verdicts[i].delta
+        if spec.certify == "tight":
+            tv = certify(theorem, gains[i], bounds)
+            ok = bool((tv.conservatism or {}).get("tight_feasible", tv.feasible))
+            row["certified"] = "closed-form+tight" if ok else "closed-form"
+            row["tight"] = ok
+            row["certificates"] = [c.name for c in tv.certificates if c.certified]
+        pareto.append(row)
+    wall = time.perf_counter() - t0
+    prov = {"solver": {"method": "RK4", "dt": sc.dt, "t_final": sc.t_final,
+                       "engine": "batched kernels, per-run gains" if batched else "single-run simulator"},
+            "initial_states": states_desc, "settle_deg": sc.settle_deg, "versions": _versions(),
+            "coverage": "closed-form region + torque bound (IPOPT, seed 0) on the front" if math.isfinite(limit)
+            else "closed-form region"}
+    if not pareto and not message:
+        message = "no point qualifies"
+    return TuneResult(theorem, law, spec, names, axes, pts, metrics, feasible, covered, meets, len(idx), pareto,
+                      wall, len(q0), message, prov)

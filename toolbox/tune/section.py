@@ -1,0 +1,141 @@
+r"""The ``[tune]`` section of a scenario file: which gains to vary, what to minimise, what to respect.
+
+.. code-block:: toml
+
+    [tune]
+    vary = { kp = [0.1, 10.0], kd = [0.1, 10.0] }   # ranges, log-spaced; other gains from [controller]
+    grid = 40                                       # points per varied gain
+    objectives = ["J_p", "settling_time"]           # minimised; the answer is their Pareto front
+    peak_torque = 0.5                               # constraints, optional: peak_torque,
+    settling_time = 60.0                            #   peak_torque_axis, settling_time, J_p, J_q
+    certify = "closed-form"                         # or "tight": also the CasADi/cvxpy certificates
+    runs = 256                                      # optional: runs of [campaign] per gain point
+
+The varied keys are gains of the ``[controller]`` law (:data:`toolbox.control.schema.LAWS`); the
+ranges are ``[low, high]`` with ``0 < low < high``.  Unknown keys, objectives and constraints are
+errors that name the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..errors import ToolboxInputError
+from ..validate import finite_float
+
+__all__ = ["TuneSpec", "tune_section", "OBJECTIVES", "CONSTRAINTS", "TUNE_KEYS"]
+
+#: what a gain point is scored on: means of the functionals (2.124), maxima of the metrics
+OBJECTIVES = ("J_p", "J_q", "J_w", "peak_torque", "peak_torque_axis", "settling_time")
+#: upper limits a gain point must respect
+CONSTRAINTS = ("peak_torque", "peak_torque_axis", "settling_time", "J_p", "J_q")
+TUNE_KEYS = frozenset({"vary", "grid", "objectives", "certify", "runs", *CONSTRAINTS})
+CERTIFY = ("closed-form", "tight")
+#: largest number of gain points of one tune (grid ** len(vary))
+MAX_POINTS = 250_000
+
+
+@dataclass(frozen=True)
+class TuneSpec:
+    """A validated ``[tune]`` section."""
+
+    vary: dict
+    grid: int = 40
+    objectives: tuple = ("J_p", "settling_time")
+    constraints: dict = field(default_factory=dict)
+    certify: str = "closed-form"
+    runs: Optional[int] = None
+
+    @property
+    def n_points(self) -> int:
+        return self.grid ** len(self.vary)
+
+
+def _int(v, where, lo):
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ToolboxInputError(where, f"must be an integer, got {v!r}")
+    if v < lo:
+        raise ToolboxInputError(where, f"must be >= {lo}, got {v}")
+    return v
+
+
+def tune_section(d: dict, gain_keys) -> TuneSpec:
+    """The ``[tune]`` table of a scenario dict, validated against the law's ``gain_keys``."""
+    t = d.get("tune")
+    if t is None:
+        raise ToolboxInputError("tune", "tune needs a [tune] section, e.g. vary = { kp = [0.1, 10.0], kd = [0.1, 10.0] }")
+    if not isinstance(t, dict):
+        raise ToolboxInputError("tune", f"must be a table, got {type(t).__name__}")
+    for k in t:
+        if k not in TUNE_KEYS:
+            raise ToolboxInputError(f"tune.{k}", f"unknown key; expected one of {sorted(TUNE_KEYS)}")
+    vary_d = t.get("vary")
+    if not isinstance(vary_d, dict) or not vary_d:
+        raise ToolboxInputError("tune.vary", "must be a table of gain ranges, e.g. { kp = [0.1, 10.0] }")
+    vary = {}
+    for k, r in vary_d.items():
+        where = f"tune.vary.{k}"
+        if k not in gain_keys:
+            raise ToolboxInputError(where, f"not a gain of this law; expected one of {sorted(gain_keys)}")
+        if not isinstance(r, (list, tuple)) or len(r) != 2:
+            raise ToolboxInputError(where, f"must be a range [low, high], got {r!r}")
+        lo, hi = finite_float(r[0], f"{where}[0]"), finite_float(r[1], f"{where}[1]")
+        if not 0.0 < lo < hi:
+            raise ToolboxInputError(where, f"needs 0 < low < high, got [{lo}, {hi}]")
+        vary[k] = (lo, hi)
+    grid = _int(t.get("grid", 40), "tune.grid", 2)
+    if grid ** len(vary) > MAX_POINTS:
+        raise ToolboxInputError("tune.grid", f"{grid}^{len(vary)} = {grid ** len(vary)} gain points is more than "
+                                             f"{MAX_POINTS}; lower grid or vary fewer gains")
+    obj = t.get("objectives", ["J_p", "settling_time"])
+    if isinstance(obj, str) or not isinstance(obj, (list, tuple)) or not obj:
+        raise ToolboxInputError("tune.objectives", f"must be a non-empty list of {list(OBJECTIVES)}")
+    for i, o in enumerate(obj):
+        if o not in OBJECTIVES:
+            raise ToolboxInputError(f"tune.objectives[{i}]", f"unknown objective {o!r}; expected one of {list(OBJECTIVES)}")
+    if len(set(obj)) != len(obj):
+        raise ToolboxInputError("tune.objectives", "lists an objective twice")
+    cons = {}
+    for k in CONSTRAINTS:
+        if k in t:
+            v = finite_float(t[k], f"tune.{k}")
+            if not v > 0:
+                raise ToolboxInputError(f"tune.{k}", f"a limit must be > 0, got {v}")
+            cons[k] = v
+    cert = t.get("certify", "closed-form")
+    if cert not in CERTIFY:
+        raise ToolboxInputError("tune.certify", f"must be one of {list(CERTIFY)}, got {cert!r}")
+    runs = t.get("runs")
+    if runs is not None:
+        runs = _int(runs, "tune.runs", 1)
+    return TuneSpec(vary, grid, tuple(obj), cons, cert, runs)
+
+
+def pareto_mask(F) -> list:
+    """Indices of the non-dominated rows of F (n, k), all objectives minimised (inf is worst)."""
+    import numpy as np
+
+    F = np.asarray(F, dtype=float)
+    n = len(F)
+    keep = []
+    for i in range(n):
+        fi = F[i]
+        if not np.all(np.isfinite(fi)) and np.any(np.isnan(fi)):
+            continue
+        dominated = np.any(np.all(F <= fi, axis=1) & np.any(F < fi, axis=1))
+        if not dominated:
+            keep.append(i)
+    # identical rows: keep the first only
+    out, seen = [], set()
+    for i in keep:
+        key = tuple(F[i])
+        if key not in seen:
+            seen.add(key)
+            out.append(i)
+    return out
+
+
+def is_finite_limit(v) -> bool:
+    return v is not None and math.isfinite(v)
