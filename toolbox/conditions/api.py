@@ -9,22 +9,14 @@ import dataclasses
 import math
 from dataclasses import replace
 
-import numpy as np
-
-from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
+from ..control.gains import ExpGains, PDPlusGains, SlidingGains
 from ..control.schema import controller_from_dict, gains_from_table, law_schema
 from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
 from .params import bounds_from_dict
-from .params import (
-    Bounds,
-    CascadeGains,
-    HybridOutputFeedbackGains,
-    HybridPDGains,
-    NSBGains,
-    OutputFeedbackGains,
-)
+from .params import Bounds, CascadeGains, NSBGains
+from .design import design
 from .theorems import LAW_THEOREM, THEOREMS, check, theorem_id as _theorem
 from .verdict import Verdict
 
@@ -151,69 +143,6 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
         cons["tight_feasible"] = bool(others_ok and cl.certified and cp.certified and pm_t > 0 and lam_t > 0
                                       and _tight_region_ok(delta_t if bounds.disturbance > 0 else None, c_m, c_M, b))
     return _with_tight(v, max(lam_t, lam_c), certs, delta_t, cons, notes, linearized=lin)
-
-
-# ---------------------------------------------------------------------------
-def design(theorem, bounds: Bounds, *, objective: str = "min-gains", margin: float = 0.05, **fixed):
-    """Smallest gains satisfying the closed-form conditions (each threshold times ``1 + margin``).
-
-    ``objective="min-gains"``: thresholds in dependency order.  ``"lmi"`` (Theorem 3.5 only):
-    cvxpy minimises ``kq + kw`` subject to ``Q = diag{gamma kq/8, kw} >= (beta_d/delta*) I``.
-    ``fixed`` pins some gains (e.g. ``kd=3.0``).  Returns (gains, Verdict).
-    """
-    t = _theorem(theorem)
-    m = 1.0 + margin
-    b = bounds
-    target = b.residual
-    if t == "3.5":
-        gamma = fixed.get("gamma", 1.0)
-        qm = (b.disturbance / target) if target else 0.0
-        if objective == "lmi":
-            import cvxpy as cp
-
-            kq, kw = cp.Variable(), cp.Variable()
-            Q = cp.bmat([[gamma * kq / 8, 0], [0, kw]])
-            prob = cp.Problem(cp.Minimize(kq + kw), [Q >> max(qm, 1e-6) * np.eye(2)])
-            prob.solve(solver=cp.CLARABEL)
-            g = SlidingGains(float(kq.value) * m, float(kw.value) * m, gamma)
-        else:
-            g = SlidingGains(fixed.get("kq", max(8 * qm / gamma, 1e-3) * m), fixed.get("kw", max(qm, 1e-3) * m), gamma)
-        return g, check(t, g, b)
-    if t in ("4.3", "3.11", "C3.2", "3.12"):
-        jM, A, bw = b.j_M, b.A_bar, b.w_d
-        # Theorem 4.3: delta_q is the law's reset level delta (4.33), default the Section 4.4.3 value
-        dq = fixed.get("delta", b.eta_e_min if t != "4.3" else HybridOutputFeedbackGains().delta)
-        kd = fixed.get("kd", 0.5 * jM * ((4 if t == "4.3" else 6) * bw + b.delta_w) * m)
-        half = 0.5 if t == "4.3" else 1.0
-        ld = fixed.get("ld", (kd + 0.5 * jM * (4 * bw + b.delta_w)) / (dq * half) * m)
-        kp = fixed.get("kp", 4 * (2 * kd + jM * A + 2 * jM * bw) * m)
-        lp = fixed.get("lp", 4 * (2 * kd + 2 * jM * bw + half * ld) * m)
-        if t == "4.3":
-            lp = max(lp, c4.lp_triple_star(kp, ld, 1.0, dq, b) * m)
-            g = HybridOutputFeedbackGains(kp, kd, lp, ld, fixed.get("sigma", 0.1), dq, lam=None)  # check picks lambda
-        else:
-            g = OutputFeedbackGains(kp, kd, lp, ld)
-        v = check(t, g, b)
-        s = 1.0
-        while not v.feasible and s < 1e4:  # residual too large: scale all gains up
-            s *= 1.25
-            g = replace(g, kp=g.kp * 1.25, kd=g.kd * 1.25, lp=g.lp * 1.25, ld=g.ld * 1.25)
-            v = check(t, g, b)
-        return g, v
-    # PD family: scale (kp, kd) along a ray until feasible
-    base = {"3.9": ExpGains(1.0, 1.0, fixed.get("k1", 0.1), fixed.get("k2", 0.1)), "C3.1": PDPlusGains(1.0, 1.0),
-            "4.1": HybridPDGains(1.0, 1.0, fixed.get("sigma", 0.1)), "3.10": NonlinearGains(1.0, 1.0)}.get(t)
-    if base is None:
-        raise ToolboxInputError("theorem", f"design is not implemented for {t}")
-    lo, hi = 1e-3, 1e3
-    ok = lambda s: check(t, replace(base, kp=base.kp * s, kd=base.kd * s), b).feasible
-    if not ok(hi):
-        raise ToolboxInputError("bounds", f"no feasible gains for Theorem {t} up to scale {hi}")
-    for _ in range(60):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
-    g = replace(base, kp=base.kp * hi * m, kd=base.kd * hi * m)
-    return g, check(t, g, b)
 
 
 # ---------------------------------------------------------------------------

@@ -74,17 +74,17 @@ def pd_lyapunov_bounds(kp_lo, kp_hi, lam, b: Bounds, j_grid=None):
     ``k in [kp_lo, kp_hi]``; on each eigen-direction of J it reduces to
     ``1/2 [[k, lambda j/2], [lambda j/2, j]]`` (``|T_e v| = |v|/2``) plus a ``k/2`` direction.
     """
-    js = _j_grid(b) if j_grid is None else j_grid
-    lo, hi = kp_lo / 2.0, kp_hi / 2.0
-    for j in js:
-        lo = min(lo, np.linalg.eigvalsh(0.5 * np.array([[kp_lo, lam * j / 2], [lam * j / 2, j]]))[0])
-        hi = max(hi, np.linalg.eigvalsh(0.5 * np.array([[kp_hi, lam * j / 2], [lam * j / 2, j]]))[-1])
-    return float(lo), float(hi)
+    js = np.asarray(_j_grid(b) if j_grid is None else j_grid, dtype=float)
+    off = 0.25 * lam * js  # 1/2 * lambda j/2
+    # eigenvalues of the symmetric 2x2 1/2 [[k, lambda j/2], [lambda j/2, j]], in closed form
+    lo_k = 0.25 * (kp_lo + js) - np.sqrt((0.25 * (kp_lo - js)) ** 2 + off ** 2)
+    hi_k = 0.25 * (kp_hi + js) + np.sqrt((0.25 * (kp_hi - js)) ** 2 + off ** 2)
+    return float(min(kp_lo / 2.0, lo_k.min())), float(max(kp_hi / 2.0, hi_k.max()))
 
 
 def _two_by_two_min(a, b, c):
-    """lambda_min([[a, -b], [-b, c]]): lower bound on x^T P x/|x|^2 when ||p12|| <= b."""
-    return 0.5 * (a + c) - math.sqrt(0.25 * (a - c) ** 2 + b * b)
+    """lambda_min([[a, -b], [-b, c]]): lower bound on x^T P x/|x|^2 when ||p12|| <= b (numbers or arrays)."""
+    return 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
 
 
 def _best_lambda(fun, lam_max, n=400, vectorized=False):
@@ -224,7 +224,7 @@ def _pd_practical(kp, kd, alpha_hi, beta_M, nu_m, b: Bounds, *, route, eqs, lemm
         return _two_by_two_min(lam * kp * lemma_c, lam / 4.0 * math.sqrt(Mnorm2), kd * nu_m - lam * jM / 4.0)
 
     route_ok = schur or kp >= kp_star
-    lam, pm = _best_lambda(p_m, lam_max)
+    lam, pm = _best_lambda(p_m, lam_max, vectorized=True)
     if pm > 0:  # the 2x2 norm bound is valid whichever route's thresholds hold
         delta = 2.0 * b.disturbance / pm
         c_m, c_M = pd_lyapunov_bounds(kp, kp * alpha_hi, lam, b)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Optional
 
 import numpy as np
@@ -80,6 +80,7 @@ class Bounds:
         J.setflags(write=False)
         object.__setattr__(self, "inertia", J)
         lam = np.linalg.eigvalsh(J)
+        object.__setattr__(self, "_eig", (float(lam[0]), float(lam[-1])))
         if self.j_bounds is not None:
             try:
                 jm, jM = (float(x) for x in self.j_bounds)
@@ -102,12 +103,12 @@ class Bounds:
 
     @property
     def j_m(self) -> float:
-        return self.j_bounds[0] if self.j_bounds else float(np.linalg.eigvalsh(self.inertia)[0])
+        return self.j_bounds[0] if self.j_bounds else self._eig[0]
 
     @property
     def j_M(self) -> float:
         """beta_J of (3.9) and (B.134): ||S(J a) b|| <= j_M |a||b|."""
-        return self.j_bounds[1] if self.j_bounds else float(np.linalg.eigvalsh(self.inertia)[-1])
+        return self.j_bounds[1] if self.j_bounds else self._eig[1]
 
     @property
     def A_bar(self) -> float:
@@ -120,7 +121,7 @@ class Bounds:
         return self.A_bar if self.z_max is None else self.z_max
 
     def to_dict(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k != "inertia"}
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "inertia"}
         d["inertia"] = np.asarray(self.inertia).tolist()
         d["j_m"], d["j_M"] = self.j_m, self.j_M
         return d
