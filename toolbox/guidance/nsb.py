@@ -71,6 +71,7 @@ import numpy as np
 
 from ..validate import finite_float, nonnegative, positive
 from ..errors import ToolboxInputError
+from .nsb_escape import dynamic_sphere_unsafe_band, escape_bound, safe_k_o
 
 __all__ = [
     "AvoidanceMode",
@@ -88,6 +89,7 @@ __all__ = [
     "select_threat",
     "dynamic_sphere_unsafe_band",
     "escape_bound",
+    "safe_k_o",
     "gain_condition_coefficients",
     "gain_condition_margin",
     "variable_gain",
@@ -267,77 +269,6 @@ def select_threat(rho_i, rho_dot_i, obstacles, obstacle_velocities, d: float, k_
         if dist < r and dist / r < best_ratio:
             best, best_ratio, best_r = k, dist / r, r
     return best, best_r
-
-
-def dynamic_sphere_unsafe_band(d: float, k_o: float, a_max: float) -> Optional[tuple[float, float]]:
-    r"""Closing speeds a dynamic sphere (8.25) cannot stop head-on with braking ``a_max``.
-
-    Not in the thesis: a design check derived here for its Section 8.5 runs.  Head-on
-    towards a non-manoeuvring obstacle at closing speed ``v``, ``-rho_o^T rho_dot_o =
-    |rho_o| v``, so the sphere ``d + k_o |rho_o| v`` first covers the follower at
-    ``|rho_o| = d / (1 - k_o v)`` (at once if ``k_o v >= 1``).  Braking at ``a_max`` from
-    there needs ``v^2 / (2 a_max)``; the room is ``d k_o v / (1 - k_o v)``.  So the
-    approach stays outside ``d`` iff ``k_o v^2 - v + 2 a_max d k_o >= 0``: speeds
-    strictly between the two roots cannot be stopped by *any* law that starts when the
-    sphere covers the follower.  No such speed exists iff ``k_o >= 1 / sqrt(8 a_max d)``.
-
-    Returns ``(v_lo, v_hi)`` [m/s], or ``None`` when every closing speed can be stopped.
-    For two followers braking against each other pass their combined ``a_max``.
-    """
-    d = positive(d, "d")
-    k_o = positive(k_o, "k_o")
-    a_max = positive(a_max, "a_max")
-    disc = 1.0 - 8.0 * a_max * d * k_o * k_o
-    if disc <= 0.0:
-        return None
-    r = math.sqrt(disc)
-    return (1.0 - r) / (2.0 * k_o), (1.0 + r) / (2.0 * k_o)
-
-
-def escape_bound(rho_o, rho_dot_o, a_max: float, *, box: bool = True, a_extra: float = 0.0,
-                 horizon: Optional[float] = None, samples: int = 20001) -> tuple[float, float]:
-    r"""Upper bound on the distance any control can keep from a relative state.
-
-    Not in the thesis: the reachable-set argument behind the Section 8.5.1 finding.  For
-    the relative motion ``rho_o'' = u + w`` with the control ``u`` in the box
-    ``|u_k| <= a_max`` (``box=True``, a per-axis force limit) or the ball ``|u| <= a_max``,
-    and every other acceleration (frame terms, perturbations) ``|w| <= a_extra``, the
-    position at time t lies in ``c(t) + (t^2/2) A + (t^2/2) a_extra B^3`` with
-    ``c(t) = rho_o + t rho_dot_o`` (the double integral of a measurable u(s) in the convex
-    set A is (t^2/2) times a point of A).  Hence, for every control and every t,
-
-    .. math:: |
-ho_o(t)| \le R(t) = \max_{u\in A}|c(t) + 	frac{t^2}{2}u| + 	frac{t^2}{2}a_{extra},
-
-    with the box maximum ``sqrt(sum_k (|c_k| + a_max t^2/2)^2)`` and the ball maximum
-    ``|c| + a_max t^2/2``, and ``min_t R(t)`` (over ``samples`` times in
-    ``[0, horizon]``; any t gives a valid bound) bounds the smallest distance the best
-    possible escape can keep.  Returns ``(min_t R, argmin t)``.  ``horizon`` defaults to
-    twice the free-flight time of closest approach plus 10 s.
-    """
-    r0 = np.asarray(rho_o, dtype=float).reshape(3)
-    v0 = np.asarray(rho_dot_o, dtype=float).reshape(3)
-    if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(v0))):
-        raise ToolboxInputError("rho_o", "relative position and velocity must be finite")
-    a_max = positive(a_max, "a_max")
-    a_extra = nonnegative(a_extra, "a_extra")
-    if horizon is None:
-        vv = float(v0 @ v0)
-        t_ca = max(0.0, -float(r0 @ v0) / vv) if vv > 0.0 else 0.0
-        horizon = 2.0 * t_ca + 10.0
-    horizon = positive(horizon, "horizon")
-    if int(samples) < 2:
-        raise ToolboxInputError("samples", f"need at least 2 sample times, got {samples}")
-    t = np.linspace(0.0, horizon, int(samples))
-    c = r0[None, :] + t[:, None] * v0[None, :]
-    h = 0.5 * t * t
-    if box:
-        R = np.sqrt(((np.abs(c) + a_max * h[:, None]) ** 2).sum(axis=1))
-    else:
-        R = np.linalg.norm(c, axis=1) + a_max * h
-    R = R + a_extra * h
-    k = int(np.argmin(R))
-    return float(R[k]), float(t[k])
 
 
 def gain_condition_coefficients(sigma_tilde, e_p, e_v, k_dm, k_dM, k_pM, gamma):

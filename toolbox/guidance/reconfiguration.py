@@ -64,6 +64,7 @@ from ..orbit.kepler import OrbitalElements, elements_from_altitudes, orbit_rate,
 from ..orbit.perturbations import PerturbationModel, Spacecraft
 from ..sim.noise import uniform_ball
 from .nsb import AvoidanceMode, RigidMode, escape_bound, parse_enum
+from .nsb_escape import hill_escape, hill_matrix
 from .reconfiguration_kernel import reconfiguration_kernel
 
 __all__ = [
@@ -421,29 +422,31 @@ def simulate_reconfiguration(case: ReconfigurationCase) -> ReconfigurationResult
 def pair_escape_bounds(result: ReconfigurationResult, lead: float = 0.0) -> list:
     r"""For each pair that dips below d in a saturated dynamic-sphere run: the best escape possible.
 
-    Not in the thesis; the argument behind the Section 8.5.1 finding (README, Chapter 8).
-    The avoidance task acts only once the pair's dynamic sphere (8.25) covers the follower:
-    in a noise-free run, from the first sample at which the true state is inside it.  Take
-    the relative state at that sample (or ``lead`` seconds earlier: a margin when noisy
-    measurements switch the task) and bound the distance that *any* control within the
-    force limit could keep from there with :func:`toolbox.guidance.nsb.escape_bound`:
+    Not in the thesis.  The avoidance task acts only once the pair's dynamic sphere (8.25)
+    covers the follower: in a noise-free run, from the first sample at which the true state is
+    inside it.  From the relative state at that sample (or ``lead`` seconds earlier: a margin
+    when noisy measurements switch the task), :func:`toolbox.guidance.nsb_escape.hill_escape`
+    bounds the distance that *any* control within the force limit keeps, on the relative
+    dynamics the kernel integrates:
 
     * control set: ``f_max / m`` per axis (``Saturation.AXIS``, a box) or in norm (a ball);
-      both vehicles brake for a follower pair (the leader keeps its orbit, fixed obstacles
-      stay put; a malfunctioning member is granted its thrust too, which only loosens
-      the bound);
-    * every other relative acceleration, bounded in norm by ``a_extra``: the F^l frame and
-      gravity-gradient terms of (2.62)-(2.66), ``2 nu_dot |v| + (|nu_ddot| + nu_dot^2 +
-      3 mu / r^3) |rho|`` with |v|, |rho| bounded over the horizon by a deliberately large
-      0.1 m/s^2 (checked: the resulting ``a_extra`` must stay below it), plus, for a
-      pair with the leader or a fixed obstacle, the largest perturbing acceleration of
-      the run (the followers feel it, the leader compensates its own; between followers
-      it cancels).
+      both vehicles manoeuvre for a follower pair (the leader keeps its orbit, fixed obstacles
+      stay put; a malfunctioning member is granted its thrust too, which only loosens the bound);
+    * the frame and gravity-gradient terms of (2.62)-(2.66) along the leader's orbit, exact
+      (linearised about the leader; the second-order gravity remainder, ~1e-8 m/s^2, is a
+      bounded ``a_rem``); J2/drag on a follower against the compensated leader as the known
+      forcing the run applies (between followers it cancels); a fixed obstacle's offset as
+      forcing.
 
-    If the bound is below d, then from the state the run reaches when the sphere first
-    covers the follower no control within the limit keeps the pair at d.
-    Returns one dict per pair: labels, entry time, start state, ``a_max``, ``a_extra``,
-    ``bound`` and its time, the run's minimum, and ``d``.
+    ``bound`` is that upper bound, ``attained`` the distance its maximising control keeps on the
+    same model (a lower bound on the best escape: the gap is the bound's looseness), and
+    ``bound_adversarial`` the double-integrator bound of :func:`toolbox.guidance.nsb.escape_bound`
+    with every non-control acceleration as an adversarial ``a_extra`` (valid, looser).
+    If ``bound`` is below d, no control within the limit keeps the pair at d from the state the
+    run reaches when the sphere first covers the follower; if ``attained`` is at least d, one does.
+    Returns one dict per pair: labels, entry time, start state, ``a_max``, ``box``, ``bound``,
+    ``t_bound``, ``attained``, ``escape_direction``, ``a_rem``, ``bound_adversarial``, ``a_extra``,
+    the run's minimum and ``d``.
     """
     case = result.case
     if case.avoidance is not AvoidanceMode.DYNAMIC or case.saturation is Saturation.NONE:
@@ -474,7 +477,9 @@ def pair_escape_bounds(result: ReconfigurationResult, lead: float = 0.0) -> list
                 continue
             a_ctrl = a_max * (math.sqrt(3.0) if box else 1.0)
             _, t_star = escape_bound(rel[k], vrel[k], a_max, box=box)
-            T = 1.5 * t_star + 1.0
+            T = min(1.5 * t_star + 1.0, (N - k) * case.dt)
+            M = max(1, int(round(T / case.dt)))
+            T = M * case.dt
             placeholder = 0.1
             v_max = np.linalg.norm(vrel[k]) + (a_ctrl + placeholder) * T
             r_max = dist[k] + np.linalg.norm(vrel[k]) * T + 0.5 * (a_ctrl + placeholder) * T * T
@@ -482,10 +487,26 @@ def pair_escape_bounds(result: ReconfigurationResult, lead: float = 0.0) -> list
             a_extra = 2.0 * float(np.max(nud)) * v_max + gmax * r_max + (0.0 if both_followers else a_pert)
             if a_extra >= placeholder:
                 raise SimulationError(f"pair_escape_bounds: a_extra = {a_extra:.3g} m/s^2 exceeds its placeholder")
-            bound, tb = escape_bound(rel[k], vrel[k], a_max, box=box, a_extra=a_extra, horizon=T)
+            bound_adv, _ = escape_bound(rel[k], vrel[k], a_max, box=box, a_extra=a_extra, horizon=T)
+            # the exact frame terms: known forcing per pair, second-order gravity as the remainder
+            sl = slice(2 * k, 2 * k + 2 * M + 1)
+            forcing = np.zeros((2 * M + 1, 3))
+            if not both_followers:
+                forcing += adist[sl] * (1.0 if a == 0 else -1.0)
+            if b > n:  # follower a against fixed obstacle b: rel = obs - rho_a
+                A_lin = np.array([hill_matrix(nud[q], nudd[q], rl[q], case.orbit.mu) for q in range(sl.start, sl.stop)])
+                forcing -= A_lin[:, 3:6, 0:3] @ P[0, b]
+            rho_far = max(np.linalg.norm(P[k, a]), np.linalg.norm(P[k, b])) + float(
+                np.max(np.linalg.norm(V[k], axis=1))) * T + 0.5 * (a_ctrl + placeholder) * T * T
+            r_min = float(np.min(rl)) - rho_far
+            a_rem = (2.0 if both_followers else 1.0) * 7.5 * case.orbit.mu * rho_far**2 / r_min**4
+            esc = hill_escape(rel[k], vrel[k], a_max, nud[sl], nudd[sl], rl[sl], case.orbit.mu, case.dt,
+                              box=box, forcing=forcing, a_rem=a_rem)
             out.append({"pair": (result.labels[a], result.labels[b]), "t_entry": float(result.t[inside[0]]),
                         "t_start": float(result.t[k]), "rho_o": rel[k].tolist(), "rho_dot_o": vrel[k].tolist(),
-                        "a_max": a_max, "box": box, "a_extra": a_extra, "bound": bound, "t_bound": tb,
+                        "a_max": float(a_max), "box": box, "bound": esc.bound, "t_bound": esc.t_bound,
+                        "attained": esc.attained, "escape_direction": esc.direction.tolist(), "a_rem": esc.a_rem,
+                        "bound_adversarial": bound_adv, "a_extra": float(a_extra),
                         "min_distance": float(dist.min()), "d": case.d})
     return out
 
