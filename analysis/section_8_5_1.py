@@ -22,13 +22,15 @@ avoidance task acts only once the pair's sphere (8.25) covers the follower, and 
 k_o = 0.15 s/m that happens late: follower 2 closes at 3-4 m/s, saturated by the
 formation task, and 27 N gives 0.27 m/s^2.  From the state at that moment (noise-free
 runs, where the task switches exactly there) :func:`pair_escape_bounds` bounds the
-distance that *any* control within 27 N per axis could keep, frame, gravity-gradient
-and J2/drag terms included as a bounded disturbance: 4.98-5.00 m for d = 5 (below d)
-and 10.5 m for d = 10 (0.5 m of margin, reachable only by near bang-bang braking).  So
-once a sphere covers follower 2, no 27 N-per-axis control keeps it 5 m away, and (8.7)
-tracking the NSB velocity is far from bang-bang braking.  Head-on,
-:func:`toolbox.guidance.nsb.dynamic_sphere_unsafe_band` gives the closing speeds no law
-can stop: none only if k_o >= 1/sqrt(8 a d) = 0.215 (d = 10) or 0.304 (d = 5) s/m.
+distance that *any* control within 27 N per axis could keep, with the exact frame terms
+and J2/drag propagated, and returns a control that attains it within 6 mm:
+4.91 / 4.93 m for d = 5 (no law keeps 5 m from there) and 10.23 / 11.43 m for d = 10
+(a law can keep 10 m; (8.7) tracking the NSB velocity reaches 9.91 m noise-free, a
+shortfall of the law, not of physics).  Braking along the line of sight, the direction
+(8.26) pushes, keeps d for every closing speed iff k_o >= 1/sqrt(8 a d) = 0.215 (d = 10)
+or 0.304 (d = 5) s/m (:func:`toolbox.guidance.nsb.safe_k_o`, with one step of late
+detection 0.2155 / 0.3048); with that ``k_o = "auto"`` the saturated runs keep d with
+and without noise (rows "k_o = auto").
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from toolbox.guidance.reconfiguration import (
     pair_escape_bounds,
     simulate_reconfiguration,
 )
+from toolbox.guidance.reconfiguration_scenario import auto_k_o
 from toolbox.orbit.perturbations import PerturbationModel
 
 from ._common import provenance, row
@@ -90,36 +93,55 @@ neither explains the gap.  Follower 1, who meets no obstacle, is within 0.5 % an
 within 5 %: the formation task, the per-axis saturation reading and the noise level fit.  The
 thesis's followers 2-4 spend 0.26e4-1.14e4 N^2 s more, that is 1-5 s more of three-axis
 saturation (3 x 27^2 = 2187 N^2), all of it while avoiding: the avoidance phase costs more there.
-The Euclidean-norm saturation reading lowers every J_pow by 20-40 % (wrong way).  What is left
-is the avoidance task itself ((8.25) spheres, the task switch, the NSB projection (8.30)), whose
-details the text does not pin; cause not found."""
+
+Static spheres, follower 2 (4.270 against 5.406, -21 %; dynamic 10 m is -10 %, dynamic 5 m -4 %).
+Searched, each a full 200 s run with noise seed 0 (follower 2's J_pow): no J2/drag 4.227, no noise
+4.216, 300 s 4.314, dt = 0.001 s 4.273, lambda_o = 0.25 / 1 / 2: 4.100 / 4.560 / 4.597, d = 11 m
+4.482, K_d = 2 4.457, Gamma = 0.5 4.017, noise doubled 4.445, CLIK anti-windup 4.025, barycenter
+task 1.237, formation task first 2.803, Euclidean-norm saturation 2.459.  None reaches 5.4 with
+follower 1 unchanged; follower 2 saturates about 53 axis-seconds in every static run, and the thesis's
+value needs about 5 more.  Cause not found.  The same search leaves the ordering: follower 2 needs
+more with dynamic spheres (4.659-4.685 over seeds 0-2) than static (4.270-4.277), while the thesis has
+5.223 below 5.406; summed over the five followers dynamic 10 m (12.09) stays below static (12.47),
+as in the thesis (13.31 below 14.19)."""
 
 
 def _reason(label: str, measured: float, thesis) -> str:
     """Why a Section 8.5.1 row differs by more than 5 %."""
     if label.startswith("Table 8.1"):
-        return ("; the noise realisation (< 1 %) and the noise (3-7 %) do not explain it, follower 1 (no obstacle) "
-                "reproduces: the thesis's avoidance phase costs more (FINDINGS); cause not found")
+        why = ("; the noise realisation (< 1 %) and the noise (3-7 %) do not explain it, follower 1 (no obstacle) "
+               "reproduces: the thesis's avoidance phase costs more (FINDINGS); cause not found")
+        if "static-10 follower 2" in label:
+            why += (" after varying J2/drag, noise, horizon, dt, lambda_o, d, K_d, Gamma, anti-windup, task and "
+                    "saturation (FINDINGS: 2.46-4.60, none near 5.41)")
+        return why
     if label.startswith("escape bound"):
-        return ("; an upper bound on what any law keeps, compared with d: above d only near bang-bang braking "
-                "reaches it, below d no law keeps d")
+        return ("; an upper bound on what any law keeps, compared with d: below d no law keeps d, above d the "
+                "attaining control keeps d")
     if "anti-windup" in label:
         return "; a toolbox variant, compared with the ~5 m the thesis's wound-up loop reaches"
     if label.startswith("min distance") and thesis is not None:
         if "dynamic" in label:
             if measured >= thesis:
                 return "; the thesis states a lower bound ('never below'), which this run meets"
+            if "k_o = auto" in label:
+                return "; k_o = auto does NOT keep d in this run: the braking bound did not carry over to (8.7)"
+            if thesis >= 10.0:
+                return "; below d though a 27 N-per-axis control keeps d from the sphere entry (shortfall rows)"
             return "; below d: the escape-bound rows show no 27 N-per-axis law keeps d from the sphere entry"
         return "; the thesis's value is read off its figure ('about'); the pair and time are ours"
     return ""
 
 
 def make_case(config: str, saturation: str, *, quick: bool = False, noise: bool = True, seed: int = 0,
-              anti_windup: bool = False) -> ReconfigurationCase:
+              anti_windup: bool = False, k_o=0.15) -> ReconfigurationCase:
+    """The Section 8.5.1 run; ``k_o = "auto"``: :func:`toolbox.guidance.reconfiguration_scenario.auto_k_o`."""
     mode, d = CONFIGS[config]
     members = tuple(Member(a, b) for a, b in zip(THESIS_8_5_1["rho0"], THESIS_8_5_1["rho_desired"]))
+    if k_o == "auto":
+        k_o = auto_k_o(members, d, 27.0, 0.1, 0.02 if quick else 0.01)["k_o"]
     return ReconfigurationCase(
-        members=members, avoidance=mode, d=d, k_o=0.15, saturation=saturation, f_max=27.0,
+        members=members, avoidance=mode, d=d, k_o=k_o, saturation=saturation, f_max=27.0,
         noise=(0.1, 0.02) if noise else None, seed=seed, anti_windup=anti_windup,
         perturbations=PerturbationModel(include=("j2", "drag")),
         t_final=100.0 if quick else 200.0, dt=0.02 if quick else 0.01)
@@ -137,6 +159,14 @@ def run(quick: bool = False, keep_runs: bool = False) -> dict:
     for config in ("dynamic-10", "dynamic-5"):
         nf = simulate_reconfiguration(make_case(config, "axis", quick=quick, noise=False))
         bounds[config] = (nf, pair_escape_bounds(nf))
+    # k_o = "auto": the braking-only k_o that keeps d, saturated, with and without noise
+    auto = {}
+    for config in ("dynamic-10", "dynamic-5"):
+        mode, d = CONFIGS[config]
+        info = auto_k_o(make_case(config, "axis").members, d, 27.0, 0.1, 0.02 if quick else 0.01)
+        for noisy in (True, False):
+            auto[(config, noisy)] = (info, simulate_reconfiguration(make_case(config, "axis", quick=quick, noise=noisy,
+                                                                                k_o="auto")))
     # norm-bounded saturation, for the reading of "27 N"
     norm_J = {c: simulate_reconfiguration(make_case(c, "norm", quick=quick)).J_pow[-1] / SCALE for c in TABLE_8_1}
 
@@ -156,10 +186,27 @@ def run(quick: bool = False, keep_runs: bool = False) -> dict:
                         r.min_distance, note))
     for config, (nf, bl) in bounds.items():
         for b in bl:
-            rows.append(row(f"escape bound {config} saturated, {b['pair'][0]} - {b['pair'][1]} [m]", b["d"],
+            pair = f"{b['pair'][0]} - {b['pair'][1]}"
+            rows.append(row(f"escape bound {config} saturated, {pair} [m]", b["d"],
                             b["bound"], f"upper bound on the distance any 27 N-per-axis control keeps from the "
-                            f"sphere entry at t = {b['t_entry']:.2f} s (noise-free run: min {b['min_distance']:.3f} m); "
-                            "thesis: >= d"))
+                            f"sphere entry at t = {b['t_entry']:.2f} s, exact frame terms (a control attains "
+                            f"{b['attained']:.3f} m; adversarial-disturbance bound {b['bound_adversarial']:.3f} m; "
+                            f"noise-free run: min {b['min_distance']:.3f} m); thesis: >= d"))
+            if b["attained"] >= b["d"]:
+                rows.append(row(f"shortfall of (8.7) {config} saturated, {pair} [m]", None,
+                                b["attained"] - b["min_distance"], f"attainable {b['attained']:.3f} m minus the "
+                                f"noise-free run's {b['min_distance']:.3f} m: d can be kept, (8.7) does not keep it"))
+    for (config, noisy), (info, r) in auto.items():
+        tag = "with noise" if noisy else "noise-free"
+        rows.append(row(f"min distance {config} saturated, k_o = auto, {tag} [m]", CONFIGS[config][1], r.min_distance,
+                        f"k_o = {info['k_o']:.4f} s/m (braking-only, computed before the run; margin "
+                        f"{info['margin']:.4f} m, a law stepping aside {info['any_law_margin']:.2f} m more); "
+                        f"pair {r.min_pair[0]} - {r.min_pair[1]}; thesis d as a lower bound with k_o = 0.15"))
+        if noisy:
+            for i, J in enumerate(r.J_pow[-1] / SCALE):
+                rows.append(row(f"J_pow {config} saturated, k_o = auto, follower {i + 1} [1e4 N^2 s]", None, J,
+                                f"k_o = {info['k_o']:.4f} s/m; Table 8.1 (k_o = 0.15): "
+                                f"{TABLE_8_1[config][i]:.3f}"))
     a_f = 27.0 / 100.0
     for d in (10.0, 5.0):
         band = dynamic_sphere_unsafe_band(d, 0.15, a_f)
@@ -189,6 +236,11 @@ def run(quick: bool = False, keep_runs: bool = False) -> dict:
         "min_pair": {f"{k[0]}|{k[1]}": list(runs[k].min_pair) for k in TEXT_MIN},
         "escape_bounds": {c: [dict(b) for b in bl] for c, (_, bl) in bounds.items()},
         "noise_free_min_distance": {f"{c}|axis": float(nf.min_distance) for c, (nf, _) in bounds.items()},
+        "k_o_auto": {c: auto[(c, True)][0] for c in ("dynamic-10", "dynamic-5")},
+        "auto_min_distance": {f"{c}|{'noise' if nz else 'noise-free'}": float(r.min_distance)
+                              for (c, nz), (_, r) in auto.items()},
+        "auto_J_pow": {c: [float(x) for x in auto[(c, True)][1].J_pow[-1]] for c in ("dynamic-10", "dynamic-5")},
+        "J_pow_sum": {c: float(Js[c].sum()) for c in TABLE_8_1},
         "involved_followers": [i + 1 for i in involved],
         "ordering": ordering,
         "thesis_ordering": thesis_order,

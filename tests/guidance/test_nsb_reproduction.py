@@ -39,11 +39,34 @@ def test_table_8_1_ordering(s851):
     print({k: [round(x / 1e4, 3) for x in v] for k, v in J.items() if k.endswith("axis")})
 
 
-@pytest.mark.xfail(strict=True, reason="measured: follower 2 needs 4.69e4 N^2 s with dynamic spheres vs 4.27e4 static "
-                   "(thesis 5.223 vs 5.406); its spheres open at ~20 m and keep the avoidance active 13 s instead of "
-                   "9 s; no reading tried reverses it without breaking follower 1 (README, Chapter 8)")
-def test_table_8_1_follower_2_dynamic_not_above_static(s851):
-    assert s851["ordering"][2]["dyn10<=static"]
+def test_table_8_1_follower_2_ordering_is_a_documented_deviation(s851):
+    # measured (FINDINGS, noise seed 0): follower 2 needs 4.685e4 N^2 s with dynamic spheres at 10 m
+    # against 4.270e4 static (thesis 5.223 below 5.406); summed over the followers the thesis's
+    # ordering holds: dynamic 12.09 below static 12.47 (thesis 13.31 below 14.19)
+    J = {k: [x / 1e4 for x in v] for k, v in s851["J_pow"].items()}
+    assert J["dynamic-10|axis"][1] == pytest.approx(4.685, abs=0.002)
+    assert J["static-10|axis"][1] == pytest.approx(4.270, abs=0.002)
+    assert not s851["ordering"][2]["dyn10<=static"]
+    S = {k: v / 1e4 for k, v in s851["J_pow_sum"].items()}
+    assert S["dynamic-10"] == pytest.approx(12.09, abs=0.01) and S["static-10"] == pytest.approx(12.47, abs=0.01)
+    assert S["dynamic-5"] < S["dynamic-10"] < S["static-10"]
+    from analysis.section_8_5_1 import TABLE_8_1
+
+    assert sum(TABLE_8_1["dynamic-10"]) == pytest.approx(13.309) and sum(TABLE_8_1["static-10"]) == pytest.approx(14.192)
+
+
+def test_k_o_auto_keeps_d_in_the_saturated_runs(s851):
+    # the braking-only k_o of auto_k_o (0.2155 / 0.3048 s/m with one 0.01 s step of late detection):
+    # (8.7) then keeps d at d = 10 and 5 m, with and without noise
+    k = s851["k_o_auto"]
+    assert k["dynamic-10"]["k_o"] == pytest.approx(0.2155) and k["dynamic-5"]["k_o"] == pytest.approx(0.3048)
+    assert all(0.0 <= v["margin"] < 0.01 and v["any_law_margin"] > 1.0 for v in k.values())
+    m = s851["auto_min_distance"]
+    assert m["dynamic-10|noise"] >= 10.0 and m["dynamic-10|noise-free"] >= 10.0
+    assert m["dynamic-5|noise"] >= 5.0 and m["dynamic-5|noise-free"] >= 5.0
+    # the price: follower 2's J_pow rises with the larger spheres (4.685 -> 4.911, 3.715 -> 4.688 x 1e4)
+    assert s851["auto_J_pow"]["dynamic-10"][1] > s851["J_pow"]["dynamic-10|axis"][1]
+    assert s851["auto_J_pow"]["dynamic-5"][1] > s851["J_pow"]["dynamic-5|axis"][1]
 
 
 def test_minimum_distances_against_text(s851):
@@ -59,20 +82,23 @@ def test_minimum_distances_against_text(s851):
 
 
 def test_saturated_dynamic_spheres_against_the_escape_bound(s851):
-    # (README, Chapter 8) from the moment a sphere covers the follower, no 27 N-per-axis law can
-    # keep d = 5 m: the reachable-set bound is below 5 for every pair that dips; for d = 10 m it
-    # leaves ~0.5 m that only near bang-bang braking could use.  The simulated law never beats it.
+    # k_o = 0.15, saturated: from the sphere entry no run beats the tight bound (exact frame terms),
+    # a control attains the bound within 6 mm, and the bound is below d only at d = 5 m
     nf = s851["noise_free_min_distance"]
     b5, b10 = s851["escape_bounds"]["dynamic-5"], s851["escape_bounds"]["dynamic-10"]
     assert {tuple(b["pair"]) for b in b5} >= {("leader", "follower 2"), ("follower 2", "follower 3")}
-    for b in b5:
-        assert b["min_distance"] <= b["bound"] < 5.0, b
-        assert 0.0 < b["a_extra"] < 0.05 and b["box"] and b["t_start"] == b["t_entry"]
-    for b in b10:
-        assert b["min_distance"] <= 10.0 < b["bound"] < 11.5, b
+    for b in b5 + b10:
+        assert b["min_distance"] <= b["bound"] and b["attained"] <= b["bound"] + 1e-6, b
+        assert b["bound"] - b["attained"] < 0.006 and b["bound"] < b["bound_adversarial"], b
+        assert b["box"] and b["t_start"] == b["t_entry"] and 0.0 < b["a_rem"] < 1e-7
+    assert all(b["bound"] < 5.0 for b in b5)
+    # attainable at d = 10 (10.23 m leader - follower 2, 11.43 m followers 2-3): (8.7) falls short
+    assert all(b["attained"] > 10.0 > b["min_distance"] for b in b10)
+    assert {round(b["bound"], 2) for b in b10} == {10.23, 11.43}
     assert nf["dynamic-5|axis"] < 5.0 and nf["dynamic-10|axis"] < 10.0  # not a noise artefact
     rows = _rows(s851, "escape bound dynamic-5")
     assert rows and all(r["thesis"] == 5.0 and r["measured"] < 5.0 for r in rows.values())
+    assert _rows(s851, "shortfall of (8.7) dynamic-10") and not _rows(s851, "shortfall of (8.7) dynamic-5")
 
 
 def test_drifting_spacecraft():

@@ -115,3 +115,41 @@ def test_f_max_alone_means_the_thesis_per_axis_limit(raw):
     r["controller"]["saturation"] = "norm"
     assert case_from_dict(copy.deepcopy(r)).saturation is Saturation.NORM
     assert case_from_dict(copy.deepcopy(raw)).saturation is Saturation.NONE
+
+
+def test_k_o_auto_is_computed_before_the_run_and_reported(raw):
+    # one 100 kg follower, 27 N per axis, 53.85 m to its slot: closing-speed bound 0.1 * 53.85 = 5.39 m/s
+    # > sqrt(2 a d) = 2.32 m/s, so k_o = 1/sqrt(8 a d) = 0.2152 s/m plus one 0.01 s step: 0.2155
+    from toolbox.guidance.reconfiguration_scenario import auto_k_o, case_from_dict
+
+    r = copy.deepcopy(raw)
+    r["avoidance"]["k_o"] = "auto"
+    r["controller"] = {"saturation": "axis", "f_max": 27.0}
+    r["simulation"]["t_final"] = 20.0
+    case = case_from_dict(r)
+    assert case.k_o == pytest.approx(0.2155)
+    out = simulate_scenario(r)
+    info = out["k_o_auto"]
+    assert info["k_o"] == case.k_o and info["pair"] == ["leader", "follower 1"]
+    assert info["v_max"] == pytest.approx(0.1 * 2900.0**0.5) and info["a_brake"] == pytest.approx(0.27)
+    assert 0.0 <= info["margin"] < 0.01 and out["keeps_d"] is True
+    json.dumps(out)
+    # a heavier follower brakes less: a larger k_o
+    from toolbox.guidance.reconfiguration import Member
+
+    heavy = auto_k_o((Member((-40.0, -30.0, 0.0), (-20.0, 20.0, 0.0), mass=200.0),), 10.0, 27.0, 0.1, 0.01)
+    assert heavy["k_o"] == pytest.approx((8 * 0.135 * 10.0) ** -0.5, abs=1e-3) and heavy["k_o"] > case.k_o
+
+
+@pytest.mark.parametrize("edit, field", [
+    ({"avoidance": {"task": "static", "d": 10.0, "k_o": "auto"}}, "avoidance.k_o"),
+    ({"avoidance": {"task": "dynamic", "d": 10.0, "k_o": "auto"}}, "avoidance.k_o"),  # no force limit
+    ({"avoidance": {"task": "dynamic", "d": 10.0, "k_o": "fast"}}, "avoidance.k_o"),
+])
+def test_k_o_auto_errors_name_the_field(raw, edit, field):
+    from toolbox.guidance.reconfiguration_scenario import case_from_dict
+
+    r = {**copy.deepcopy(raw), **edit}
+    with pytest.raises(ToolboxInputError) as e:
+        case_from_dict(r)
+    assert e.value.field == field

@@ -13,6 +13,7 @@ import math
 from ..errors import ToolboxInputError
 from ..validate import nonnegative, positive, vector
 from .nsb import AvoidanceMode, RigidMode, parse_enum
+from .nsb_escape import safe_k_o
 from .reconfiguration import (
     SECTION_8_5_ORBIT,
     Member,
@@ -22,7 +23,7 @@ from .reconfiguration import (
     simulate_reconfiguration,
 )
 
-__all__ = ["case_from_dict", "simulate_scenario"]
+__all__ = ["case_from_dict", "simulate_scenario", "auto_k_o"]
 
 
 _TOP = {"kind", "name", "description", "orbit", "avoidance", "formation", "controller", "followers",
@@ -57,6 +58,46 @@ def _relabel(prefix, fn, *args, **kwargs):
         raise ToolboxInputError(f, exc.problem) from None
 
 
+def auto_k_o(members, d: float, f_max: float, Lambda_r: float, dt: float, n_obstacles: int = 0) -> dict:
+    """``[avoidance] k_o = "auto"``: the largest :func:`toolbox.guidance.nsb_escape.safe_k_o` over all pairs.
+
+    Computed before the run from the scenario alone.  Closing-speed bound per follower: its
+    initial speed plus the rigid-formation reference speed (8.30) at the start,
+    ``|rho_dot_0| + Lambda_r |rho_desired - rho_0|``; a pair of followers closes at most at
+    the sum.  Braking: ``f_max / m`` of the follower for a pair with the leader or a fixed
+    obstacle; for two followers the smaller of their two (each picks one threat (8.27), so
+    only one of them can be counted on to brake; a drifting member never brakes).  ``dt``:
+    the task sees the entry up to one step late.  Returns k_o [s/m], the pair that sets it,
+    its closing-speed bound and worst speed [m/s], the braking ``margin`` [m] above d and the
+    reachable-set ``any_law_margin`` [m] (what a law that also steps aside could keep on top).
+    """
+    v = [math.hypot(*m.rho_dot0) + Lambda_r * math.dist(m.rho_desired, m.rho0) for m in members]
+    a = [f_max / m.mass for m in members]
+    names = ["leader"] + [f"follower {i + 1}" for i in range(len(members))]
+    pairs = []
+    for i, m in enumerate(members):
+        if m.healthy:
+            pairs.append((("leader", names[i + 1]), a[i], v[i]))
+            pairs += [((names[i + 1], f"obstacle {k + 1}"), a[i], v[i]) for k in range(n_obstacles)]
+        for j in range(i + 1, len(members)):
+            brakes = [a[q] for q in (i, j) if members[q].healthy]
+            if brakes:
+                pairs.append(((names[i + 1], names[j + 1]), min(brakes), v[i] + v[j]))
+    best = None
+    for pair, a_b, v_max in pairs:
+        if v_max <= 0.0:
+            continue
+        s = safe_k_o(d, a_b, v_max, dt)
+        if best is None or s.k_o > best[1].k_o:
+            best = (pair, s)
+    if best is None:
+        return {"k_o": 0.0, "pair": [], "v_max": 0.0, "v_worst": 0.0, "a_brake": 0.0, "margin": math.inf,
+                "any_law_margin": math.inf}
+    pair, s = best
+    return {"k_o": s.k_o, "pair": list(pair), "v_max": s.v_max, "v_worst": s.v_worst, "a_brake": s.a_brake,
+            "margin": s.margin, "any_law_margin": s.any_law_margin}
+
+
 def case_from_dict(raw: dict) -> ReconfigurationCase:
     """Validate a ``kind = "reconfiguration"`` scenario dict into a :class:`ReconfigurationCase`.
 
@@ -65,7 +106,8 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
         [orbit]       perigee_altitude, apogee_altitude [m], inclination, raan, arg_perigee,
                       true_anomaly [deg]  (default: Section 8.5, 600 km circular, i = 0)
         [avoidance]   task = "static" | "static-variable" | "dynamic" (required), d [m] (10),
-                      k_o [s/m] (0.15), lambda_o (0.5), delta (1.0)
+                      k_o [s/m] (0.15) or "auto" (:func:`auto_k_o`; dynamic spheres with a
+                      force limit), lambda_o (0.5), delta (1.0)
         [formation]   task = "leader" | "barycenter" ("leader"), Lambda_r (0.1)
         [controller]  K_p (0.8), K_d (1.0), gamma (1.0), saturation = "none" | "norm" | "axis",
                       f_max [N] (27; setting it alone implies saturation = "axis", the thesis's reading),
@@ -97,7 +139,8 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
         raise ToolboxInputError("avoidance.task", "is required ('static', 'static-variable' or 'dynamic')")
     mode = parse_enum(AvoidanceMode, av["task"], "avoidance.task")
     d = positive(av.get("d", 10.0), "avoidance.d")
-    k_o = nonnegative(av.get("k_o", 0.15), "avoidance.k_o")
+    k_o_raw = av.get("k_o", 0.15)
+    k_o = 0.15 if k_o_raw == "auto" else nonnegative(k_o_raw, "avoidance.k_o")
     fm = _table("formation", raw.get("formation"), _FORM)
     rigid = parse_enum(RigidMode, fm.get("task", "leader"), "formation.task")
     ct = _table("controller", raw.get("controller"), _CTRL)
@@ -146,6 +189,14 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
         if "t" not in e or "priority" not in e:
             raise ToolboxInputError(f"supervisor.schedule[{k}]", "needs t and priority")
         schedule.append((e["t"], tuple(e["priority"])))
+    if k_o_raw == "auto":
+        if mode is not AvoidanceMode.DYNAMIC:
+            raise ToolboxInputError("avoidance.k_o", f"'auto' sizes the dynamic spheres (8.25); task is {mode.value!r}")
+        if sat is Saturation.NONE:
+            raise ToolboxInputError("avoidance.k_o", "'auto' needs a force limit (controller.saturation = "
+                                                     "'axis' or 'norm'); without one any k_o brakes in time")
+        k_o = auto_k_o(members, d, f_max, gains.Lambda_r, positive(sim.get("dt", 0.01), "simulation.dt"),
+                       len(obstacles))["k_o"]
     return ReconfigurationCase(
         members=tuple(members), avoidance=mode, d=d, k_o=k_o, rigid=rigid, gains=gains, orbit=orbit,
         t_final=sim.get("t_final", 200.0), dt=sim.get("dt", 0.01), saturation=sat, f_max=f_max,
@@ -156,5 +207,12 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
 def simulate_scenario(raw: dict) -> dict:
     """``kind = "reconfiguration"``: validate (unknown keys raise ToolboxInputError naming the
     field), simulate, and return the JSON-able summary (``J_pow`` per follower [N^2 s],
-    ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``)."""
-    return simulate_reconfiguration(case_from_dict(raw)).summary()
+    ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``).
+    With ``k_o = "auto"`` the summary has ``k_o_auto`` (:func:`auto_k_o`) and ``keeps_d``: whether
+    (8.7) kept d in this run (the bound is about braking; the simulation is the check)."""
+    case = case_from_dict(raw)
+    out = simulate_reconfiguration(case).summary()
+    if (raw.get("avoidance") or {}).get("k_o") == "auto":
+        out["k_o_auto"] = auto_k_o(case.members, case.d, case.f_max, case.gains.Lambda_r, case.dt, len(case.obstacles))
+        out["keeps_d"] = bool(out["min_distance"] >= case.d)
+    return out
