@@ -16,6 +16,7 @@ from ..control.schema import controller_from_dict, gains_from_table, law_schema
 from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
+from . import chapter8 as c8
 from .params import bounds_from_dict
 from .params import (
     Bounds,
@@ -29,7 +30,7 @@ from .theorems import LAW_THEOREM, THEOREMS, check, theorem_id as _theorem
 from .verdict import Verdict
 
 #: scenario kinds whose laws have a theorem that ``check`` evaluates
-CHECKED_KINDS = ("attitude", "synchronization", "formation")
+CHECKED_KINDS = ("attitude", "synchronization", "formation", "reconfiguration")
 
 __all__ = ["THEOREMS", "LAW_THEOREM", "check", "certify", "design", "verify", "check_from_scenario"]
 
@@ -85,6 +86,8 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
     also carries ``linearized`` (:func:`toolbox.conditions.linearized.linearized_certificate`).
     """
     t = _theorem(theorem)
+    if t == "8":
+        return c8.certify_8(gains, bounds, seed=seed, n_samples=n_samples)
     v = check(t, gains, bounds)
     b = bounds
     kw = dict(seed=seed, n_samples=n_samples, n_starts=n_starts)
@@ -284,6 +287,8 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
         if kind not in CHECKED_KINDS:
             raise ToolboxInputError("kind", f"toolbox check has no theorem for {kind!r} scenarios; it checks "
                                             f"{', '.join(CHECKED_KINDS)} scenarios")
+        if kind == "reconfiguration":
+            return c8.check_reconfiguration(scenario_dict, tight)
         theorem, gains, inertia = cascade_from_scenario(scenario_dict)
         return _verdict(theorem, gains, bounds_from_dict(bd, inertia), tight)
     from ..scenario import scenario_from_dict
