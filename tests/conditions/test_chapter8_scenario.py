@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from toolbox.conditions import certify, check, check_from_scenario
-from toolbox.conditions.chapter8 import LFC_WEIGHTS, lambda_o_star, margin_8_58, quadratic_8_59
+from toolbox.conditions.chapter8 import LFC_WEIGHTS, lambda_o_star, margin_8_58, quadratic_8_59, verify_reconfigurations
 from toolbox.conditions.params import Bounds, NSBGains
 from toolbox.errors import ToolboxInputError
 
@@ -103,3 +103,28 @@ def test_certify_8_tight_threshold_below_the_closed_form():
 
     assert _worst_8_58(lo_t * 0.99, g, b, np.random.default_rng(1), 3000)[0] < 0.0
     assert _worst_8_58(lo_t * 1.01, g, b, np.random.default_rng(1), 3000)[0] > 0.0
+
+
+G_85 = NSBGains(kp=0.8, kd=1.0, gamma=1.0, lam_o=0.5)  # Section 8.5's K_p, K_d, Gamma, lambda_o
+
+
+def test_verify_reconfigurations_unsaturated_keeps_d():
+    r = verify_reconfigurations(G_85, runs=3, seed=0)
+    assert r["runs"] == 3 and len(r["min_distance"]) == 3 and r["below_d"] == []
+    assert r["worst"] == pytest.approx(10.127, abs=1e-3)  # measured; >= d = 10 m, and the spheres were used
+    with pytest.raises(ToolboxInputError, match="k_o"):
+        verify_reconfigurations(G_85, runs=1, k_o="auto")
+
+
+@pytest.mark.slow
+def test_fifty_saturated_random_reconfigurations_auto_k_o_against_the_thesis_k_o():
+    # 27 N per axis, 50 random 5-10 follower reconfigurations (measured): with the thesis's k_o = 0.15,
+    # 5 runs end below d (worst 7.81 m); with k_o = "auto" (0.2155 s/m) 49 keep d and one does not:
+    # seed 0, leader - follower 8 at 9.953 m, 8 s after its sphere covered it, from where a control
+    # keeps 15.07 m (pair_escape_bounds): a shortfall of (8.7), not of the sphere size
+    auto = verify_reconfigurations(G_85, runs=50, seed=0, saturation="axis", k_o="auto")
+    thesis = verify_reconfigurations(G_85, runs=50, seed=0, saturation="axis", k_o=0.15)
+    assert all(k == pytest.approx(0.2155) for k in auto["k_o"])
+    assert [b["seed"] for b in auto["below_d"]] == [0] and auto["worst"] == pytest.approx(9.953, abs=1e-3)
+    assert auto["below_d"][0]["pair"] == ["leader", "follower 8"]
+    assert len(thesis["below_d"]) == 5 and thesis["worst"] == pytest.approx(7.813, abs=1e-3)

@@ -96,6 +96,9 @@ def test_saturated_dynamic_spheres_against_the_escape_bound(s851):
     assert all(b["attained"] > 10.0 > b["min_distance"] for b in b10)
     assert {round(b["bound"], 2) for b in b10} == {10.23, 11.43}
     assert nf["dynamic-5|axis"] < 5.0 and nf["dynamic-10|axis"] < 10.0  # not a noise artefact
+    # the noisy runs (9.82 / 4.69 m) stay below the noise-free runs' bounds too
+    m = s851["min_distance"]
+    assert m["dynamic-10|axis"] <= min(b["bound"] for b in b10) and m["dynamic-5|axis"] <= min(b["bound"] for b in b5)
     rows = _rows(s851, "escape bound dynamic-5")
     assert rows and all(r["thesis"] == 5.0 and r["measured"] < 5.0 for r in rows.values())
     assert _rows(s851, "shortfall of (8.7) dynamic-10") and not _rows(s851, "shortfall of (8.7) dynamic-5")

@@ -24,7 +24,7 @@ from .params import Bounds, NSBGains
 from .verdict import Condition, Verdict
 
 __all__ = ["theorem_8", "lambda_o_star", "quadratic_8_59", "reconfiguration_from_scenario", "check_reconfiguration",
-           "margin_8_58", "certify_8", "LFC_WEIGHTS"]
+           "margin_8_58", "certify_8", "LFC_WEIGHTS", "verify_reconfigurations"]
 
 
 def _abc(g: NSBGains, b: Bounds):
@@ -233,3 +233,44 @@ def certify_8(gains: NSBGains, bounds: Bounds, *, seed: int = 0, n_samples: int 
     cons = {"lambda_o_star_closed": lo_c, "lambda_o_star_tight": lam_t,
             "tight_feasible": bool(others and cert.certified and gains.lam_o >= lam_t)}
     return replace(v, certificates=(cert,), conservatism=cons, notes=tuple(v.notes) + tuple(notes))
+
+
+# ---------------------------------------------------------------------------
+# simulation check: closed-loop random reconfigurations
+# ---------------------------------------------------------------------------
+def verify_reconfigurations(gains: NSBGains, *, runs: int = 50, seed: int = 0, d: float = 10.0,
+                            avoidance: str = "dynamic", saturation: str = "none", f_max: float = 27.0,
+                            k_o=0.15, t_final: float = 150.0, dt: float = 0.01, Lambda_r: float = 0.1) -> dict:
+    """Seeded random reconfigurations in closed loop ((8.7) on the plant (8.1)-(8.5)), minimum distance against d.
+
+    Each run is :func:`toolbox.guidance.reconfiguration.random_case` (5-10 followers from standstill to
+    standstill, every start and slot at least 1.5 d from the others) with the law's ``K_p = kp``,
+    ``K_d = kd``, ``Gamma = gamma``, ``lambda_o = lam_o``.  ``k_o = "auto"`` takes each case's
+    :func:`toolbox.guidance.reconfiguration_scenario.auto_k_o` (needs a force limit).  Returns the
+    per-run minima, the worst, the runs below d with their pairs, and the verdict's feasibility.
+    """
+    from dataclasses import replace
+
+    from ..errors import ToolboxInputError
+    from ..guidance.reconfiguration import ReconfigurationGains, random_case, simulate_reconfiguration
+    from ..guidance.reconfiguration_scenario import auto_k_o
+
+    if isinstance(runs, bool) or int(runs) != runs or runs < 1:
+        raise ToolboxInputError("runs", f"must be a positive integer, got {runs!r}")
+    rg = ReconfigurationGains(K_p=gains.kp, K_d=gains.kd, gamma=gains.gamma, Lambda_r=Lambda_r, lambda_o=gains.lam_o)
+    minima, below, k_used = [], [], []
+    for k in range(int(runs)):
+        case = random_case(seed + k, avoidance=avoidance, d=d, gains=rg, saturation=saturation, f_max=f_max,
+                           t_final=t_final, dt=dt, k_o=0.15 if k_o == "auto" else k_o)
+        if k_o == "auto":
+            if case.saturation.value == "none":
+                raise ToolboxInputError("k_o", "'auto' needs a force limit (saturation = 'axis' or 'norm')")
+            case = replace(case, k_o=auto_k_o(case.members, d, f_max, Lambda_r, dt)["k_o"])
+        r = simulate_reconfiguration(case)
+        minima.append(float(r.min_distance))
+        k_used.append(case.k_o)
+        if r.min_distance < d:
+            below.append({"seed": seed + k, "min_distance": float(r.min_distance), "pair": list(r.min_pair)})
+    return {"theorem": "8", "feasible": theorem_8(gains, Bounds()).feasible, "runs": int(runs), "d": d,
+            "min_distance": minima, "worst": min(minima), "below_d": below, "k_o": k_used,
+            "saturation": saturation, "avoidance": avoidance}
