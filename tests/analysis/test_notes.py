@@ -110,3 +110,20 @@ def test_table_6_4_sliding_energy_balance():
     # the note's numbers: the printed (6.19) means give 8972 against E[V(0)] = 4195 for the stated draw
     th, V0 = m.sliding_energy_balance(*m.THESIS["(6.19)"][:2])
     assert th == pytest.approx(8972.1, abs=0.1) and V0 == pytest.approx(4195.4, abs=0.1)
+
+
+def test_section_8_5_1_static_follower_2_search():
+    """Table 8.1 static-10 follower 2 (thesis 5.406e4): the variants the FINDINGS list stay far below it."""
+    import dataclasses
+
+    from analysis import section_8_5_1 as m
+    from toolbox.guidance.reconfiguration import ReconfigurationGains, simulate_reconfiguration
+
+    base = m.make_case("static-10", "axis")
+    J2 = lambda c: simulate_reconfiguration(c).J_pow[-1] / 1e4
+    # the note's numbers (full 200 s runs, noise seed 0), to their 3 decimals
+    assert J2(base)[1] == pytest.approx(4.270, abs=5e-4) and J2(base)[0] == pytest.approx(2.114, abs=5e-4)
+    assert J2(dataclasses.replace(base, noise=None))[1] == pytest.approx(4.216, abs=5e-4)
+    assert J2(dataclasses.replace(base, gains=ReconfigurationGains(lambda_o=2.0)))[1] == pytest.approx(4.597, abs=5e-4)
+    assert J2(dataclasses.replace(base, saturation="norm"))[1] == pytest.approx(2.459, abs=5e-4)
+    assert "cause not found" in m.FINDINGS.lower() and "4.597" in m.FINDINGS and "2.459" in m.FINDINGS

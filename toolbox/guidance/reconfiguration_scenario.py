@@ -88,7 +88,7 @@ def auto_k_o(members, d: float, f_max: float, Lambda_r: float, dt: float, n_obst
         if v_max <= 0.0:
             continue
         s = safe_k_o(d, a_b, v_max, dt)
-        if best is None or s.k_o > best[1].k_o:
+        if best is None or (s.k_o, s.v_max) > (best[1].k_o, best[1].v_max):  # ties: the fastest-closing pair
             best = (pair, s)
     if best is None:
         return {"k_o": 0.0, "pair": [], "v_max": 0.0, "v_worst": 0.0, "a_brake": 0.0, "margin": math.inf,
