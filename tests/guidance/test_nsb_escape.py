@@ -142,6 +142,10 @@ def test_pair_escape_bounds_on_a_fixed_obstacle():
     b = bounds[0]
     assert b["a_max"] == pytest.approx(0.1) and b["box"]
     assert b["min_distance"] == pytest.approx(r.min_distance) and b["min_distance"] <= b["bound"]
+    # the obstacle's offset enters as forcing: the bound is attained (measured 6.5466 m, gap < 1e-6 m) and
+    # tighter than the adversarial-disturbance bound (6.825 m)
+    assert b["bound"] == pytest.approx(6.5466, abs=1e-3) and 0.0 <= b["bound"] - b["attained"] < 1e-5
+    assert b["bound_adversarial"] == pytest.approx(6.825, abs=1e-3)
     # an earlier start can only help the escape
     assert pair_escape_bounds(r, lead=0.5)[0]["bound"] > b["bound"]
     # unsaturated or static-sphere runs have no such bound

@@ -55,6 +55,11 @@ likewise when ``J_2 J_1^+ = 0`` (8.35), (8.46)-(8.49).  :func:`simulate_kinemati
 integrates the kinematic loop ``p' = pdot_d`` (the "perfect tracking" assumption of
 Section 8.4.2) for checking these statements numerically.
 
+What a force limit lets a pair keep from a dynamic sphere (not in the thesis) is in
+:mod:`toolbox.guidance.nsb_escape`: the braking-only band and k_o
+(:func:`dynamic_sphere_unsafe_band`, :func:`safe_k_o`, re-exported here) and the
+reachable-set bounds (:func:`escape_bound`; ``hill_escape`` with the exact frame terms).
+
 Everything here is plain NumPy, written for clarity; the closed loop in
 :mod:`toolbox.guidance.reconfiguration` uses a compiled kernel with the same
 equations and is tested against these functions.
