@@ -98,7 +98,8 @@ Static spheres, follower 2 (4.270 against 5.406, -21 %; dynamic 10 m is -10 %, d
 Searched, each a full 200 s run with noise seed 0 (follower 2's J_pow): no J2/drag 4.227, no noise
 4.216, 300 s 4.314, dt = 0.001 s 4.273, lambda_o = 0.25 / 1 / 2: 4.100 / 4.560 / 4.597, d = 11 m
 4.482, K_d = 2 4.457, Gamma = 0.5 4.017, noise doubled 4.445, CLIK anti-windup 4.025, barycenter
-task 1.237, formation task first 2.803, Euclidean-norm saturation 2.459.  None reaches 5.4 with
+task 1.237, formation task first 2.803, Euclidean-norm saturation 2.459 (static-variable spheres with
+anti-windup reach 5.018, but follower 1 drops to 1.900).  None reaches 5.4 with
 follower 1 unchanged; follower 2 saturates about 53 axis-seconds in every static run, and the thesis's
 value needs about 5 more.  Cause not found.  The same search leaves the ordering: follower 2 needs
 more with dynamic spheres (4.659-4.685 over seeds 0-2) than static (4.270-4.277), while the thesis has

@@ -113,3 +113,34 @@ def test_drifting_spacecraft():
     assert res["min_distance_f1_drifter"] > 7.5  # avoided (soft sphere entered by < 2.5 m)
     assert res["max_excursion"] > 5.0  # follower 1 leaves its slot ...
     assert res["t_back"] > res["t_exit"]  # ... and returns after the drifter has left the 10 m sphere
+
+
+def test_reachable_set_k_o_does_not_carry_over_to_the_law():
+    # why auto_k_o uses braking, not the full reachable set: the smallest k_o for which a head-on box
+    # escape (line of sight along an axis or a diagonal) keeps d for closing speeds up to 13.3 m/s is
+    # 0.178 s/m at d = 10 (measured), below the braking 0.2155; with it (8.7) ends at 9.973 m with noise
+    import dataclasses
+
+    import numpy as np
+
+    from analysis import section_8_5_1 as m
+    from toolbox.guidance.nsb_escape import escape_bound
+    from toolbox.guidance.reconfiguration import simulate_reconfiguration
+
+    a, d, e = 0.27, 10.0, np.ones(3) / np.sqrt(3.0)
+
+    def keeps(k):
+        for v in np.linspace(0.05, 13.3, 200):
+            if k * v < 1.0:
+                D = d / (1.0 - k * v)
+                if min(escape_bound([D, 0, 0], [-v, 0, 0], a, samples=4001)[0],
+                       escape_bound(D * e, -v * e, a, samples=4001)[0]) < d:
+                    return False
+        return True
+
+    lo, hi = 0.0, 0.4
+    for _ in range(16):
+        lo, hi = (lo, 0.5 * (lo + hi)) if keeps(0.5 * (lo + hi)) else (0.5 * (lo + hi), hi)
+    assert hi == pytest.approx(0.178, abs=1e-3)
+    r = simulate_reconfiguration(dataclasses.replace(m.make_case("dynamic-10", "axis"), k_o=round(hi, 4)))
+    assert r.min_distance == pytest.approx(9.973, abs=2e-3) and r.min_distance < d

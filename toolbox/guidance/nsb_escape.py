@@ -377,7 +377,9 @@ def safe_k_o(d: float, a_brake: float, v_max: float, dt: float = 0.0, resolution
     (``= v / (v^2 + 2 a d)`` for ``dt = 0``, whose maximum ``1 / sqrt(8 a d)`` is reached at
     ``v = sqrt(2 a d)``).  The result is rounded up to ``resolution``.  This is the control the
     scheme itself uses to escape ((8.26) pushes along the line of sight), so it is sufficient and
-    conservative: the reachable set of the full box lets a law keep more (``any_law_margin``).
+    conservative: the reachable set of the full box lets a law keep more (``any_law_margin``),
+    but a k_o sized by that set (0.178 s/m at d = 10 m for Section 8.5.1) leaves (8.7), which
+    pushes along the line of sight only, at 9.97 m.
     ``a_brake`` is the braking acceleration of the pair (the smaller member's ``f_max / m`` when
     only one of them can be relied on to brake).
     """
