@@ -50,7 +50,8 @@ def dynamic_sphere_unsafe_band(d: float, k_o: float, a_max: float) -> Optional[t
     This covers braking only (the direction of (8.26)).  It is sufficient, not necessary
     for keeping ``d``: a control that also moves sideways does better (head-on at d = 10 m,
     k_o = 0.2 s/m, v = 2.81 m/s and 0.27 m/s^2 per axis, braking bottoms out at 8.21 m and
-    the best box control keeps 12.79 m), see :func:`escape_bound` and :func:`hill_escape`.
+    the best box control keeps 12.80 m, 12.85 m with the frame terms), see :func:`escape_bound` and
+    :func:`hill_escape`.
 
     Returns ``(v_lo, v_hi)`` [m/s], or ``None`` when braking stops every closing speed.
     For two followers braking against each other pass their combined ``a_max``.
