@@ -15,6 +15,7 @@ from . import chapter3 as c3
 from . import chapter4 as c4
 from . import chapter6 as c6
 from . import chapter8 as c8
+from . import known_disturbance as kd
 from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
                      HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
@@ -22,8 +23,13 @@ from .verdict import Verdict
 __all__ = ["THEOREMS", "LAW_THEOREM", "theorem_id", "check"]
 
 THEOREMS = {
+    "3.2": (kd.theorem_3_2, PDPlusGains),
+    "3.3": (kd.theorem_3_3, PDPlusGains),
+    "3.4": (kd.theorem_3_4, SlidingGains),
     "3.5": (c3.theorem_3_5, SlidingGains),
     "C3.1": (c3.corollary_3_1, PDPlusGains),
+    "3.7": (kd.theorem_3_7, ExpGains),
+    "3.8": (kd.theorem_3_8, NonlinearGains),
     "3.9": (c3.theorem_3_9, ExpGains),
     "3.10": (c3.theorem_3_10, NonlinearGains),
     "3.11": (c3.theorem_3_11, ExpOutputFeedbackGains),
@@ -39,6 +45,9 @@ THEOREMS = {
     "8": (c8.theorem_8, NSBGains),
 }
 
+#: The known-disturbance theorems 3.2/3.3 (law "pd+"), 3.4 ("sliding"), 3.7 ("pd+exp") and 3.8
+#: ("pd+nonlinear") take the gains of those laws; a scenario selects them with ``theorem = "3.2"``
+#: etc. (the laws' default theorems are the unknown-disturbance ones).
 #: Scenario law -> theorem, read from the law table :data:`toolbox.control.schema.LAWS`.
 #: "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2; Theorem 3.12 (restricted
 #: domain) is selectable with ``theorem = "3.12"``.
