@@ -16,6 +16,7 @@ from ..control.schema import controller_from_dict, gains_from_table, law_schema
 from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
+from .certify_chapter6 import CERTIFIABLE_6, certify_chapter6
 from .params import bounds_from_dict
 from .params import (
     Bounds,
@@ -85,6 +86,8 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
     also carries ``linearized`` (:func:`toolbox.conditions.linearized.linearized_certificate`).
     """
     t = _theorem(theorem)
+    if t in CERTIFIABLE_6:  # Chapter 6: toolbox.conditions.certify_chapter6
+        return certify_chapter6(t, gains, bounds, seed=seed, n_samples=n_samples, n_starts=n_starts)
     v = check(t, gains, bounds)
     b = bounds
     kw = dict(seed=seed, n_samples=n_samples, n_starts=n_starts)

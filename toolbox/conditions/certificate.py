@@ -24,6 +24,7 @@ first, ``eta >= eta_min``) or ``("ball", name, radius, dim)`` (``|x| <= radius``
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -38,6 +39,9 @@ __all__ = [
     "max_gen_eig_over_region",
     "lmi_max_lambda",
     "sample_region",
+    "rotation_of",
+    "t_transpose",
+    "max_norm_over_region",
 ]
 
 #: IPOPT options, passed explicitly (CONVENTIONS item 9); they travel with every result.
@@ -273,6 +277,42 @@ def max_gen_eig_over_region(name, build_MC, region, *, n_samples=4000, n_starts=
     return Certificate(name, True, Mx, margin, "ipopt (casadi)", ca.__version__, status, tol, recheck_ok=recheck,
                        recheck_value=mu_np, sampled_value=sampled, argopt=_unpack(region, xp),
                        info={"nlp_objective": f, "c_at_opt": cx.tolist()})
+
+
+def rotation_of(q):
+    """R(q) (2.18) of a CasADi quaternion (scalar first, unit): ``I + 2 eta S(eps) + 2 S(eps)^2``."""
+    S = skew(q[1:4])
+    return ca.DM.eye(3) + 2 * q[0] * S + 2 * S @ S
+
+
+def t_transpose(q):
+    """T_e(e_q+)^T (3.6), the 3x4 matrix with ``T^T e_q+ = eps/2``; ``T^T T = I/4`` (all singular values 1/2)."""
+    eta, eps = q[0], q[1:4]
+    T = 0.5 * ca.vertcat(eps.T, eta * ca.DM.eye(3) + skew(eps))
+    return T.T
+
+
+def max_norm_over_region(name, build_M, region, exact=None, *, seed=0, n_samples=3000, n_starts=6):
+    """``max_x ||M(x)||_2`` over the region as ``-min_x lambda_min(-M M^T)`` (:func:`min_eig_over_region`:
+    NLP multistart + seeded samples).  ``exact``: a closed-form value the result must match (rel.
+    1e-6) for the recheck; ``None``: only the NLP-vs-samples recheck.  The certificate's margin is
+    the norm; ``feasible`` means finite.  Returns (Certificate, value), value the largest seen."""
+    syms, p = _symbols(region)
+    fM = ca.Function("M", [p], [build_M(syms)])
+    Ms = _batch(fM, sample_region(region, 200, np.random.default_rng(seed + 7919)))
+    scale = float(np.max(np.linalg.norm(Ms.reshape(Ms.shape[0], -1), axis=1)))
+    scale = scale if scale > 0 else 1.0  # IPOPT's tolerances are absolute: work on M / scale = O(1)
+    c = min_eig_over_region(name, lambda s: -(build_M(s) @ build_M(s).T) / (scale * scale), region,
+                            n_samples=n_samples, n_starts=n_starts, seed=seed)
+    value = scale * math.sqrt(max(0.0, -c.margin))
+    ok = exact is None or abs(value - exact) <= 1e-6 * (1.0 + exact)
+    status = c.status if (ok or c.status != "optimal") else "recheck_failed"
+    info = dict(c.info, norm=value, scale=scale)
+    if exact is not None:
+        info["exact"] = exact
+    best = value if exact is None else max(value, exact)
+    return replace(c, feasible=math.isfinite(value), status=status, recheck_ok=bool(c.recheck_ok and ok), margin=value,
+                   matrix=None, info=info), best
 
 
 CLARABEL_OPTIONS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 200}

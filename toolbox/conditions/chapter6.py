@@ -15,6 +15,7 @@ r"""Chapter 6 (leader-follower formations, proofs B.19-B.23), as far as the cond
   disturbance ``beta_d + zeta_V R_l``: ``delta_f = (beta_d + zeta_V R_l)/q_fm`` (our reading of
   Assumptions A.6-A.7, (B.254)-(B.260), which state only existence), ultimate bound
   ``R_f = sqrt(c7/c6) delta_f < sqrt 2`` (Assumption 3.1 for the follower).
+* Theorem 6.3 (B.21): the hybrid formation attitude loop, :mod:`toolbox.conditions.chapter6_hybrid`.
 * Theorem 6.4 (B.22): translational sliding law (6.19), ``V_dot <= -p_m |x|^2 + sigma |x|`` (B.281)
   with ``P = diag{K_d, gamma K_p}``; ``delta = sigma/p_m`` and the sandwich ratio
   ``max{m_f, k_pM}/min{m_f, k_pm}`` of (B.282).  ``sigma = a_fd + m_f/m_l (a_ld + a_la)`` is
@@ -178,13 +179,40 @@ def _scalar_gain(K, field: str) -> float:
     return k
 
 
+def _hybrid_formation_gains(L: dict, F: dict):
+    """(HybridFormationGains, follower inertia) of a ``formation`` scenario's rotational part: the
+    keys ``kq, kw, gamma, sigma`` of [leader] and [follower] with the simulator's defaults
+    (:mod:`toolbox.formation.scenario`, 1, 2, 1, 0.1), the leader's inertia and
+    ``[follower] torque_feedforward``."""
+    from .params import HybridFormationGains
+
+    def num(section, t, key, default):
+        return positive(t.get(key, default), f"{section}.{key}")
+
+    ff = F.get("torque_feedforward", False)
+    if not isinstance(ff, bool):
+        raise ToolboxInputError("follower.torque_feedforward", f"must be true or false, got {ff!r}")
+    d = {"kq": 1.0, "kw": 2.0, "gamma": 1.0, "sigma": 0.1}
+    try:
+        g = HybridFormationGains(**{k: num("leader", L, k, v) for k, v in d.items()},
+                                 kfq=num("follower", F, "kq", 1.0), kfw=num("follower", F, "kw", 2.0),
+                                 gamma_f=num("follower", F, "gamma", 1.0), sigma_f=num("follower", F, "sigma", 0.1),
+                                 leader_inertia=L.get("inertia"), leader_torque_feedforward=ff)
+    except ToolboxInputError as e:
+        raise ToolboxInputError(e.field if "." in e.field else f"leader.{e.field}", e.problem) from None
+    return g, F.get("inertia", L.get("inertia"))
+
+
 def cascade_from_scenario(raw: dict):
     """(theorem, CascadeGains, inertia) of a ``synchronization`` or ``formation`` scenario.
 
     The gains are read under the scenario's own names (the keys ``simulate`` reads, with the
     simulator's defaults): synchronization ``pd+`` -> Theorem 6.1 with leader ``kp, kd`` and
     follower ``kp, kd`` as ``kfp, kfd``; ``sliding`` -> Theorem 6.2 with ``kq, kw, gamma`` of
-    leader and follower.  Formation ``mode = "translation"`` (or the translational part of
+    leader and follower.  Formation ``mode = "rotation"`` (the hybrid law of Section 6.3.1) ->
+    Theorem 6.3 with :class:`~toolbox.conditions.params.HybridFormationGains` from ``kq, kw, gamma,
+    sigma`` of [leader] and [follower] (``mode = "6dof"`` with ``[controller] theorem = "6.3"`` checks
+    its rotational part).  Formation ``mode = "translation"`` (or the translational part of
     ``"6dof"``): ``sliding`` (6.19) -> Theorem 6.4, ``i2-exp`` (6.23) -> Theorem 6.5, with
     ``K_p = k I``, ``K_d``, ``gamma`` (6.5: ``k_i/k_xi``) and the follower mass.  A
     ``[controller] theorem`` must be that theorem.  The inertia of the bounds is the
@@ -219,9 +247,8 @@ def cascade_from_scenario(raw: dict):
         from ..formation.translational import TranslationalGains
 
         mode = raw.get("mode", "translation")
-        if mode == "rotation":
-            raise ToolboxInputError("mode", "toolbox check has no closed-form check of Theorem 6.3 (the rotational formation); "
-                                            "mode = 'translation' or '6dof' checks Theorem 6.4 / 6.5")
+        if mode == "rotation" or (mode == "6dof" and str(ctrl.get("theorem", "")).strip() == "6.3"):
+            return ("6.3",) + _hybrid_formation_gains(L, F)
         law = ctrl.get("law", "sliding")
         if law not in _TRANS_THEOREM:
             raise ToolboxInputError("controller.law", f"law {law!r} has no Chapter 6 theorem; laws with one: "

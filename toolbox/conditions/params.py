@@ -36,6 +36,7 @@ __all__ = [
     "HybridSlidingGains",
     "HybridOutputFeedbackGains",
     "CascadeGains",
+    "HybridFormationGains",
     "NSBGains",
 ]
 
@@ -156,6 +157,40 @@ class CascadeGains:
         _pos(self, ("kp", "kd", "kpt", "kdt", "gamma_t", "m_f", "gamma"))
         for n, d in (("kfp", self.kp), ("kfd", self.kd), ("gamma_f", self.gamma)):
             object.__setattr__(self, n, d if getattr(self, n) is None else positive(getattr(self, n), n))
+
+
+@dataclass(frozen=True)
+class HybridFormationGains:
+    """Theorem 6.3 (Section 6.3.1): leader hybrid sliding law (4.15)-(4.17) and follower (6.13)-(6.15).
+
+    Leader ``kq, kw, gamma > 0`` and hysteresis ``sigma > 0``; follower ``kfq, kfw, gamma_f, sigma_f``
+    (``None``: the leader's).  ``leader_inertia``: the leader's J (3 moments or 3x3), which the
+    interconnection bound (B.264)-(B.269) needs; ``None``: the bounds' inertia (identical bodies).
+    ``leader_torque_feedforward``: the follower adds ``J_f R^fb_lb J_l^-1 tau_l`` (the simulator's
+    option), so only the leader's disturbance remains in the interconnection.
+    """
+
+    kq: float = 1.0
+    kw: float = 2.0
+    gamma: float = 1.0
+    sigma: float = 0.1
+    kfq: Optional[float] = None
+    kfw: Optional[float] = None
+    gamma_f: Optional[float] = None
+    sigma_f: Optional[float] = None
+    leader_inertia: Optional[object] = None
+    leader_torque_feedforward: bool = False
+
+    def __post_init__(self):
+        _pos(self, ("kq", "kw", "gamma", "sigma"))
+        for n, d in (("kfq", self.kq), ("kfw", self.kw), ("gamma_f", self.gamma), ("sigma_f", self.sigma)):
+            object.__setattr__(self, n, d if getattr(self, n) is None else positive(getattr(self, n), n))
+        if self.leader_inertia is not None:
+            J = _inertia(self.leader_inertia, "leader.inertia")
+            J.setflags(write=False)
+            object.__setattr__(self, "leader_inertia", J)
+        if not isinstance(self.leader_torque_feedforward, bool):
+            raise ToolboxInputError("leader_torque_feedforward", f"must be true or false, got {self.leader_torque_feedforward!r}")
 
 
 @dataclass(frozen=True)

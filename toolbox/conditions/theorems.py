@@ -14,9 +14,10 @@ from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
 from . import chapter6 as c6
+from . import chapter6_hybrid as c6h
 from . import chapter8 as c8
 from . import known_disturbance as kd
-from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
+from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridFormationGains, HybridOutputFeedbackGains, HybridPDGains,
                      HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
 
@@ -40,6 +41,7 @@ THEOREMS = {
     "4.3": (c4.theorem_4_3, HybridOutputFeedbackGains),
     "6.1": (c6.theorem_6_1, CascadeGains),
     "6.2": (c6.theorem_6_2, CascadeGains),
+    "6.3": (c6h.theorem_6_3, HybridFormationGains),
     "6.4": (c6.theorem_6_4, CascadeGains),
     "6.5": (c6.theorem_6_5, CascadeGains),
     "8": (c8.theorem_8, NSBGains),

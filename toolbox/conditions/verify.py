@@ -35,6 +35,12 @@ C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2
            [e_hq; e_w; e_eq; e_ew]                          :func:`check` (also used in D1 (4.32));
                                                             h jumps ``<= -2 sigma k_p`` (B.231),
                                                             observer resets ``< 0`` (B.230)
+6.3        hybrid leader (4.15)-(4.17), follower           flows: V_l (B.191) outside delta_l, V_f
+           (6.13)-(6.15) (rotational.py),                  pointwise (B.272) with the sampled
+           x1 = [e_fhq; s_fh], x2 = [e_lhq; s_lh]           interconnection, which must stay below
+                                                            (B.269); jumps ``<= -2 sigma`` (B.199),
+                                                            (B.274); set (6.16) ``B_delta_s``
+                                                            (:mod:`~toolbox.conditions.verify_6_3`)
 6.4        translational sliding (6.19), [p~; s]            V_t (B.277), ``delta = sigma/p_m`` (B.281)
 6.1        leader PD+ (3.14), follower (6.6) (sync.py),     leader V_l (B.10) nonincreasing everywhere;
            [e_lq; e_lw; e_fq; e_fw]                         growth bound (B.248) ``|g(x) x2| <= zeta |x2|``
@@ -101,6 +107,7 @@ import numpy as np
 
 from ..errors import ToolboxInputError
 from .verify_formation import _verify_6_4, _verify_sync, _verify_6_5, _verify_8
+from .verify_6_3 import verify_6_3
 from .verify_common import (
     VerifyReport,
     _CONJ,
@@ -116,7 +123,8 @@ from .verify_common import (
 __all__ = ["verify", "VerifyReport", "VERIFIABLE"]
 
 #: theorems :func:`verify` simulates
-VERIFIABLE = ("3.5", "C3.1", "3.9", "3.10", "3.11", "C3.2", "3.12", "4.1", "4.2", "4.3", "6.1", "6.2", "6.4", "6.5", "8")
+VERIFIABLE = ("3.5", "C3.1", "3.9", "3.10", "3.11", "C3.2", "3.12", "4.1", "4.2", "4.3", "6.1", "6.2", "6.3", "6.4", "6.5",
+              "8")
 
 
 def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=None, dt=None, record_every=None,
@@ -132,7 +140,7 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=No
     the task-error ball of Theorem 8).  ``i2`` (Theorem 6.5): ``{"k1", "k2", "k_xi"}`` of (6.23)
     (defaults 0.1, 0.1, ``k_dt^2/(8 m_f)``; ``k_i = gamma_t k_xi``).  ``nsb`` (Theorem 8):
     ``{"d", "formation_gain", "n_obstacles"}`` (defaults 10 m, 0.1 1/s, 2).  Defaults of
-    ``t_final``/``dt``/``record_every``: 6.1/6.2 60/0.05/4, 6.5 150/0.1/10, 8 150/0.05.
+    ``t_final``/``dt``/``record_every``: 6.1/6.2 60/0.05/4, 6.3 30/0.02/5, 6.5 150/0.1/10, 8 150/0.05.
     """
     from .theorems import theorem_id as _theorem
 
@@ -148,6 +156,8 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=No
         d = (200.0, 0.1, 10)
     elif t in ("6.1", "6.2"):
         d = (60.0, 0.05, 4)
+    elif t == "6.3":
+        d = (30.0, 0.02, 5)
     elif t == "6.5":
         d = (150.0, 0.1, 10)
     elif t == "8":
@@ -167,6 +177,9 @@ def verify(theorem, gains, bounds, *, runs: int = 200, seed: int = 0, t_final=No
     if t in ("6.1", "6.2"):
         return _verify_sync(t, gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt, record_every=record_every,
                             eta_min=eta_min, ball=ball)
+    if t == "6.3":  # toolbox.conditions.verify_6_3 (hybrid formation attitude)
+        return verify_6_3(gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt, record_every=record_every,
+                          ball=ball)
     if t == "6.5":
         return _verify_6_5(gains, bounds, runs=runs, seed=seed, t_final=t_final, dt=dt, record_every=record_every,
                            ball=ball, i2=i2)
