@@ -30,7 +30,11 @@ CASES = {
 RULES = ("shortest", "statistical", "optimal", "energy", "rollout")
 E_F_NOTE = ("optimal rule (5.33)-(5.34) with Q = R = I (the thesis does not state Q and R; nothing tuned); "
             "(5.33)-(5.34) re-derived: H = I + tf^3/12 J^-1 R^-1 J^-1 Q, e_f = H^-1 [e0 + tf/2 w0], the OCR's "
-            "1/6 and tf w0 drop the kinematics' 1/2 (toolbox/selection/optimal.py)")
+            "1/6 and tf w0 drop the kinematics' 1/2 (toolbox/selection/optimal.py); "
+            "search (analysis/table_5_2_search.py, docs/findings.md): no reading reproduces the printed norms; "
+            "the closest, eps reading with Q = 1.135 I (or diag(1.161, 1.157, 0.945)), is 4.2 % (3.7 %) off "
+            "at worst, and it ties sim 2 (5.27e-3 both) where the thesis prints 5.10e-3 / 5.18e-3; "
+            "the angle reading is at best 47.1 % off; the OCR's 1/6, tf w0 at best 22.6 %")
 
 NOTES = {
     ("sim 2", -1): "thesis prints 0.2221; an exact rollout gives 0.2205 (also found independently, docs/findings.md); "

@@ -28,7 +28,6 @@ NAMES = sorted(p.stem for p in EXAMPLES_DIR.glob("*.toml"))
 #: Examples whose law or kind has no theorem behind ``toolbox check``: the field its one-line error names.
 NO_THEOREM = {
     "supervisor": "controller.law",  # the supervisor (4.21)-(4.28) has no stability theorem of its own
-    "formation_rotation": "mode",  # Theorem 6.3 has no closed-form check
     "pointing_nadir": "kind", "pointing_target": "kind",
     "reconfiguration_dynamic": "kind", "reconfiguration_static": "kind",
     "relative_orbit_follower_body": "kind", "relative_orbit_leader_orbit": "kind", "relative_orbit_true_anomaly": "kind",

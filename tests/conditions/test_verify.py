@@ -33,8 +33,9 @@ def test_verify_infeasible_reports_failed_condition():
 def test_verify_rejects_unknown_theorem():
     from toolbox.errors import ToolboxInputError
 
-    with pytest.raises(ToolboxInputError):
-        verify("6.3", CascadeGains(), B, runs=1)
+    with pytest.raises(ToolboxInputError) as e:  # 3.2 is registered (known disturbance) but has no simulation check
+        verify("3.2", CascadeGains(), B, runs=1)
+    assert e.value.field == "theorem"
 
 
 # ---------------------------------------------------------------------------
