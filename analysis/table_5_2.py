@@ -33,7 +33,8 @@ E_F_NOTE = ("optimal rule (5.33)-(5.34) with Q = R = I (the thesis does not stat
             "1/6 and tf w0 drop the kinematics' 1/2 (toolbox/selection/optimal.py); "
             "search (analysis/table_5_2_search.py, docs/findings.md): no reading reproduces the printed norms; "
             "the closest, eps reading with Q = 1.135 I (or diag(1.161, 1.157, 0.945)), is 4.2 % (3.7 %) off "
-            "at worst, and it ties sim 2 (5.27e-3 both) where the thesis prints 5.10e-3 / 5.18e-3; "
+            "at worst (3.0 % with a free horizon, tf = 34.4 s), and it ties sim 2 (5.27e-3 both) where the thesis "
+            "prints 5.10e-3 / 5.18e-3; "
             "the angle reading is at best 47.1 % off; the OCR's 1/6, tf w0 at best 22.6 %")
 
 NOTES = {

@@ -12,7 +12,9 @@ each with the initial error read as ``eps`` (``e0+- = +-eps~``) or ``angle``
 (``e0+ = theta/2 k``, ``e0- = (theta - 2 pi)/2 k``).  Weights (only ``R^-1 Q`` enters):
 ``Q = R = I``; ``Q = rho I, R = I`` with the rho that minimises the largest relative error over the
 six printed norms (log grid 1e-3..1e3, then golden refinement); a diagonal ``Q = diag(q1, q2, q3)``
-fitted by least squares (log-parameters, SciPy) to the six norms.  ``t_f = 30 s``, the table's horizon.
+fitted by least squares (log-parameters, SciPy) to the six norms.  ``t_f = 30 s``, the table's horizon,
+except in one more row per reading where ``rho`` and ``t_f`` are both free (minimax, Nelder-Mead
+from 15 starts): the horizon moves the drift term ``c_w t_f w0`` against ``H``.
 
 :func:`search` returns one row per (reading, error reading, weights): the six norms and the
 largest relative error.  The re-derived reading with ``Q = R = I`` equals
@@ -84,6 +86,22 @@ def _best_diag(reading, er, rho0):
     return np.exp(res.x)
 
 
+def _best_rho_tf(reading, er):
+    from scipy.optimize import minimize
+
+    def worst(z):
+        return _worst(terminal_norms(reading, er, math.exp(z[0]), t_final=math.exp(z[1])))
+
+    best = None
+    for t0 in (10.0, 20.0, 30.0, 40.0, 60.0):
+        for r0 in (0.1, 1.0, 10.0):
+            r = minimize(worst, [math.log(r0), math.log(t0)], method="Nelder-Mead",
+                         options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 4000})
+            if best is None or r.fun < best.fun:
+                best = r
+    return math.exp(best.x[0]), math.exp(best.x[1])
+
+
 def search() -> list:
     """All candidate rows (module docstring), ordered as READINGS x (eps, angle) x weights."""
     rows = []
@@ -91,11 +109,13 @@ def search() -> list:
         for er in ("eps", "angle"):
             rho = _best_rho(reading, er)
             qd = _best_diag(reading, er, rho)
-            for label, q in (("Q = R = I", 1.0), (f"Q = {rho:.4g} I", rho),
-                             ("Q = diag(" + ", ".join(f"{x:.4g}" for x in qd) + ")", qd)):
-                n = terminal_norms(reading, er, q)
+            rho_t, tf = _best_rho_tf(reading, er)
+            for label, q, t_f in (("Q = R = I", 1.0, TF), (f"Q = {rho:.4g} I", rho, TF),
+                                  ("Q = diag(" + ", ".join(f"{x:.4g}" for x in qd) + ")", qd, TF),
+                                  (f"Q = {rho_t:.4g} I, t_f = {tf:.4g} s", rho_t, tf)):
+                n = terminal_norms(reading, er, q, t_final=t_f)
                 rows.append({"reading": reading, "error_reading": er, "weights": label, "q": np.broadcast_to(q, 3).tolist(),
-                             "norms": n.tolist(), "max_rel_err": _worst(n)})
+                             "t_final": t_f, "norms": n.tolist(), "max_rel_err": _worst(n)})
     return rows
 
 

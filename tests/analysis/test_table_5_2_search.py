@@ -28,13 +28,18 @@ def test_only_ratio_ch_q_matters():
 @pytest.mark.slow
 def test_no_reading_reproduces_the_printed_norms():
     rows = search()
-    assert len(rows) == len(READINGS) * 2 * 3
-    best = min(rows, key=lambda r: r["max_rel_err"])
-    # closest: eps reading (re-derived, or mixed-H with half the weight), diagonal Q, 3.7 % at worst
+    assert len(rows) == len(READINGS) * 2 * 4
+    fixed = [r for r in rows if r["t_final"] == 30.0]
+    best = min(fixed, key=lambda r: r["max_rel_err"])
+    # closest at the table's 30 s: eps reading (re-derived, or mixed-H with half the weight), diagonal Q, 3.7 %
     assert best["error_reading"] == "eps" and best["max_rel_err"] == pytest.approx(0.037, abs=0.001)
-    assert all(r["max_rel_err"] > 0.03 for r in rows)
+    # a free horizon makes c_w t_f and c_h t_f^3 rho two free parameters: every reading then gives 3.0 % (eps)
+    free = [r["max_rel_err"] for r in rows if r["t_final"] != 30.0 and r["error_reading"] == "eps"]
+    assert free == pytest.approx([0.0298] * 4, abs=0.0005)
+    assert all(r["max_rel_err"] > 0.029 for r in rows)
     # the eps reading ties sim 2 for every diagonal Q: |e_f+| = |e_f-| (printed 5.10e-3 / 5.18e-3)
     assert all(abs(r["norms"][2] - r["norms"][3]) < 1e-15 for r in rows if r["error_reading"] == "eps")
     ident = [r for r in rows if r["weights"] == "Q = R = I" and r["reading"] == "re-derived"]
     assert [round(r["max_rel_err"], 3) for r in ident] == [0.181, 2.767]  # eps, angle (the table's 18 % / 277 %)
-    assert min(r["max_rel_err"] for r in rows if r["error_reading"] == "angle") == pytest.approx(0.471, abs=0.001)
+    assert min(r["max_rel_err"] for r in fixed if r["error_reading"] == "angle") == pytest.approx(0.471, abs=0.001)
+    assert min(r["max_rel_err"] for r in rows if r["error_reading"] == "angle") == pytest.approx(0.439, abs=0.001)

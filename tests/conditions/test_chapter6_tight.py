@@ -9,6 +9,7 @@ from toolbox.conditions import Bounds, CascadeGains, certify, check, check_from_
 from toolbox.conditions.certify_chapter6 import tight_translational_residual
 from toolbox.conditions.chapter6_hybrid import interconnection_6_3
 from toolbox.conditions.params import HybridFormationGains
+from toolbox.control.gains import SlidingGains
 from toolbox.errors import ToolboxInputError
 
 B = Bounds(w_d=0.01, w_d_dot=0.001, disturbance=0.001, delta_w=1.0, force=0.05)
@@ -82,8 +83,10 @@ def test_6_2_infeasible_does_not_certify_and_tight_residual_below_closed():
     assert v.conservatism["R_follower_tight"] > math.sqrt(2.0)
     ok = certify("6.2", CascadeGains(), B, **KW)
     assert ok.conservatism["zeta_V_tight"] == pytest.approx(0.5 * math.sqrt(1 + 16), rel=1e-6)
-    assert ok.conservatism["delta_leader_tight"] <= check("3.5", __import__("toolbox").control.gains.SlidingGains(),
-                                                          B).delta
+    assert ok.conservatism["delta_leader_tight"] <= check("3.5", SlidingGains(), B).delta
+    # the follower flow matrix: the tight minimum eigenvalue is never below the closed form's (Lemma 3.1)
+    cq = next(c for c in ok.certificates if "flow matrix" in c.name)
+    assert cq.margin >= ok.condition("follower Q positive definite (Assumption A.6)").value * (1 - 1e-8)
 
 
 def test_6_3_closed_form_constants():
@@ -99,6 +102,14 @@ def test_6_3_closed_form_constants():
     assert k["delta_s"] == pytest.approx(0.008 + (0.001 + k["interconnection"]) / 0.125, rel=1e-12)
     v = check("6.3", g, B)
     assert v.feasible and v.delta == pytest.approx(k["delta_s"], rel=1e-15)
+    t = certify("6.3", g, B, **KW)
+    # flow matrices: tight minimum eigenvalue >= the closed form's 1/8 (Lemma 4.1 on h eta >= 0)
+    for cname, vname in (("leader flow matrix Q(x) (B.194)", "leader flow decrease matrix positive"),
+                         ("follower flow matrix Q_f(x) (B.272)", "follower Q positive definite")):
+        c = next(c for c in t.certificates if c.name == cname)
+        assert c.certified and c.margin >= v.condition(vname).value * (1 - 1e-8)
+    # interconnection and residual: tight <= closed (the closed form bounds every term)
+    assert t.conservatism["interconnection_tight"] <= k["interconnection"] and t.delta_tight <= v.delta
 
 
 @pytest.mark.parametrize("gains,name", [

@@ -74,7 +74,8 @@ _TIGHT_REPLACES = {"kp above triangulation threshold", "lambda interval (triangu
 def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3000, n_starts: int = 6) -> Verdict:
     """Tight level: worst case over the compact operating region (CasADi/IPOPT multistart +
     seeded sampling, cvxpy LMI for the constant P of (B.132)/(B.207)).  Available for
-    3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, 4.1, 4.2, 4.3.
+    3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, 4.1, 4.2, 4.3, and 6.1-6.5
+    (:func:`toolbox.conditions.certify_chapter6.certify_chapter6`).
 
     The verdict carries the certificates, ``lambda_max_tight`` on the lambda-bounding
     conditions (the closed-form lambda_max is a valid lower bound of it; if a solver reports a
