@@ -114,8 +114,9 @@ def search() -> list:
                                   ("Q = diag(" + ", ".join(f"{x:.4g}" for x in qd) + ")", qd, TF),
                                   (f"Q = {rho_t:.4g} I, t_f = {tf:.4g} s", rho_t, tf)):
                 n = terminal_norms(reading, er, q, t_final=t_f)
-                rows.append({"reading": reading, "error_reading": er, "weights": label, "q": np.broadcast_to(q, 3).tolist(),
-                             "t_final": t_f, "norms": n.tolist(), "max_rel_err": _worst(n)})
+                rows.append({"reading": reading, "error_reading": er, "weights": label,
+                             "q": np.broadcast_to(q, 3).tolist(), "t_final": t_f, "norms": n.tolist(),
+                             "max_rel_err": _worst(n)})
     return rows
 
 

@@ -70,9 +70,10 @@ def test_certify_falls_back_to_an_error_naming_theorem():
     assert e.value.field == "theorem"
 
 
-@pytest.mark.parametrize("law,gains,theorem", [("pd+", {"kp": 2.0, "kd": 2.0}, "3.2"), ("pd+", {"kp": 2.0, "kd": 2.0}, "3.3"),
-                                               ("sliding", {"kq": 1.0, "kw": 2.0, "gamma": 1.0}, "3.4"),
-                                               ("pd+exp", {"kp": 1.0, "kd": 1.6, "k1": 1.0, "k2": 1.0}, "3.7")])
+@pytest.mark.parametrize("law,gains,theorem", [
+    ("pd+", {"kp": 2.0, "kd": 2.0}, "3.2"), ("pd+", {"kp": 2.0, "kd": 2.0}, "3.3"),
+    ("sliding", {"kq": 1.0, "kw": 2.0, "gamma": 1.0}, "3.4"),
+    ("pd+exp", {"kp": 1.0, "kd": 1.6, "k1": 1.0, "k2": 1.0}, "3.7")])
 def test_scenario_selects_known_disturbance_theorem(law, gains, theorem):
     sc = {"spacecraft": {"inertia": [4.35, 4.33, 3.664]},
           "controller": dict({"law": law, "theorem": theorem, "disturbance_known": True}, **gains),

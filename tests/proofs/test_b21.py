@@ -44,7 +44,8 @@ def test_casadi_leader_torque_is_the_kernel_torque():
     for _ in range(20):
         x = _state(rng)
         t = float(rng.uniform(0, 50))
-        tau_l, _ = formation_torques(t, x, hs.packed(), hs.packed(), J, Ji, J, REF.packed(), REF.packed(), np.zeros(3), 0.0)
+        tau_l, _ = formation_torques(t, x, hs.packed(), hs.packed(), J, Ji, J, REF.packed(), REF.packed(), np.zeros(3),
+                                     0.0)
         wd, wdd = reference_rate(t, REF.packed())
         qt = qmul(qconj(x[14:18]), x[0:4])
         s = x[4:7] - rotation_matrix(qt).T @ wd + 0.5 * G.gamma * qt[1:4]

@@ -39,8 +39,6 @@ __all__ = [
     "max_gen_eig_over_region",
     "lmi_max_lambda",
     "sample_region",
-    "rotation_of",
-    "t_transpose",
     "max_norm_over_region",
 ]
 
@@ -277,19 +275,6 @@ def max_gen_eig_over_region(name, build_MC, region, *, n_samples=4000, n_starts=
     return Certificate(name, True, Mx, margin, "ipopt (casadi)", ca.__version__, status, tol, recheck_ok=recheck,
                        recheck_value=mu_np, sampled_value=sampled, argopt=_unpack(region, xp),
                        info={"nlp_objective": f, "c_at_opt": cx.tolist()})
-
-
-def rotation_of(q):
-    """R(q) (2.18) of a CasADi quaternion (scalar first, unit): ``I + 2 eta S(eps) + 2 S(eps)^2``."""
-    S = skew(q[1:4])
-    return ca.DM.eye(3) + 2 * q[0] * S + 2 * S @ S
-
-
-def t_transpose(q):
-    """T_e(e_q+)^T (3.6), the 3x4 matrix with ``T^T e_q+ = eps/2``; ``T^T T = I/4`` (all singular values 1/2)."""
-    eta, eps = q[0], q[1:4]
-    T = 0.5 * ca.vertcat(eps.T, eta * ca.DM.eye(3) + skew(eps))
-    return T.T
 
 
 def max_norm_over_region(name, build_M, region, exact=None, *, seed=0, n_samples=3000, n_starts=6):

@@ -34,7 +34,8 @@ import numpy as np
 
 from ..control.gains import SlidingGains
 from . import certificate as cert
-from .certificate import max_norm_over_region, rotation_of, t_transpose
+from ..symbolic import error_kinematics_matrix, rotation_matrix
+from .certificate import max_norm_over_region
 from .chapter3 import certify_3_5
 from .chapter6_hybrid import certify_6_3
 from .params import Bounds, CascadeGains
@@ -104,7 +105,9 @@ def _certify_translational(name, k_s, k_p, sigma, *, seed, n_starts, n_samples):
 
 
 def _cons_residual(closed, tight):
-    return (closed / tight) if (tight and math.isfinite(tight) and tight > 0) else (1.0 if closed == tight else math.nan)
+    if tight and math.isfinite(tight) and tight > 0:
+        return closed / tight
+    return 1.0 if closed == tight else math.nan
 
 
 def _finish(v: Verdict, certs, delta_tight, cons, notes=()):
@@ -119,8 +122,11 @@ def _certify_6_1(g: CascadeGains, b: Bounds, v, kw):
     region = [("quat", "q_l", 0.0), ("quat", "q_s", -1.0)]
     jmin_actual = float(np.linalg.eigvalsh(np.asarray(b.inertia))[0])
     exact_J = math.sqrt(g.kfp ** 2 + 4 * g.kfd ** 2) / (2.0 * jmin_actual)
-    c, z_J = max_norm_over_region("growth constant zeta of g(x) (B.248), max over the region", lambda s: Ji @ ca.horzcat(
-        g.kfp * t_transpose(s["q_l"]), g.kfd * rotation_of(s["q_s"])), region, exact_J, **kw)
+    def build(s):
+        return Ji @ ca.horzcat(g.kfp * error_kinematics_matrix(s["q_l"], 1.0).T, g.kfd * rotation_matrix(s["q_s"]))
+
+    c, z_J = max_norm_over_region("growth constant zeta of g(x) (B.248), max over the region", build, region, exact_J,
+                                  **kw)
     zeta_t = max(z_J, exact)
     zeta_c = v.condition("interconnection linear growth (Assumption A.2)").value
     cons = {"zeta_closed": zeta_c, "zeta_tight": zeta_t, "zeta_ratio": zeta_c / zeta_t,
@@ -136,7 +142,8 @@ def _certify_6_2(g: CascadeGains, b: Bounds, v, kw):
     R_l_t = math.sqrt(c7l / c6l) * dl_t
     zeta_exact = 0.5 * math.sqrt(g.kfp ** 2 + 4 * g.kfd ** 2)
     c_z, zeta_t = max_norm_over_region("interconnection constant zeta_V (B.252)-(B.253), max over the region",
-                                    lambda s: ca.horzcat(g.kfp * t_transpose(s["q_l"]), g.kfd * rotation_of(s["q_s"])),
+                                    lambda s: ca.horzcat(g.kfp * error_kinematics_matrix(s["q_l"], 1.0).T,
+                                                         g.kfd * rotation_matrix(s["q_s"])),
                                     [("quat", "q_l", 0.0), ("quat", "q_s", -1.0)], zeta_exact, **kw)
     c_f, df_t = certify_3_5(fg, replace(b, disturbance=b.disturbance + zeta_t * R_l_t), seed=kw["seed"],
                             n_starts=kw["n_starts"])
@@ -172,8 +179,8 @@ def _certify_6_4(g: CascadeGains, b: Bounds, v, kw):
     c, dt = _certify_translational("tight residual (B.278)-(B.281)", g.kdt, g.gamma_t * g.kpt, b.force, **kw)
     ratio = max(g.m_f, g.kpt) / min(g.m_f, g.kpt)
     R_t = math.sqrt(ratio) * dt
-    others = [x for x in v.conditions if x.required and x.name not in ("translational ultimate bound in position region",
-                                                                       "residual below target")]
+    replaced = ("translational ultimate bound in position region", "residual below target")
+    others = [x for x in v.conditions if x.required and x.name not in replaced]
     ok = (all(x.holds for x in others) and R_t < b.pos_err and (b.residual is None or dt <= b.residual))
     cons = {"residual_ratio": _cons_residual(v.delta, dt), "R_tight": R_t, "tight_feasible": bool(ok and c.certified)}
     return _finish(v, [c], dt, cons)

@@ -47,6 +47,7 @@ import casadi as ca
 import numpy as np
 
 from ..control.gains import SlidingGains
+from ..symbolic import rotation_matrix, sliding_torque, te_eq
 from . import certificate as cert
 from .chapter3 import _check_type, _gd, _residual_target, certify_3_5
 from .params import Bounds, HybridFormationGains
@@ -77,7 +78,8 @@ def interconnection_6_3(g: HybridFormationGains, b: Bounds) -> dict:
     A = math.sqrt(2.0 * Vmax / jlm)
     Ew = A + g.gamma / 2.0
     A_l = b.w_d + Ew
-    B_lt = jlM * (b.w_d_dot + (b.w_d + g.gamma / 4.0) * Ew) + jlM * A_l * (b.w_d + g.gamma / 2.0) + g.kq / 2.0 + g.kw * A
+    B_lt = (jlM * (b.w_d_dot + (b.w_d + g.gamma / 4.0) * Ew) + jlM * A_l * (b.w_d + g.gamma / 2.0)
+            + g.kq / 2.0 + g.kw * A)
     ratio = b.j_M / jlm
     inter = ratio * (b.disturbance + (0.0 if g.leader_torque_feedforward else B_lt))
     beta_f = b.disturbance + inter
@@ -102,7 +104,8 @@ def theorem_6_3(gains: HybridFormationGains, bounds: Bounds) -> Verdict:
         Condition("follower Q positive definite", "B.272", k["q_fm"], 0.0, "lower",
                   note="Q_f = diag{gamma_f kfq/8 I, kfw I} (Lemma 4.1)"),
         Condition("follower jump decrease", "B.274", -2.0 * g.sigma_f, 0.0, "upper",
-                  note="V_f(G_f(x1)) - V_f(x1) = 2 h_f (kfq eta - gamma_f/2 eps^T J_f e_w) <= -2 sigma_f on D_f (6.14b)"),
+                  note="V_f(G_f(x1)) - V_f(x1) = 2 h_f (kfq eta - gamma_f/2 eps^T J_f e_w) <= -2 sigma_f "
+                       "on D_f (6.14b)"),
         Condition("follower hysteresis below switching limit", "6.14", g.sigma_f, g.kfq, "upper",
                   note="sigma_f < kfq: otherwise D_f is empty at e_fw = 0"),
         Condition("leader state bound A (sup |s_l|)", "B.264", k["A"], math.inf, "upper", required=False,
@@ -123,18 +126,17 @@ def theorem_6_3(gains: HybridFormationGains, bounds: Bounds) -> Verdict:
 
 
 def leader_torque_casadi(g: HybridFormationGains, J_l, q, s, wd, wdd):
-    """tau_l of (4.15a) (h = +1) as a CasADi expression of the error quaternion q~ (unit), s_lh,
-    w_d, w_d_dot: ``J omega_r_dot - S(J omega) omega_r - k_q T^T e - k_w s`` (module docstring)."""
+    """tau_l of (4.15a) (h = +1) as a CasADi expression of the error quaternion q~ (unit), s_lh and
+    the desired-frame w_d, w_d_dot: the symbolic layer's :func:`toolbox.symbolic.sliding_torque`
+    (``J omega_r_dot - S(J omega) omega_r - k_q T^T e - k_w s``) at ``e_w = s - gamma T^T e``."""
     J = ca.DM(np.asarray(J_l, float))
-    eta, eps = q[0], q[1:4]
-    C = cert.rotation_of(q).T  # R(q~)^T: desired frame -> body
-    Te = 0.5 * eps  # T_h^T e_hq, h = +1
-    ew = s - g.gamma * Te
-    w = ew + C @ wd
-    wr = C @ wd - g.gamma * Te
-    eps_dot = 0.5 * (eta * ew + ca.cross(eps, ew))
-    wr_dot = C @ wdd - ca.cross(ew, C @ wd) - g.gamma * 0.5 * eps_dot
-    return J @ wr_dot - ca.cross(J @ w, wr) - g.kq * Te - g.kw * s
+    Rt = rotation_matrix(q).T  # desired frame -> body
+    w_d = Rt @ wd
+    e_w = s - g.gamma * te_eq(q, 1.0)
+    wdot_d = Rt @ wdd - ca.cross(e_w, w_d)
+    p = ca.DM.zeros(10)
+    p[0], p[1], p[8] = g.kq, g.kw, g.gamma
+    return sliding_torque(p, 1.0, J, q, e_w, w_d, wdot_d)
 
 
 def certify_6_3(gains: HybridFormationGains, bounds: Bounds, v: Verdict, *, seed=0, n_samples=3000, n_starts=6):
@@ -158,11 +160,12 @@ def certify_6_3(gains: HybridFormationGains, bounds: Bounds, v: Verdict, *, seed
     # unit balls scaled by the bounds (IPOPT's tolerances are absolute: keep the variables O(1))
     region = [("quat", "q", -1.0), ("ball", "s", 1.0, 3), ("ball", "wd", 1.0, 3), ("ball", "wdd", 1.0, 3),
               ("ball", "d", 1.0, 3)]
-    if g.leader_torque_feedforward:
-        build = lambda sym: Jli @ (b.disturbance * sym["d"])  # noqa: E731
-    else:
-        build = lambda sym: Jli @ (leader_torque_casadi(g, J_l, sym["q"], k["A"] * sym["s"], b.w_d * sym["wd"],  # noqa: E731
-                                                        b.w_d_dot * sym["wdd"]) + b.disturbance * sym["d"])
+    def build(sym):
+        d = b.disturbance * sym["d"]
+        if g.leader_torque_feedforward:
+            return Jli @ d
+        return Jli @ (leader_torque_casadi(g, J_l, sym["q"], k["A"] * sym["s"], b.w_d * sym["wd"],
+                                           b.w_d_dot * sym["wdd"]) + d)
     # max over the relative rotation of |J_f R y| is j_fM |y|: the NLP runs on y = J_l^-1 (tau_l + tau_ld)
     c_g, y_max = cert.max_norm_over_region("interconnection max |J_f R J_l^-1 (tau_l + tau_ld)| (B.264)", build,
                                            region, None, seed=seed, n_samples=n_samples, n_starts=n_starts)

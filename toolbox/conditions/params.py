@@ -190,7 +190,8 @@ class HybridFormationGains:
             J.setflags(write=False)
             object.__setattr__(self, "leader_inertia", J)
         if not isinstance(self.leader_torque_feedforward, bool):
-            raise ToolboxInputError("leader_torque_feedforward", f"must be true or false, got {self.leader_torque_feedforward!r}")
+            raise ToolboxInputError("leader_torque_feedforward",
+                                    f"must be true or false, got {self.leader_torque_feedforward!r}")
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,8 @@ from . import chapter6 as c6
 from . import chapter6_hybrid as c6h
 from . import chapter8 as c8
 from . import known_disturbance as kd
-from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridFormationGains, HybridOutputFeedbackGains, HybridPDGains,
-                     HybridSlidingGains, NSBGains, OutputFeedbackGains)
+from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridFormationGains, HybridOutputFeedbackGains,
+                     HybridPDGains, HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
 
 __all__ = ["THEOREMS", "LAW_THEOREM", "theorem_id", "check"]

@@ -146,7 +146,8 @@ def verify_6_3(gains, b, *, runs, seed, t_final, dt, record_every, ball=0.05):
                "max_follower_Vdot_minus_bound": worst_f, "max_interconnection": max_inter,
                "interconnection_bound": k["interconnection"], "jump_decrease_margin": jmargin,
                "jumps_by_body": jump_counts, "delta_l": delta_l, "delta_f": k["delta_f"],
-               "state": "x1 = [e_fhq, s_fh], x2 = [e_lhq, s_lh]", "ball": delta_s, "max_Vdot_outside": max(worst_l, worst_f)}
+               "state": "x1 = [e_fhq, s_fh], x2 = [e_lhq, s_lh]", "ball": delta_s,
+               "max_Vdot_outside": max(worst_l, worst_f)}
     return VerifyReport("6.3", v.feasible, tuple(v.failed), runs, seed, float(delta_s), float(delta_s), n_viol,
                         n_runs_viol, entered, stayed, ended, max_final, 0, details, n_jumps, n_jviol, n_runs_jviol,
                         n_fail)
