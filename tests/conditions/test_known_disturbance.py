@@ -7,7 +7,7 @@ import pytest
 
 from toolbox.conditions import Bounds, check, check_from_scenario, certify
 from toolbox.conditions.known_disturbance import KNOWN_NOTE
-from toolbox.conditions.theorems import THEOREMS, theorem_id
+from toolbox.conditions.theorems import KNOWN_DISTURBANCE_THEOREMS, LAW_THEOREM, THEOREMS, theorem_id
 from toolbox.control.gains import DecayFunction, ExpGains, GainFunction, NonlinearGains, PDPlusGains, SlidingGains
 from toolbox.errors import ToolboxInputError
 
@@ -83,3 +83,11 @@ def test_scenario_selects_known_disturbance_theorem(law, gains, theorem):
     # and the law's default theorem is unchanged
     del sc["controller"]["theorem"]
     assert check_from_scenario(sc).theorem != theorem
+
+
+def test_law_mapping_and_defaults_unchanged():
+    assert KNOWN_DISTURBANCE_THEOREMS == {"pd+": ("3.2", "3.3"), "sliding": ("3.4",), "pd+exp": ("3.7",),
+                                          "pd+nonlinear": ("3.8",)}
+    # the laws' default (unknown-disturbance) theorems stay as they were
+    assert {k: LAW_THEOREM[k] for k in KNOWN_DISTURBANCE_THEOREMS} == {"pd+": "C3.1", "sliding": "3.5",
+                                                                       "pd+exp": "3.9", "pd+nonlinear": "3.10"}

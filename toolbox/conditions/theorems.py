@@ -21,7 +21,7 @@ from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridFormati
                      HybridPDGains, HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
 
-__all__ = ["THEOREMS", "LAW_THEOREM", "theorem_id", "check"]
+__all__ = ["THEOREMS", "LAW_THEOREM", "KNOWN_DISTURBANCE_THEOREMS", "theorem_id", "check"]
 
 THEOREMS = {
     "3.2": (kd.theorem_3_2, PDPlusGains),
@@ -50,6 +50,13 @@ THEOREMS = {
 #: The known-disturbance theorems 3.2/3.3 (law "pd+"), 3.4 ("sliding"), 3.7 ("pd+exp") and 3.8
 #: ("pd+nonlinear") take the gains of those laws; a scenario selects them with ``theorem = "3.2"``
 #: etc. (the laws' default theorems are the unknown-disturbance ones).
+#: Scenario law -> its known-disturbance theorems (the laws whose gains class the theorem takes):
+#: ``{"pd+": ("3.2", "3.3"), "sliding": ("3.4",), "pd+exp": ("3.7",), "pd+nonlinear": ("3.8",)}``.
+KNOWN_DISTURBANCE_THEOREMS = {
+    name: tuple(t for t in ("3.2", "3.3", "3.4", "3.7", "3.8") if THEOREMS[t][1] is s.gains)
+    for name, s in LAWS.items() if any(THEOREMS[t][1] is s.gains for t in ("3.2", "3.3", "3.4", "3.7", "3.8"))
+}
+
 #: Scenario law -> theorem, read from the law table :data:`toolbox.control.schema.LAWS`.
 #: "output-feedback" (constant gains (3.30)-(3.32)) is Corollary 3.2; Theorem 3.12 (restricted
 #: domain) is selectable with ``theorem = "3.12"``.
