@@ -184,3 +184,12 @@ def test_verify_6_3_without_disturbance_feedforward_converges_into_ball():
     r = verify("6.3", HybridFormationGains(leader_torque_feedforward=True), b, runs=2, seed=3, t_final=30.0, ball=0.05)
     assert r.details["max_interconnection"] == 0.0 and r.v_increase_violations == 0
     assert r.prediction_holds and r.max_final_norm < 0.05
+
+
+@pytest.mark.parametrize("theorem", ["6.1", "6.2", "6.4", "6.5", "6.3"])
+def test_wrong_gains_class_raises_naming_gains(theorem):
+    wrong = HybridFormationGains() if theorem != "6.3" else CascadeGains()
+    for fn in (check, certify):
+        with pytest.raises(ToolboxInputError) as e:
+            fn(theorem, wrong, B)
+        assert e.value.field == "gains"

@@ -37,7 +37,7 @@ import numpy as np
 from ..validate import positive
 from ..control.gains import SlidingGains
 from ..errors import ToolboxInputError
-from .chapter3 import _gd, _residual_target, theorem_3_5
+from .chapter3 import _check_type, _gd, _residual_target, theorem_3_5
 from .params import Bounds, CascadeGains
 from .verdict import Condition, Verdict
 
@@ -102,6 +102,7 @@ def _translational(g: CascadeGains, b: Bounds, eq="B.281"):
 
 def theorem_6_1(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.1: leader PD+ (3.14), follower (6.6); cascade Theorem A.11 (Assumptions A.1-A.3)."""
+    _check_type(gains, CascadeGains, "6.1")
     g, b = gains, bounds
     zeta = growth_bound_B248(g.kfp, g.kfd, b.inertia)
     conds = [
@@ -117,6 +118,7 @@ def theorem_6_1(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_2(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.2: leader sliding (3.17), follower (6.7) with disturbances; Theorem A.12 (A.4-A.7)."""
+    _check_type(gains, CascadeGains, "6.2")
     g, b = gains, bounds
     vl = theorem_3_5(SlidingGains(g.kp, g.kd, g.gamma), b)
     c6l, c7l = 0.5 * min(g.kp, b.j_m), 0.5 * max(g.kp, b.j_M)
@@ -142,6 +144,7 @@ def theorem_6_2(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.4: translational sliding law with disturbance, (B.276)-(B.282)."""
+    _check_type(gains, CascadeGains, "6.4")
     t, delta = _translational(gains, bounds)
     conds = t + _residual_target(delta, bounds, "B.281")
     return Verdict("6.4", "translational sliding surface, unknown disturbance (6.19)", tuple(conds), delta=delta,
@@ -150,6 +153,7 @@ def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_5(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.5: (6.23) after the change of coordinates (B.283); (B.290), (B.292)."""
+    _check_type(gains, CascadeGains, "6.5")
     g, b = gains, bounds
     q_m = min(g.gamma_t * g.kpt, g.kdt)
     delta = b.force / q_m
