@@ -193,3 +193,14 @@ def test_wrong_gains_class_raises_naming_gains(theorem):
         with pytest.raises(ToolboxInputError) as e:
             fn(theorem, wrong, B)
         assert e.value.field == "gains"
+
+
+def test_scenario_leader_inertia_and_feedforward_reach_the_check():
+    sc = _rotation_scenario(torque_feedforward=True, inertia=[4.35, 4.33, 3.664])
+    sc["leader"]["inertia"] = [6.0, 5.0, 5.5]
+    v = check_from_scenario(sc)
+    # interconnection (j_fM/j_lm) beta_d with the leader's j_lm = 5 and the follower's j_fM = 4.35
+    assert v.condition("interconnection uniformly bounded").value == pytest.approx(4.35 / 5.0 * 0.001, rel=1e-12)
+    with pytest.raises(ToolboxInputError) as e:
+        check_from_scenario(_rotation_scenario(torque_feedforward="yes"))
+    assert e.value.field == "follower.torque_feedforward"
