@@ -53,8 +53,10 @@ def test_3_8_constant_functions_fail_only_the_informational_monotonicity():
     g = NonlinearGains(1.0, 2.0, GainFunction("constant"), GainFunction("constant"), DecayFunction("constant"))
     v = check("3.8", g, B)
     assert v.feasible  # the proof (B.69)-(B.80) holds for the static PD+ (nu(4) = 1)
-    assert set(v.failed) == {"alpha strictly increasing (alpha(4) - alpha(0))",
-                             "beta strictly increasing (beta(4) - beta(0))", "nu strictly decreasing (nu(0) - nu(4))"}
+    assert {c.name for c in v.conditions if not c.holds} == {"alpha strictly increasing (alpha(4) - alpha(0))",
+                                                             "beta strictly increasing (beta(4) - beta(0))",
+                                                             "nu strictly decreasing (nu(0) - nu(4))"}
+    assert not any(c.required for c in v.conditions if not c.holds)
     assert v.condition("nu(4) positive (V_dot <= -kd nu(4) |e_w|^2)").value == pytest.approx(1.0, abs=1e-15)
 
 
