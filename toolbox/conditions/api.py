@@ -15,6 +15,7 @@ from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
 from . import chapter8 as c8
+from .certify_chapter6 import CERTIFIABLE_6, certify_chapter6
 from .params import bounds_from_dict
 from .params import Bounds, CascadeGains, NSBGains
 from .design import design
@@ -66,7 +67,8 @@ _TIGHT_REPLACES = {"kp above triangulation threshold", "lambda interval (triangu
 def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3000, n_starts: int = 6) -> Verdict:
     """Tight level: worst case over the compact operating region (CasADi/IPOPT multistart +
     seeded sampling, cvxpy LMI for the constant P of (B.132)/(B.207)).  Available for
-    3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, 4.1, 4.2, 4.3.
+    3.5, 3.9, C3.1, 3.10, 3.11, C3.2, 3.12, 4.1, 4.2, 4.3, and 6.1-6.5
+    (:func:`toolbox.conditions.certify_chapter6.certify_chapter6`).
 
     The verdict carries the certificates, ``lambda_max_tight`` on the lambda-bounding
     conditions (the closed-form lambda_max is a valid lower bound of it; if a solver reports a
@@ -80,6 +82,8 @@ def certify(theorem, gains, bounds: Bounds, *, seed: int = 0, n_samples: int = 3
     t = _theorem(theorem)
     if t == "8":
         return c8.certify_8(gains, bounds, seed=seed, n_samples=n_samples)
+    if t in CERTIFIABLE_6:  # Chapter 6: toolbox.conditions.certify_chapter6
+        return certify_chapter6(t, gains, bounds, seed=seed, n_samples=n_samples, n_starts=n_starts)
     v = check(t, gains, bounds)
     b = bounds
     kw = dict(seed=seed, n_samples=n_samples, n_starts=n_starts)

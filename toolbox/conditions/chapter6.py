@@ -15,6 +15,7 @@ r"""Chapter 6 (leader-follower formations, proofs B.19-B.23), as far as the cond
   disturbance ``beta_d + zeta_V R_l``: ``delta_f = (beta_d + zeta_V R_l)/q_fm`` (our reading of
   Assumptions A.6-A.7, (B.254)-(B.260), which state only existence), ultimate bound
   ``R_f = sqrt(c7/c6) delta_f < sqrt 2`` (Assumption 3.1 for the follower).
+* Theorem 6.3 (B.21): the hybrid formation attitude loop, :mod:`toolbox.conditions.chapter6_hybrid`.
 * Theorem 6.4 (B.22): translational sliding law (6.19), ``V_dot <= -p_m |x|^2 + sigma |x|`` (B.281)
   with ``P = diag{K_d, gamma K_p}``; ``delta = sigma/p_m`` and the sandwich ratio
   ``max{m_f, k_pM}/min{m_f, k_pm}`` of (B.282).  ``sigma = a_fd + m_f/m_l (a_ld + a_la)`` is
@@ -36,7 +37,7 @@ import numpy as np
 from ..validate import positive
 from ..control.gains import SlidingGains
 from ..errors import ToolboxInputError
-from .chapter3 import _gd, _residual_target, theorem_3_5
+from .chapter3 import _check_type, _gd, _residual_target, theorem_3_5
 from .params import Bounds, CascadeGains
 from .verdict import Condition, Verdict
 
@@ -101,6 +102,7 @@ def _translational(g: CascadeGains, b: Bounds, eq="B.281"):
 
 def theorem_6_1(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.1: leader PD+ (3.14), follower (6.6); cascade Theorem A.11 (Assumptions A.1-A.3)."""
+    _check_type(gains, CascadeGains, "6.1")
     g, b = gains, bounds
     zeta = growth_bound_B248(g.kfp, g.kfd, b.inertia)
     conds = [
@@ -116,6 +118,7 @@ def theorem_6_1(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_2(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.2: leader sliding (3.17), follower (6.7) with disturbances; Theorem A.12 (A.4-A.7)."""
+    _check_type(gains, CascadeGains, "6.2")
     g, b = gains, bounds
     vl = theorem_3_5(SlidingGains(g.kp, g.kd, g.gamma), b)
     c6l, c7l = 0.5 * min(g.kp, b.j_m), 0.5 * max(g.kp, b.j_M)
@@ -141,6 +144,7 @@ def theorem_6_2(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.4: translational sliding law with disturbance, (B.276)-(B.282)."""
+    _check_type(gains, CascadeGains, "6.4")
     t, delta = _translational(gains, bounds)
     conds = t + _residual_target(delta, bounds, "B.281")
     return Verdict("6.4", "translational sliding surface, unknown disturbance (6.19)", tuple(conds), delta=delta,
@@ -149,6 +153,7 @@ def theorem_6_4(gains: CascadeGains, bounds: Bounds) -> Verdict:
 
 def theorem_6_5(gains: CascadeGains, bounds: Bounds) -> Verdict:
     """Theorem 6.5: (6.23) after the change of coordinates (B.283); (B.290), (B.292)."""
+    _check_type(gains, CascadeGains, "6.5")
     g, b = gains, bounds
     q_m = min(g.gamma_t * g.kpt, g.kdt)
     delta = b.force / q_m
@@ -178,13 +183,40 @@ def _scalar_gain(K, field: str) -> float:
     return k
 
 
+def _hybrid_formation_gains(L: dict, F: dict):
+    """(HybridFormationGains, follower inertia) of a ``formation`` scenario's rotational part: the
+    keys ``kq, kw, gamma, sigma`` of [leader] and [follower] with the simulator's defaults
+    (:mod:`toolbox.formation.scenario`, 1, 2, 1, 0.1), the leader's inertia and
+    ``[follower] torque_feedforward``."""
+    from .params import HybridFormationGains
+
+    def num(section, t, key, default):
+        return positive(t.get(key, default), f"{section}.{key}")
+
+    ff = F.get("torque_feedforward", False)
+    if not isinstance(ff, bool):
+        raise ToolboxInputError("follower.torque_feedforward", f"must be true or false, got {ff!r}")
+    d = {"kq": 1.0, "kw": 2.0, "gamma": 1.0, "sigma": 0.1}
+    try:
+        g = HybridFormationGains(**{k: num("leader", L, k, v) for k, v in d.items()},
+                                 kfq=num("follower", F, "kq", 1.0), kfw=num("follower", F, "kw", 2.0),
+                                 gamma_f=num("follower", F, "gamma", 1.0), sigma_f=num("follower", F, "sigma", 0.1),
+                                 leader_inertia=L.get("inertia"), leader_torque_feedforward=ff)
+    except ToolboxInputError as e:
+        raise ToolboxInputError(e.field if "." in e.field else f"leader.{e.field}", e.problem) from None
+    return g, F.get("inertia", L.get("inertia"))
+
+
 def cascade_from_scenario(raw: dict):
     """(theorem, CascadeGains, inertia) of a ``synchronization`` or ``formation`` scenario.
 
     The gains are read under the scenario's own names (the keys ``simulate`` reads, with the
     simulator's defaults): synchronization ``pd+`` -> Theorem 6.1 with leader ``kp, kd`` and
     follower ``kp, kd`` as ``kfp, kfd``; ``sliding`` -> Theorem 6.2 with ``kq, kw, gamma`` of
-    leader and follower.  Formation ``mode = "translation"`` (or the translational part of
+    leader and follower.  Formation ``mode = "rotation"`` (the hybrid law of Section 6.3.1) ->
+    Theorem 6.3 with :class:`~toolbox.conditions.params.HybridFormationGains` from ``kq, kw, gamma,
+    sigma`` of [leader] and [follower] (``mode = "6dof"`` with ``[controller] theorem = "6.3"`` checks
+    its rotational part).  Formation ``mode = "translation"`` (or the translational part of
     ``"6dof"``): ``sliding`` (6.19) -> Theorem 6.4, ``i2-exp`` (6.23) -> Theorem 6.5, with
     ``K_p = k I``, ``K_d``, ``gamma`` (6.5: ``k_i/k_xi``) and the follower mass.  A
     ``[controller] theorem`` must be that theorem.  The inertia of the bounds is the
@@ -219,9 +251,8 @@ def cascade_from_scenario(raw: dict):
         from ..formation.translational import TranslationalGains
 
         mode = raw.get("mode", "translation")
-        if mode == "rotation":
-            raise ToolboxInputError("mode", "toolbox check has no closed-form check of Theorem 6.3 (the rotational formation); "
-                                            "mode = 'translation' or '6dof' checks Theorem 6.4 / 6.5")
+        if mode == "rotation" or (mode == "6dof" and str(ctrl.get("theorem", "")).strip() == "6.3"):
+            return ("6.3",) + _hybrid_formation_gains(L, F)
         law = ctrl.get("law", "sliding")
         if law not in _TRANS_THEOREM:
             raise ToolboxInputError("controller.law", f"law {law!r} has no Chapter 6 theorem; laws with one: "

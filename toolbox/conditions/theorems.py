@@ -14,16 +14,23 @@ from ..errors import ToolboxInputError
 from . import chapter3 as c3
 from . import chapter4 as c4
 from . import chapter6 as c6
+from . import chapter6_hybrid as c6h
 from . import chapter8 as c8
-from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridOutputFeedbackGains, HybridPDGains,
-                     HybridSlidingGains, NSBGains, OutputFeedbackGains)
+from . import known_disturbance as kd
+from .params import (Bounds, CascadeGains, ExpOutputFeedbackGains, HybridFormationGains, HybridOutputFeedbackGains,
+                     HybridPDGains, HybridSlidingGains, NSBGains, OutputFeedbackGains)
 from .verdict import Verdict
 
-__all__ = ["THEOREMS", "LAW_THEOREM", "theorem_id", "check"]
+__all__ = ["THEOREMS", "LAW_THEOREM", "KNOWN_DISTURBANCE_THEOREMS", "theorem_id", "check"]
 
 THEOREMS = {
+    "3.2": (kd.theorem_3_2, PDPlusGains),
+    "3.3": (kd.theorem_3_3, PDPlusGains),
+    "3.4": (kd.theorem_3_4, SlidingGains),
     "3.5": (c3.theorem_3_5, SlidingGains),
     "C3.1": (c3.corollary_3_1, PDPlusGains),
+    "3.7": (kd.theorem_3_7, ExpGains),
+    "3.8": (kd.theorem_3_8, NonlinearGains),
     "3.9": (c3.theorem_3_9, ExpGains),
     "3.10": (c3.theorem_3_10, NonlinearGains),
     "3.11": (c3.theorem_3_11, ExpOutputFeedbackGains),
@@ -34,9 +41,20 @@ THEOREMS = {
     "4.3": (c4.theorem_4_3, HybridOutputFeedbackGains),
     "6.1": (c6.theorem_6_1, CascadeGains),
     "6.2": (c6.theorem_6_2, CascadeGains),
+    "6.3": (c6h.theorem_6_3, HybridFormationGains),
     "6.4": (c6.theorem_6_4, CascadeGains),
     "6.5": (c6.theorem_6_5, CascadeGains),
     "8": (c8.theorem_8, NSBGains),
+}
+
+#: The known-disturbance theorems 3.2/3.3 (law "pd+"), 3.4 ("sliding"), 3.7 ("pd+exp") and 3.8
+#: ("pd+nonlinear") take the gains of those laws; a scenario selects them with ``theorem = "3.2"``
+#: etc. (the laws' default theorems are the unknown-disturbance ones).
+#: Scenario law -> its known-disturbance theorems (the laws whose gains class the theorem takes):
+#: ``{"pd+": ("3.2", "3.3"), "sliding": ("3.4",), "pd+exp": ("3.7",), "pd+nonlinear": ("3.8",)}``.
+KNOWN_DISTURBANCE_THEOREMS = {
+    name: tuple(t for t in ("3.2", "3.3", "3.4", "3.7", "3.8") if THEOREMS[t][1] is s.gains)
+    for name, s in LAWS.items() if any(THEOREMS[t][1] is s.gains for t in ("3.2", "3.3", "3.4", "3.7", "3.8"))
 }
 
 #: Scenario law -> theorem, read from the law table :data:`toolbox.control.schema.LAWS`.
