@@ -62,3 +62,41 @@ def select_sign(spec: str, q_err0: np.ndarray, e_w0: np.ndarray, context: dict |
     if s not in (1, -1):
         raise RuntimeError(f"selector {spec!r} returned {s}, not +1 or -1")
     return s
+
+
+def fixed_sign(spec: str):
+    """+1 or -1 when ``spec`` fixes the equilibrium (``"+"``, ``"-"``), None when a selector
+    chooses it from the initial state (``"shortest"`` and the Chapter 5 rules)."""
+    spec = parse_equilibrium(spec)
+    return {"+": 1, "-": -1}.get(spec)
+
+
+def resolve_sign(equilibrium: str, sign=None) -> int:
+    """The sign s of e_q (3.5) a deterministic export uses.
+
+    A fixed equilibrium (``"+"`` or ``"-"``) gives its sign, and an explicit ``sign`` that
+    contradicts it is an error.  A selector that chooses from the initial state
+    (``"shortest"``, the Chapter 5 rules) needs ``sign``.
+
+    Parameters
+    ----------
+    equilibrium : str
+        The controller's equilibrium specification.
+    sign : int, optional
+        +1 or -1.
+
+    Returns
+    -------
+    int
+    """
+    if sign is not None and (isinstance(sign, bool) or sign not in (1, -1)):
+        raise ToolboxInputError("sign", f"must be +1 or -1, got {sign!r}")
+    fixed = fixed_sign(equilibrium)
+    if fixed is not None:
+        if sign is not None and sign != fixed:
+            raise ToolboxInputError("sign", f"is {sign:+d} but the controller's equilibrium is {equilibrium!r}")
+        return fixed
+    if sign is None:
+        raise ToolboxInputError(
+            "sign", f"equilibrium {equilibrium!r} is chosen from the initial state; pass sign=+1 or -1")
+    return int(sign)

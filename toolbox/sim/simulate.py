@@ -33,7 +33,7 @@ from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from ..core.laws import lyapunov as _lyapunov
-from ..control.equilibrium import select_sign
+from ..control.equilibrium import fixed_sign, resolve_sign as _resolve_sign, select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
 from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
@@ -124,18 +124,26 @@ class ClosedLoop:
         return V, Vd
 
     # -- python-control ------------------------------------------------------
-    def to_nlsys(self, sign: int = 1, name: str = "attitude_loop"):
+    def to_nlsys(self, sign: Optional[int] = None, name: str = "attitude_loop", *, q0=None, w0=None):
         """This closed loop as a python-control ``NonlinearIOSystem``.
 
         States: q_IB (4), omega_IB_B (3), q_ID (4).  Input: an external
         disturbance torque (3), added to any configured one.  Outputs: q_IB,
         omega_IB_B and the applied torque tau (10).
+
+        The sign s of e_q (3.5) is the controller's: ``equilibrium = "+"`` or ``"-"``
+        fixes it (a contradicting ``sign`` is an error); a selector that chooses from the
+        initial state (``"shortest"``, the Chapter 5 rules) needs ``sign`` or the initial
+        state ``q0``, ``w0`` it chooses from (:meth:`choose_sign`).  The separate blocks
+        (plant, law, reference) are in :mod:`toolbox.interop`.
         """
         import control
 
         if self.noise is not None:
             raise ToolboxInputError("noise", "a python-control export is deterministic; remove the noise")
-        args = self.kernel_args(sign)
+        if sign is None and q0 is not None and fixed_sign(self.controller.equilibrium) is None:
+            sign = self.choose_sign(q0, w0 if w0 is not None else np.zeros(3))
+        args = self.kernel_args(_resolve_sign(self.controller.equilibrium, sign))
         z4, z3 = np.zeros(4), np.zeros(3)
         extra = self.disturbance.torque if self.disturbance is not None else None
 
