@@ -192,6 +192,17 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     click.echo(f"per-run results: {out_path}")
 
 
+@main.command()
+@click.argument("kind")
+@click.option("--law", help="An attitude law (kind attitude): pd+, sliding, hybrid-pd+, ...")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), help="File to write (never overwritten).")
+def init(kind, law, out_path):
+    """Write a commented template scenario for KIND (and LAW), built from the examples."""
+    from .templates import write_template
+
+    click.echo(f"wrote {write_template(kind, law, out_path)}")
+
+
 def _floats(text: str, name: str, n: int | None = None) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",")]
