@@ -149,8 +149,10 @@ def check(file, tight, as_json):
 @click.option("--scheduler", help="Run on an existing Dask cluster, e.g. tcp://host:8786.")
 @click.option("--out", "out_path", default="out/campaign.npz", show_default=True, type=click.Path(dir_okay=False),
               help="Per-run results (NPZ) with their provenance.")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False),
+              help="Also write histograms and error-angle percentile bands (PNG) into this directory.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
+def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, plot_dir, as_json):
     """Run a Monte Carlo campaign: FILE's [campaign] section, or the embedded default."""
     import copy
     from pathlib import Path
@@ -170,6 +172,10 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     res.save(out_path)
     out = res.to_json_dict()
     out["saved"] = str(out_path)
+    if plot_dir is not None:
+        from .plots.campaign import write_campaign_figures
+
+        out["figures"] = [str(p) for p in write_campaign_figures(res, plot_dir)]
     if as_json:
         _echo_json(out)
         return
@@ -190,6 +196,8 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     if "selector" in out:
         click.echo(f"equilibrium rule vs exact rollouts: {_pretty(out['selector'])}")
     click.echo(f"per-run results: {out_path}")
+    for p in out.get("figures", []):
+        click.echo(f"wrote {p}")
 
 
 @main.command()
