@@ -60,6 +60,9 @@ _LAZY = {
     "ToolboxInputError": ("toolbox.errors", "ToolboxInputError"),
 }
 
+#: the top-level API: resolved lazily from the modules named in ``_LAZY``
+__all__ = sorted(_LAZY)
+
 
 def __getattr__(name):
     if name in _LAZY:

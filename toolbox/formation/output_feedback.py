@@ -108,6 +108,8 @@ NX_OF = 42
 
 
 class LeaderFeedback(str, Enum):
+    """What the leader of the velocity-free synchronization measures: attitude only (Corollary 3.2) or also rate."""
+
     OUTPUT = "output"  # Corollary 3.2, (3.30)-(3.32): no rate gyro
     STATE = "state"  # PD+ (3.15) with the measured rate
 

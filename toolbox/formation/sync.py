@@ -105,6 +105,8 @@ NX_SYNC = 26
 
 
 class SyncLaw(str, Enum):
+    """The Section 6.2 law pair: PD+ with (6.6) (Theorem 6.1) or sliding with (6.7) (Theorem 6.2)."""
+
     PD_PLUS = "pd+"  # leader (3.14)/(3.15), follower (6.6): Theorem 6.1
     SLIDING = "sliding"  # leader (3.16)/(3.17), follower (6.7): Theorem 6.2
 
@@ -119,6 +121,8 @@ class SyncLaw(str, Enum):
 
 
 class FollowerMode(str, Enum):
+    """The follower synchronizes ((6.6)/(6.7)) or only tracks its own reference (Section 6.5.1)."""
+
     SYNC = "sync"  # (6.6)/(6.7)
     TRACK = "track"  # same law as the leader, own tracking error only (Section 6.5.1)
 

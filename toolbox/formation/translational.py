@@ -88,6 +88,8 @@ NXT = 15  # rho(3) rho_dot(3) zeta(3) xi(3) J_pos J_vel J_pow
 
 
 class TransLaw(str, Enum):
+    """The translational law: sliding (6.19)-(6.21), exponential with I^2 action (6.23)-(6.28), or (6.31)."""
+
     SLIDING = "sliding"  # (6.19)-(6.21), Theorem 6.4
     I2_EXP = "i2-exp"  # (6.23)-(6.28), Theorem 6.5
     SCALAR_EXP = "scalar-exp"  # (6.31)

@@ -29,6 +29,8 @@ __all__ = ["ReferenceType", "AttitudeLaw", "HybridFormationLaw", "TranslationalG
 
 
 class ReferenceType(str, Enum):
+    """The Chapter 7 attitude reference: nadir pointing (Section 7.1) or target pointing (Section 7.2)."""
+
     NADIR = "nadir"  # Section 7.1
     TARGET = "target"  # Section 7.2
 

@@ -82,6 +82,8 @@ __all__ = [
 ]
 
 class Saturation(str, Enum):
+    """Actuator saturation of the Chapter 8 force: none, on the norm |f| or per axis |f_k|."""
+
     NONE = "none"
     NORM = "norm"  # |f| <= f_max
     AXIS = "axis"  # |f_k| <= f_max per axis

@@ -82,6 +82,13 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
             Kp, Kd, gam, Lr, lam_o, delta, k_o, d, fmax, dt, mu,
             mode, rigid, sat_mode, sw_t, sw_order, known, aw,
             R, RD, PD, PDD, F, JP, OB, LAM, SIG, EP, EV, DMIN):
+    """Integrate every follower of the Chapter 8 reconfiguration by RK4, writing into the output arrays.
+
+    Relative dynamics of the followers, the tracking force (8.7) and the NSB avoidance tasks, as
+    packed by :func:`toolbox.guidance.reconfiguration.simulate_reconfiguration`, which documents
+    each argument; the trajectories, forces, functionals and distances are written in place into
+    ``R``, ``RD``, ``PD``, ``PDD``, ``F``, ``JP``, ``OB``, ``LAM``, ``SIG``, ``EP``, ``EV`` and ``DMIN``.
+    """
     n = rho0.shape[0]
     nobs = obs.shape[0]
     N = R.shape[0] - 1

@@ -56,6 +56,8 @@ __all__ = [
 
 
 class RelativeModel(str, Enum):
+    """The relative translational model: true anomaly (2.52), leader orbit (2.62), follower body (2.73)."""
+
     TRUE_ANOMALY = "true-anomaly"  # (2.52)
     LEADER_ORBIT = "leader-orbit"  # (2.62)
     FOLLOWER_BODY = "follower-body"  # (2.73)
@@ -372,6 +374,8 @@ def simulate_relative(
     body_attitude : LeaderOrbitAligned | ConstantRateAttitude | None
         Follower body attitude for the body-frame model (default: aligned with F^l).
 
+    Notes
+    -----
     The leader moves by (2.38) with its perturbations; its orbit-frame rates are the
     exact rates of the frame (2.17) (:func:`orbit_frame_rates_exact`; equal to
     (2.67)-(2.68) without out-of-plane leader perturbation).  The functionals (2.125)

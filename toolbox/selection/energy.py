@@ -64,6 +64,8 @@ __all__ = ["EnergyVariant", "energy_rule", "lyapunov_energies"]
 
 
 class EnergyVariant(str, Enum):
+    """Which energy the rule of Section 9.2.1 compares: the Lyapunov function (B.10) or the turning point."""
+
     LYAPUNOV = "lyapunov"
     TURNING_POINT = "turning_point"
 

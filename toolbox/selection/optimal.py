@@ -142,11 +142,15 @@ __all__ = [
 
 
 class ErrorReading(str, Enum):
+    """How the initial error of the Section 5.3 rule is read from q~: the rotation angle or eps~."""
+
     ANGLE = "angle"  #: e0+ = (theta/2) k, e0- = ((theta - 2 pi)/2) k
     EPS = "eps"  #: e0+- = +-eps~
 
 
 class OptimalModel(str, Enum):
+    """The model of the Section 5.3 rule: the open-loop LQ terminal error (5.33), or linearized PD+."""
+
     LQ = "lq"  #: the thesis's rule: open-loop LQ terminal error (5.33)
     PD_PLUS = "pd_plus"  #: variant: linearized PD+ closed-loop energy prediction
 
@@ -257,6 +261,8 @@ def optimal_rule(q0, w0, inertia=(4.35, 4.33, 3.664), *, kp: float = 1.0, kd: fl
     model : ``"lq"`` (thesis, (5.33)-(5.34)) or ``"pd_plus"`` (linearized closed-loop energy).
     theta : weight of (5.19) for ``model="pd_plus"`` (1: energy only).
 
+    Notes
+    -----
     ``evidence`` has ``e_f_plus``, ``e_f_minus`` (vectors), their norms, the LQ
     costs ``J_plus``/``J_minus``, ``H``, and for ``pd_plus`` the predictions
     ``P_plus``/``P_minus`` and ``Jeps_plus``/``Jeps_minus``.

@@ -19,12 +19,12 @@ class SelectionResult:
 
     Attributes
     ----------
-    choice:
+    choice : int
         ``+1`` (positive equilibrium, e_q+) or ``-1`` (negative, e_q-).
-    method:
+    method : str
         Name of the rule and variant, e.g. ``"statistical/case1"`` or
         ``"optimal/angle"``.
-    evidence:
+    evidence : mapping
         The numbers the decision was based on (read-only mapping), e.g. the
         predicted terminal errors ``e_f_plus`` / ``e_f_minus`` of (5.33).
     """

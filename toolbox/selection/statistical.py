@@ -52,6 +52,8 @@ __all__ = [
 
 
 class StatisticalCase(Enum):
+    """The rate regime of the statistical rule, Section 5.2: (5.13), (5.14)-(5.15) or (5.16)-(5.17)."""
+
     CASE1 = 1  #: small rates, (5.13)
     CASE2 = 2  #: medium rates, (5.14)-(5.15)
     CASE3 = 3  #: large rates, (5.16)-(5.17)

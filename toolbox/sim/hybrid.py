@@ -120,6 +120,8 @@ class Termination(str, Enum):
 
 
 class Priority(str, Enum):
+    """HyEQ priority on C and D together: jump first (``jumps``) or flow first (``flows``)."""
+
     JUMPS = "jumps"
     FLOWS = "flows"
 

@@ -47,6 +47,8 @@ __all__ = ["ClosedLoop", "Solver", "simulate"]
 
 
 class Solver(str, Enum):
+    """The integrator of :func:`simulate`: ``auto``, adaptive DOP853 or RK45, or the fixed-step RK4."""
+
     AUTO = "auto"
     RK45 = "RK45"
     DOP853 = "DOP853"
