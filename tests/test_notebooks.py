@@ -12,7 +12,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 
 #: What each notebook must print (its own checks), and how many figures it must show at least.
 EXPECT = {
-    "01_attitude_control": (["largest increase of V"], 4),
+    "01_attitude_control": (["largest increase of V", "widget update"], 6),
     "02_orbital_models": (["max |psi - e sin psi - M|"], 6),
     "04_gain_feasibility": (["tight feasible"], 1),
     "05_equilibrium_selection": (["hit rate"], 3),

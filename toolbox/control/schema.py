@@ -8,20 +8,20 @@ its extra keys plus :data:`COMMON_KEYS`; the scenario reader, the campaign spec 
 all derive them from here, so one file means the same to ``simulate``, ``check``, ``campaign``
 and ``report``.
 
-====================== =============================== ============================ ======= =======
-law                    gains class (equations)         extra keys                   theorem batched
-====================== =============================== ============================ ======= =======
-pd+                    PDPlusGains (3.14)/(3.15)       equilibrium                  C3.1    yes
-sliding                SlidingGains (3.16)/(3.17)      equilibrium                  3.5     yes
-pd+exp                 ExpGains (3.18)/(3.20)          equilibrium                  3.9     yes
-pd+nonlinear           NonlinearGains (3.19)/(3.21)    equilibrium                  3.10    yes
-hybrid-pd+             HybridPDGains (4.9)-(4.14)      h0                           4.1     yes
-hybrid-sliding         HybridSlidingGains (4.15)-(4.19) h0                          4.2     yes
-supervisor             SupervisorGains (4.21)-(4.28)   (none)                       --      no
-output-feedback        OutputFeedbackGains (3.30)-(3.32) h0, q_e0, z0              C3.2    no
-output-feedback-exp    ExpOutputFeedbackGains (3.27)-(3.29) h0, q_e0, z0           3.11    no
-hybrid-output-feedback HybridOutputFeedbackGains (4.29)-(4.38) h0, q_e0, z0        4.3     no
-====================== =============================== ============================ ======= =======
+====================== ======================================= ============ ======= =======
+law                    gains class (equations)                 extra keys   theorem batched
+====================== ======================================= ============ ======= =======
+pd+                    PDPlusGains (3.14)/(3.15)               equilibrium  C3.1    yes
+sliding                SlidingGains (3.16)/(3.17)              equilibrium  3.5     yes
+pd+exp                 ExpGains (3.18)/(3.20)                  equilibrium  3.9     yes
+pd+nonlinear           NonlinearGains (3.19)/(3.21)            equilibrium  3.10    yes
+hybrid-pd+             HybridPDGains (4.9)-(4.14)              h0           4.1     yes
+hybrid-sliding         HybridSlidingGains (4.15)-(4.19)        h0           4.2     yes
+supervisor             SupervisorGains (4.21)-(4.28)           (none)       --      no
+output-feedback        OutputFeedbackGains (3.30)-(3.32)       h0, q_e0, z0 C3.2    no
+output-feedback-exp    ExpOutputFeedbackGains (3.27)-(3.29)    h0, q_e0, z0 3.11    no
+hybrid-output-feedback HybridOutputFeedbackGains (4.29)-(4.38) h0, q_e0, z0 4.3     no
+====================== ======================================= ============ ======= =======
 
 Every law also takes :data:`COMMON_KEYS`: ``law``, ``disturbance_known`` (cancel tau_d),
 ``torque_limit`` (per-axis saturation) and ``theorem`` (an override of the checked theorem).

@@ -1,0 +1,82 @@
+"""Sphinx configuration of the toolbox's documentation site (``make docs``).
+
+The API pages are generated here, at build time, from the same public lists the docstring test
+(``tests/docs/test_docstrings.py``) checks: ``toolbox.__all__``, each subpackage's ``__all__`` or,
+for a subpackage without one, its modules' ``__all__``.  The examples page is generated from
+``examples/``.  Generated pages go to ``docs/_generated/`` (not committed).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import toolbox  # noqa: E402
+
+project = "spacecraft-formation-toolbox"
+author = "the toolbox's authors"
+release = toolbox.__version__
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx.ext.viewcode", "numpydoc", "myst_parser"]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+exclude_patterns = ["_build"]
+numpydoc_show_class_members = False
+numpydoc_validation_checks = set()
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"
+myst_heading_anchors = 3
+html_theme = "alabaster"
+suppress_warnings = ["myst.header", "myst.xref_missing"]
+
+GEN = Path(__file__).resolve().parent / "_generated"
+
+
+def _public(pkg: str):
+    mod = importlib.import_module(pkg)
+    if hasattr(mod, "__all__"):
+        return [(pkg, list(mod.__all__))]
+    out = []
+    for info in pkgutil.iter_modules(mod.__path__, pkg + "."):
+        m = importlib.import_module(info.name)
+        if getattr(m, "__all__", None):
+            out.append((info.name, list(m.__all__)))
+    return out
+
+
+def _api_page(pkg: str) -> str:
+    lines = [pkg, "=" * len(pkg), "", f".. automodule:: {pkg}", "   :no-members:", ""]
+    for where, names in _public(pkg):
+        m = importlib.import_module(where)
+        if where != pkg:
+            lines += [where, "-" * len(where), "", f".. automodule:: {where}", "   :no-members:", ""]
+        lines += [f".. currentmodule:: {where}", ""]
+        for name in names:
+            obj = getattr(m, name)
+            if inspect.isclass(obj):
+                lines += [f".. autoclass:: {name}", "   :members:", ""]
+            elif callable(obj):
+                lines += [f".. autofunction:: {name}", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _generate() -> None:
+    GEN.mkdir(exist_ok=True)
+    pkgs = ["toolbox"] + [f"toolbox.{i.name}" for i in pkgutil.iter_modules(toolbox.__path__) if i.ispkg]
+    toc = ["API reference", "=============", "", "Every public function and class, from its numpydoc docstring.", "",
+           ".. toctree::", "   :maxdepth: 1", ""]
+    for pkg in pkgs:
+        (GEN / f"api_{pkg}.rst").write_text(_api_page(pkg))
+        toc.append(f"   api_{pkg}")
+    (GEN / "api.rst").write_text("\n".join(toc) + "\n")
+    ex = ["Example scenarios", "=================", "", "```{include} ../../examples/README.md", ":start-line: 2", "```", ""]
+    for path in sorted((ROOT / "examples").glob("*.toml")):
+        ex += [f"## `{path.name}`", "", f"```{{literalinclude}} ../../examples/{path.name}", ":language: toml", "```", ""]
+    (GEN / "examples.md").write_text("\n".join(ex))
+
+
+_generate()
