@@ -189,51 +189,45 @@ def _mode(spec: HybridLawSpec, mode) -> int:
     return int(mode)
 
 
-def _static_law(law, p, c, s, J, known: float, name: str):
-    """The compiled Chapter 3 torque (3.14)-(3.21) as a static block."""
+def _static_law(law, p, c, s, J, known: float, refp, name: str):
+    """The compiled Chapter 3 torque (3.14)-(3.21) at sign s as a static block."""
     import control
 
-    def make(refp):
-        def outfcn(t, x, u, params):
-            u = np.asarray(u, dtype=float)
-            w_d, wdot_d = reference_rate(float(t), refp)
-            return law_torque(law, p, c, float(s), J, u[0:4], u[4:7], u[7:11], w_d, wdot_d, known * u[11:14])
+    def outfcn(t, x, u, params):
+        u = np.asarray(u, dtype=float)
+        w_d, wdot_d = reference_rate(float(t), refp)
+        return law_torque(law, p, c, float(s), J, u[0:4], u[4:7], u[7:11], w_d, wdot_d, known * u[11:14])
 
-        ins = signals("q", 4) + signals("w", 3) + signals("qd", 4) + signals("tau_d", 3)
-        return control.nlsys(None, outfcn, inputs=ins, outputs=signals("tau", 3), name=name)
-
-    return make
+    ins = signals("q", 4) + signals("w", 3) + signals("qd", 4) + signals("tau_d", 3)
+    return control.nlsys(None, outfcn, inputs=ins, outputs=signals("tau", 3), name=name)
 
 
-def _observer_law(gains, s, J, limit: float, name: str):
-    """The controller-observer (3.27)-(3.32) / flow (4.29)-(4.31) as a block with states q_e, z."""
+def _observer_law(gains, s, J, limit: float, refp, name: str):
+    """The controller-observer (3.27)-(3.32) / flow (4.29)-(4.31) at sign s as a block with states q_e, z."""
     import control
 
     kp, kd, lp, ld, k1, k2, k3 = (float(v) for v in gains.packed())
     J_inv = np.linalg.inv(J)
 
-    def make(refp):
-        def evaluate(t, x, u):
-            x = np.asarray(x, dtype=float)
-            u = np.asarray(u, dtype=float)
-            w_d, wdot_d = reference_rate(float(t), refp)
-            tau, zdot, qedot, w_hat = output_feedback_law(u[0:4], u[4:8], w_d, wdot_d, x[0:4], x[4:7], float(s),
-                                                          kp, kd, lp, ld, k1, k2, k3, J, J_inv)
-            return np.clip(tau, -limit, limit), zdot, qedot, w_hat
+    def evaluate(t, x, u):
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        w_d, wdot_d = reference_rate(float(t), refp)
+        tau, zdot, qedot, w_hat = output_feedback_law(u[0:4], u[4:8], w_d, wdot_d, x[0:4], x[4:7], float(s),
+                                                      kp, kd, lp, ld, k1, k2, k3, J, J_inv)
+        return np.clip(tau, -limit, limit), zdot, qedot, w_hat
 
-        def updfcn(t, x, u, params):
-            _, zdot, qedot, _ = evaluate(t, x, u)
-            return np.concatenate((qedot, zdot))
+    def updfcn(t, x, u, params):
+        _, zdot, qedot, _ = evaluate(t, x, u)
+        return np.concatenate((qedot, zdot))
 
-        def outfcn(t, x, u, params):
-            tau, _, _, w_hat = evaluate(t, x, u)
-            return np.concatenate((tau, w_hat))
+    def outfcn(t, x, u, params):
+        tau, _, _, w_hat = evaluate(t, x, u)
+        return np.concatenate((tau, w_hat))
 
-        return control.nlsys(updfcn, outfcn, states=signals("qe", 4) + signals("z", 3),
-                             inputs=signals("q", 4) + signals("qd", 4), outputs=signals("tau", 3) + signals("w_hat", 3),
-                             name=name)
-
-    return make
+    return control.nlsys(updfcn, outfcn, states=signals("qe", 4) + signals("z", 3),
+                         inputs=signals("q", 4) + signals("qd", 4), outputs=signals("tau", 3) + signals("w_hat", 3),
+                         name=name)
 
 
 def law_system(law, body: RigidBody, reference: Reference | None = None, *, sign=None, mode=None,
@@ -278,7 +272,7 @@ def law_system(law, body: RigidBody, reference: Reference | None = None, *, sign
             raise ToolboxInputError("mode", f"law {law.law.value!r} is continuous and has no mode")
         s = resolve_sign(law.equilibrium, sign)
         fam, p, c = law.packed()
-        return _static_law(fam, p, c, s, J, 1.0 if law.disturbance_known else 0.0, name)(refp)
+        return _static_law(fam, p, c, s, J, 1.0 if law.disturbance_known else 0.0, refp, name)
     if not isinstance(law, HybridLawSpec):
         raise ToolboxInputError("law", "must be a Controller or a HybridLawSpec")
     kind = law.law
@@ -287,23 +281,23 @@ def law_system(law, body: RigidBody, reference: Reference | None = None, *, sign
             raise ToolboxInputError("mode", f"law {kind.value!r} is continuous and has no mode; pass sign")
         if isinstance(sign, bool) or sign not in (1, -1):
             raise ToolboxInputError("sign", f"law {kind.value!r} needs its fixed sign s = +1 or -1, got {sign!r}")
-        return _observer_law(law.gains, sign, J, law.torque_limit, name)(refp)
+        return _observer_law(law.gains, sign, J, law.torque_limit, refp, name)
     if sign is not None:
         raise ToolboxInputError("sign", f"law {kind.value!r} is hybrid: pass its mode, not a sign")
     m = _mode(law, mode)
     if kind is HybridLaw.HYBRID_OUTPUT_FEEDBACK:
-        return _observer_law(law.gains, m, J, law.torque_limit, name)(refp)
+        return _observer_law(law.gains, m, J, law.torque_limit, refp, name)
     _, pA, pB, c, _ = law.packed()
     known = 1.0 if law.disturbance_known else 0.0
     if kind is HybridLaw.HYBRID_PD:
-        return _static_law(LAW_PD, pA, c, m, J, known, name)(refp)
+        return _static_law(LAW_PD, pA, c, m, J, known, refp, name)
     if kind is HybridLaw.HYBRID_SLIDING:
-        return _static_law(LAW_SLIDING, pA, c, m, J, known, name)(refp)
+        return _static_law(LAW_SLIDING, pA, c, m, J, known, refp, name)
     if kind is HybridLaw.SUPERVISOR:
         g = law.gains
         sliding = g.laws[m] == "sliding"
         return _static_law(LAW_SLIDING if sliding else LAW_PD, pB if sliding else pA, c, g.signs[m], J, known,
-                           name)(refp)
+                           refp, name)
     raise ToolboxInputError("law", f"law {kind.value!r} has no python-control block")
 
 
