@@ -38,7 +38,7 @@ q_IE := q_IB (4.38).  (The OCR prints ``> 0`` in (4.32); with the hysteresis tex
 and (B.231) the set is ``>= -sigma``.)
 
 Lyapunov functions (checked by the tests at every sample and every jump)
------------------------------------------------------------------------
+------------------------------------------------------------------------
 (B.173) V = 1/2(k_p e_hq^T e_hq + e_w^T J e_w); (B.177) V(G) - V = 2 k_p h eta~ <= -2 sigma k_p on D.
 (B.191) V = 1/2(s_h^T J s_h + k_q e_hq^T e_hq); (B.199) V(G) - V = 2 c <= -2 sigma on D
 (= -2 sigma k_q when k_q = 1, as in Section 4.4; the thesis's sigma is a threshold on c).

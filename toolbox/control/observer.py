@@ -16,7 +16,7 @@ Notation (all vectors in the body frame *b* unless marked)
   d/dt(R_ID omega_d^D) = R_ID omegadot_d^D).
 
 Equations implemented (:func:`output_feedback_law`)
----------------------------------------
+---------------------------------------------------
 Control law, (3.27) (exponential gains), (3.30) (constant, Corollary 3.2), (4.29) (hybrid):
 
 .. math:: \tau = J a_d - S(J\hat\omega)\omega_d - k_p e^{k_1|e_q|^2} T^T e_q

@@ -208,7 +208,7 @@ def simulate(
 
     Parameters
     ----------
-    q0 : unit quaternion q_IB(0), scalar first (|q0| = 1 to 1e-6; never rescaled).
+    q0 : unit quaternion q_IB(0), scalar first (``|q0| = 1`` to 1e-6; never rescaled).
     w0 : omega_IB_B(0) [rad/s].
     solver : ``"auto"`` (DOP853 without noise, RK4 with), ``"DOP853"``, ``"RK45"``, ``"RK4"``.
     rtol, atol : adaptive tolerances (default 1e-9, as the thesis's ODE45).
