@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+import re
 import sys
 from pathlib import Path
 
@@ -80,3 +81,28 @@ def _generate() -> None:
 
 
 _generate()
+
+
+_TICKS = re.compile(r"(`+[^`]*`+)")
+
+
+def _escape_bars(app, what, name, obj, options, lines) -> None:
+    """Docstrings write norms as ``|x|``; reST would read ``|x|`` as a substitution.  Escape every
+    bar outside literals, roles and ``.. math::`` blocks (the docstring source is unchanged)."""
+    in_math, indent = False, 0
+    for i, line in enumerate(lines):
+        stripped = line.lstrip()
+        if in_math:
+            if stripped and len(line) - len(stripped) <= indent:
+                in_math = False
+            else:
+                continue
+        if stripped.startswith(".. math::"):
+            in_math, indent = True, len(line) - len(stripped)
+            continue
+        parts = _TICKS.split(line)
+        lines[i] = "".join(p if j % 2 else p.replace("|", r"\|") for j, p in enumerate(parts))
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars)

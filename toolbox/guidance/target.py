@@ -17,7 +17,7 @@ Pointing geometry
   print the same terms with the rates in ECI.
 
 Minimum-norm angular velocity (7.17)-(7.26)
-------------------------------------------
+-------------------------------------------
 The boresight ``b = l/|l|`` (7.18) moves as ``b_dot = S(omega) b`` (7.17).  Minimising
 ``1/2 k omega^T omega`` (7.20) subject to (7.17) gives ``omega^T l = 0`` (7.23) and
 
@@ -27,7 +27,7 @@ The boresight ``b = l/|l|`` (7.18) moves as ``b_dot = S(omega) b`` (7.17).  Mini
 (the derivative of (7.25): ``S(l_dot) l_dot = 0``).
 
 Desired frame (7.12)/(7.30) - our reading
-----------------------------------------
+-----------------------------------------
 The OCR of (7.12) prints ``x_ld = l/|l|, y_ld = S(x_ld)(-h_l)/|.|, z_ld = S(x_ld) y_ld``
 (``-h_l`` read from "-hy": the orbit angular momentum ``h = S(r) v``; the position
 ``r_l`` would make the frame singular at every overflight).  Section 7.3.2 states that

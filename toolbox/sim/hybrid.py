@@ -54,19 +54,19 @@ noise=..., disturbance=..., h0=..., q_e0=..., z0=...)`` then ``traj.summary()`` 
 J_w, J_p, [J_eq], jumps, jump_times, jump_kinds, h (final), h0, final_mode, final_q, final_w,
 t_final, termination, message, solver).
 
-=========================  ==========================================  ==========================
-name                       gains dict (defaults)                        initial-state options
-=========================  ==========================================  ==========================
-``hybrid-pd+``             kp=1, kd=2, sigma=0.1 in (0,1)               h0 (default sgn eta~(t0), +1 at 0)
-``hybrid-sliding``         kq=1, kw=2, gamma=1, sigma=0.1 (0 < s < kq)   h0
-``supervisor``             pd={kp:4,kd:5}, sliding={kq:.5,kw:1,gamma:1}, (h from the region, (4.24))
-                           partition=(-.8,.05,.85), hysteresis=(-.85,-.05,.8),
-                           laws=(sliding,pd+,pd+,sliding), signs=(-1,-1,1,1)
-``output-feedback``        kp=49, kd=11, lp=240, ld=150 (3.30)-(3.32)   h0 = fixed sign s; q_e0 (q0), z0 (0)
-``output-feedback-exp``    kp=10, kd=7, lp=100, ld=75, k1=k2=k3=1       h0 = s; q_e0, z0
-``hybrid-output-feedback`` kp=1, kd=3, lp=40, ld=25, sigma=0.1,         h0; q_e0 (q0), z0 (0)
-                           delta=0.9 (reset when eta_eb <= delta), lam=0
-=========================  ==========================================  ==========================
+==========================  ===================================================  ====================================
+name                        gains dict (defaults)                                initial-state options
+==========================  ===================================================  ====================================
+``hybrid-pd+``              kp=1, kd=2, sigma=0.1 in (0,1)                       h0 (default sgn eta~(t0), +1 at 0)
+``hybrid-sliding``          kq=1, kw=2, gamma=1, sigma=0.1 (0 < s < kq)          h0
+``supervisor``              pd={kp:4,kd:5}, sliding={kq:.5,kw:1,gamma:1},        (h from the region, (4.24))
+                            partition=(-.8,.05,.85), hysteresis=(-.85,-.05,.8),
+                            laws=(sliding,pd+,pd+,sliding), signs=(-1,-1,1,1)
+``output-feedback``         kp=49, kd=11, lp=240, ld=150 (3.30)-(3.32)           h0 = fixed sign s; q_e0 (q0), z0 (0)
+``output-feedback-exp``     kp=10, kd=7, lp=100, ld=75, k1=k2=k3=1               h0 = s; q_e0, z0
+``hybrid-output-feedback``  kp=1, kd=3, lp=40, ld=25, sigma=0.1,                 h0; q_e0 (q0), z0 (0)
+                            delta=0.9 (reset when eta_eb <= delta), lam=0
+==========================  ===================================================  ====================================
 
 ``law_spec(name, gains, disturbance_known=False, torque_limit=inf)``; ``sign_feedback=True`` in the
 gains admits sigma = 0 for the two state-feedback hybrid laws.  With ``noise`` the compiled RK4 runs
@@ -236,6 +236,7 @@ def check_solution(system: HybridSystem, sol: HybridSolution, *, jump_tol: float
       starts (the sampling instants, with that step's measured values); the state at
       the end of a step may overshoot into D by one step, where it then jumps;
     * every jump starts in D and satisfies x+ = G(x) to ``jump_tol`` (max-abs).
+
     Returns a :class:`SolutionCheck`; ``raise_on_fail`` raises AssertionError instead.
     """
     t, j, x = sol.t, sol.j, sol.x

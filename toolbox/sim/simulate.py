@@ -6,14 +6,14 @@ reference (3.1) and the performance functionals (2.124) together:
 * ``solver="DOP853"`` (default without noise): SciPy ``solve_ivp`` adaptive
   Dormand-Prince 8(5,3) at ``rtol = atol = 1e-9``, the thesis's ODE45 tolerance.
 * ``solver="RK45"``: SciPy's Dormand-Prince 5(4), the thesis's ODE45 method itself.
+* ``solver="RK4"`` (default with noise): compiled classical Runge-Kutta at
+  ``dt = 0.01`` s, like the thesis's ODE4.  Noise is held over each step.
 
 Why DOP853 is the default: at the same 1e-9 tolerances it is about twice as fast
 on the Chapter 3 loops (fewer, larger steps) and about 10x more accurate.  Over a
 1000 s torque-free tumble RK45 at 1e-9 lets |q| drift by 6e-8, DOP853 by 4e-9,
 within the toolbox's 1e-8 invariant budget.  Pass ``solver="RK45"`` for the
 thesis's exact integrator; the Table 5.2 values agree to 1e-8 either way.
-* ``solver="RK4"`` (default with noise): compiled classical Runge-Kutta at
-  ``dt = 0.01`` s, like the thesis's ODE4.  Noise is held over each step.
 
 Noise requires a fixed-step solver (a sample-and-hold signal is not smooth), so
 asking for an adaptive solver with noise raises.  Integration failure raises
