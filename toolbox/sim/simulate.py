@@ -6,14 +6,14 @@ reference (3.1) and the performance functionals (2.124) together:
 * ``solver="DOP853"`` (default without noise): SciPy ``solve_ivp`` adaptive
   Dormand-Prince 8(5,3) at ``rtol = atol = 1e-9``, the thesis's ODE45 tolerance.
 * ``solver="RK45"``: SciPy's Dormand-Prince 5(4), the thesis's ODE45 method itself.
+* ``solver="RK4"`` (default with noise): compiled classical Runge-Kutta at
+  ``dt = 0.01`` s, like the thesis's ODE4.  Noise is held over each step.
 
 Why DOP853 is the default: at the same 1e-9 tolerances it is about twice as fast
 on the Chapter 3 loops (fewer, larger steps) and about 10x more accurate.  Over a
 1000 s torque-free tumble RK45 at 1e-9 lets |q| drift by 6e-8, DOP853 by 4e-9,
 within the toolbox's 1e-8 invariant budget.  Pass ``solver="RK45"`` for the
 thesis's exact integrator; the Table 5.2 values agree to 1e-8 either way.
-* ``solver="RK4"`` (default with noise): compiled classical Runge-Kutta at
-  ``dt = 0.01`` s, like the thesis's ODE4.  Noise is held over each step.
 
 Noise requires a fixed-step solver (a sample-and-hold signal is not smooth), so
 asking for an adaptive solver with noise raises.  Integration failure raises
@@ -33,7 +33,7 @@ from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from ..core.laws import lyapunov as _lyapunov
-from ..control.equilibrium import select_sign
+from ..control.equilibrium import fixed_sign, resolve_sign as _resolve_sign, select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
 from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
@@ -47,6 +47,8 @@ __all__ = ["ClosedLoop", "Solver", "simulate"]
 
 
 class Solver(str, Enum):
+    """The integrator of :func:`simulate`: ``auto``, adaptive DOP853 or RK45, or the fixed-step RK4."""
+
     AUTO = "auto"
     RK45 = "RK45"
     DOP853 = "DOP853"
@@ -124,18 +126,26 @@ class ClosedLoop:
         return V, Vd
 
     # -- python-control ------------------------------------------------------
-    def to_nlsys(self, sign: int = 1, name: str = "attitude_loop"):
+    def to_nlsys(self, sign: Optional[int] = None, name: str = "attitude_loop", *, q0=None, w0=None):
         """This closed loop as a python-control ``NonlinearIOSystem``.
 
         States: q_IB (4), omega_IB_B (3), q_ID (4).  Input: an external
         disturbance torque (3), added to any configured one.  Outputs: q_IB,
         omega_IB_B and the applied torque tau (10).
+
+        The sign s of e_q (3.5) is the controller's: ``equilibrium = "+"`` or ``"-"``
+        fixes it (a contradicting ``sign`` is an error); a selector that chooses from the
+        initial state (``"shortest"``, the Chapter 5 rules) needs ``sign`` or the initial
+        state ``q0``, ``w0`` it chooses from (:meth:`choose_sign`).  The separate blocks
+        (plant, law, reference) are in :mod:`toolbox.interop`.
         """
         import control
 
         if self.noise is not None:
             raise ToolboxInputError("noise", "a python-control export is deterministic; remove the noise")
-        args = self.kernel_args(sign)
+        if sign is None and q0 is not None and fixed_sign(self.controller.equilibrium) is None:
+            sign = self.choose_sign(q0, w0 if w0 is not None else np.zeros(3))
+        args = self.kernel_args(_resolve_sign(self.controller.equilibrium, sign))
         z4, z3 = np.zeros(4), np.zeros(3)
         extra = self.disturbance.torque if self.disturbance is not None else None
 
@@ -198,7 +208,7 @@ def simulate(
 
     Parameters
     ----------
-    q0 : unit quaternion q_IB(0), scalar first (|q0| = 1 to 1e-6; never rescaled).
+    q0 : unit quaternion q_IB(0), scalar first (``|q0| = 1`` to 1e-6; never rescaled).
     w0 : omega_IB_B(0) [rad/s].
     solver : ``"auto"`` (DOP853 without noise, RK4 with), ``"DOP853"``, ``"RK45"``, ``"RK4"``.
     rtol, atol : adaptive tolerances (default 1e-9, as the thesis's ODE45).
