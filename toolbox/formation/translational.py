@@ -11,7 +11,8 @@ batch; a test checks the two agree).  The leader is perfectly controlled (Sectio
 ``f_la = -f_ld``), so it flies a Kepler orbit, ``r_l^l = [r_l, 0, 0]`` and
 ``omega^l_{i,l} = [0, 0, nu_dot]``; the composite disturbance is then ``F_d = R^l_i f_fd``.
 
-Laws (``p~ = p - p_d``, ``p_d`` constant, ``p_r_dot = -gamma p~``, ``s = p~_dot + gamma p~``):
+Laws (gains: :class:`toolbox.formation.translational_gains.TranslationalGains`;
+``p~ = p - p_d``, ``p_d`` constant, ``p_r_dot = -gamma p~``, ``s = p~_dot + gamma p~``):
 
 * ``sliding`` (6.19)-(6.21), Theorem 6.4, K_p and K_d constant symmetric positive definite:
   ``F_a = m_f p_r_ddot + C_t p_r_dot + D_t p + n_t - K_p p~ - K_d s``.
@@ -24,6 +25,7 @@ Laws (``p~ = p - p_d``, ``p_d`` constant, ``p_r_dot = -gamma p~``, ``s = p~_dot 
   ``m_f s_dot = -(C_t + K_d) s - K_p p~ - k_xi z + b(t)`` once the constant mean a of (6.22) is
   absorbed in z; Remark 6.6 (``-(K_d k_i/k_xi + K_p) p~``) confirms gamma = k_i/k_xi.  With
   ``k_i = k_xi = 0`` (no integral action) gamma is the separately given ``gamma``.
+* ``pd+``: (6.19) with ``gamma = 0`` (``s = p~_dot``), the PD+ of Section 7.3.1.
 * ``scalar-exp`` (6.31): ``- k_p exp(k_1 |p~|^2) p~ - k_d exp(k_2 |s|^2) s``.
 
 Lyapunov functions (checked by the tests):
@@ -48,7 +50,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Optional
 
 import numpy as np
@@ -60,10 +61,8 @@ from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to
 from ..orbit.perturbations import PerturbationModel, Spacecraft
 from ..orbit.relative import inertial_from_relative
 from ..sim.noise import uniform_ball
+from .translational_gains import TransLaw, TranslationalGains, spd_matrix
 from .translational_kernels import (
-    LAW_I2,
-    LAW_SCALAR_EXP,
-    LAW_SLIDING_T,
     kepler_leader,
     translational_batch_rk4,
     translational_rhs,
@@ -87,97 +86,9 @@ __all__ = [
 NXT = 15  # rho(3) rho_dot(3) zeta(3) xi(3) J_pos J_vel J_pow
 
 
-class TransLaw(str, Enum):
-    SLIDING = "sliding"  # (6.19)-(6.21), Theorem 6.4
-    I2_EXP = "i2-exp"  # (6.23)-(6.28), Theorem 6.5
-    SCALAR_EXP = "scalar-exp"  # (6.31)
-
-    @classmethod
-    def parse(cls, v, field_name="controller.law") -> "TransLaw":
-        if isinstance(v, cls):
-            return v
-        try:
-            return cls(v)
-        except ValueError:
-            raise ToolboxInputError(field_name, f"unknown law {v!r}; expected one of {[m.value for m in cls]}") from None
-
-
 def default_orbit() -> OrbitalElements:
     """Section 2.8.1: 600 x 750 km, i = 71 deg (other angles 0)."""
     return elements_from_altitudes(600e3, 750e3, 71.0)
-
-
-def spd_matrix(value, field_name: str) -> np.ndarray:
-    """A gain given as a scalar (times I), 3 diagonal entries or a 3x3 matrix; must be symmetric positive definite."""
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ToolboxInputError(field_name, f"must be a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
-    if a.ndim == 0:
-        a = a * np.eye(3)
-    elif a.shape == (3,):
-        a = np.diag(a)
-    if a.shape != (3, 3):
-        raise ToolboxInputError(field_name, f"must be a number, 3 numbers or a 3x3 matrix, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ToolboxInputError(field_name, "must be finite")
-    if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(a).max()))):
-        raise ToolboxInputError(field_name, "must be symmetric (K = K^T)")
-    lam = np.linalg.eigvalsh(a)
-    if not lam[0] > 0.0:
-        raise ToolboxInputError(field_name, f"must be positive definite, smallest eigenvalue {lam[0]:.6g} <= 0")
-    return a
-
-
-@dataclass(frozen=True)
-class TranslationalGains:
-    """Gains of (6.19), (6.23) or (6.31).
-
-    ``K_p``, ``K_d``: symmetric positive-definite matrices (scalar -> times I); for the
-    exponential laws they are the base matrices ``k_p I``, ``k_d I`` multiplying the
-    exponentials.  ``gamma > 0`` (6.20); ``k1, k2 >= 0`` the exponential rates (0: static);
-    ``k_i, k_xi >= 0`` the I^2 gains of (6.23), both zero or both positive (then
-    gamma = k_i/k_xi and the given gamma is ignored).
-    """
-
-    law: TransLaw = TransLaw.SLIDING
-    K_p: np.ndarray = field(default_factory=lambda: 0.1 * np.eye(3))
-    K_d: np.ndarray = field(default_factory=lambda: 2.0 * np.eye(3))
-    gamma: float = 0.01
-    k1: float = 0.0
-    k2: float = 0.0
-    k_i: float = 0.0
-    k_xi: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "law", TransLaw.parse(self.law))
-        object.__setattr__(self, "K_p", spd_matrix(self.K_p, "controller.K_p"))
-        object.__setattr__(self, "K_d", spd_matrix(self.K_d, "controller.K_d"))
-        object.__setattr__(self, "gamma", positive(self.gamma, "controller.gamma"))
-        for f in ("k1", "k2", "k_i", "k_xi"):
-            object.__setattr__(self, f, nonnegative(getattr(self, f), f"controller.{f}"))
-        if (self.k_i > 0) != (self.k_xi > 0):
-            raise ToolboxInputError("controller.k_i", "k_i and k_xi must both be zero or both be > 0 (gamma = k_i/k_xi)")
-        if self.law is not TransLaw.I2_EXP and (self.k_i > 0 or self.k_xi > 0):
-            raise ToolboxInputError("controller.k_i", f"integral action belongs to law 'i2-exp', not {self.law.value!r}")
-        if self.law is TransLaw.SLIDING and (self.k1 > 0 or self.k2 > 0):
-            raise ToolboxInputError("controller.k1", "exponential gains belong to 'i2-exp' or 'scalar-exp'")
-        self.K_p.setflags(write=False)
-        self.K_d.setflags(write=False)
-
-    @property
-    def gamma_eff(self) -> float:
-        return self.k_i / self.k_xi if self.k_xi > 0 else self.gamma
-
-    @property
-    def equation(self) -> str:
-        return {TransLaw.SLIDING: "(6.19)", TransLaw.I2_EXP: "(6.23)", TransLaw.SCALAR_EXP: "(6.31)"}[self.law]
-
-    def packed(self) -> np.ndarray:
-        """[code, gamma_eff, k1, k2, k_i, k_xi, Kp (9), Kd (9)]."""
-        code = {TransLaw.SLIDING: LAW_SLIDING_T, TransLaw.I2_EXP: LAW_I2, TransLaw.SCALAR_EXP: LAW_SCALAR_EXP}[self.law]
-        return np.concatenate(([code, self.gamma_eff, self.k1, self.k2, self.k_i, self.k_xi],
-                               self.K_p.ravel(), self.K_d.ravel()))
 
 
 def theorem_6_4_bound(m_f: float, K_p, K_d, gamma: float, alpha: float) -> dict:
@@ -290,11 +201,11 @@ class TranslationalTrajectory:
         return {"J_pos": float(self.x[-1, 12]), "J_vel": float(self.x[-1, 13]), "J_pow": float(self.x[-1, 14])}
 
     def lyapunov(self) -> np.ndarray:
-        """(B.277) for 'sliding'; (B.285) with z = xi + gamma zeta - a/k_xi for 'i2-exp' (a: constant mean)."""
+        """(B.277) for 'sliding' and 'pd+' (s = p~_dot); (B.285) with z = xi + gamma zeta - a/k_xi for 'i2-exp' (a: constant mean)."""
         g = self.gains
         pt, s = self.p_err, self.s
         m = self.case.m_f
-        if g.law is TransLaw.SLIDING:
+        if g.law in (TransLaw.SLIDING, TransLaw.PD_PLUS):
             return 0.5 * m * np.einsum("ni,ni->n", s, s) + 0.5 * np.einsum("ni,ij,nj->n", pt, g.K_p, pt)
         kp = float(g.K_p[0, 0])
         if g.law is TransLaw.I2_EXP:
@@ -324,6 +235,14 @@ def _forces_along(case, gains, t, X, P, a, e, M0):
     return out
 
 
+def _unsaturated(gains) -> None:
+    if not isinstance(gains, TranslationalGains):
+        raise ToolboxInputError("gains", "must be a TranslationalGains")
+    if gains.saturated:
+        raise ToolboxInputError("controller.force_limit", "the Chapter 6 simulation of (2.62) applies the law "
+                                                          "unsaturated; force_limit belongs to the pointing runs")
+
+
 def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t_final: float, *,
                            solver: str = "auto", dt: float = 0.1, rtol: float = 1e-10, atol: float = 1e-10,
                            n_samples: int = 2001, record_every: int = 10) -> TranslationalTrajectory:
@@ -335,8 +254,7 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
     """
     if not isinstance(case, TranslationalCase):
         raise ToolboxInputError("case", "must be a TranslationalCase")
-    if not isinstance(gains, TranslationalGains):
-        raise ToolboxInputError("gains", "must be a TranslationalGains")
+    _unsaturated(gains)
     T = positive(t_final, "t_final")
     P = gains.packed()
     el = case.orbit
@@ -408,6 +326,7 @@ def batch_translational(gains: TranslationalGains, rho0s, rho_dot0s, *, t_final:
     final position-error norms, the accepted steps per run and ``refined_runs`` (runs that needed
     steps below ``dt``).
     """
+    _unsaturated(gains)
     el = orbit if orbit is not None else default_orbit()
     X0 = np.zeros((len(rho0s), NXT))
     X0[:, 0:3] = np.asarray(rho0s, dtype=float)

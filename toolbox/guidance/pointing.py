@@ -145,10 +145,12 @@ from .pointing_case import (
     AttitudeLaw,
     HybridFormationLaw,
     PointingCase,
+    TRANSLATION_FIELDS,
     PointingNoise,
     ReferenceType,
     TranslationalGains,
     _default_attitude_controller,
+    translation_from_dict,
 )
 from .pointing_trajectory import PointingTrajectory
 
@@ -240,7 +242,7 @@ def _pack(case: PointingCase):
         fp[3], fp[4], fp[5:8] = case.target.omega_e, case.target.alpha, case.target.r_E
     else:
         fp[3] = OMEGA_EARTH
-    fp[8], fp[9], fp[10], fp[11] = g.kp, g.kd, g.gamma, g.force_limit
+    fp[8], fp[9], fp[10], fp[11] = g.isotropic("K_p"), g.isotropic("K_d"), g.gamma, g.force_limit
     fp[12:15] = case.p_d
     a = case.attitude
     if isinstance(a, HybridFormationLaw):
@@ -439,7 +441,7 @@ _REFERENCE_KEYS = {"type", "lon", "lat", "earth", "alpha"}
 _ORBIT_KEYS = {"perigee_altitude", "apogee_altitude", "inclination", "raan", "arg_perigee", "true_anomaly"}
 _LEADER_KEYS = {"q", "w"}
 _FOLLOWER_KEYS = {"p", "p_dot", "p_d", "q", "q_frame", "w", "w_frame"}
-_TRANSLATION_KEYS = {"kp_translation", "kd_translation", "gamma_translation", "force_limit"}
+_TRANSLATION_KEYS = set(TRANSLATION_FIELDS)
 _NOISE_KEYS = {"sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w", "seed"}
 _SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample", "max_step"}
 
@@ -544,10 +546,7 @@ def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
         raise ToolboxInputError("controller", "must be a table")
     trans = {k: ctrl.pop(k) for k in list(ctrl) if k in _TRANSLATION_KEYS}
     att = _attitude_from_dict(ctrl, controller_from_dict)
-    tg = TranslationalGains(
-        trans.get("kp_translation", 0.003), trans.get("kd_translation", 2.0),
-        trans.get("gamma_translation", 0.0), trans.get("force_limit", math.inf),
-    )
+    tg = translation_from_dict(trans)
     noise = None
     if "noise" in raw:
         nz = raw["noise"]

@@ -6,6 +6,7 @@ Validated frozen dataclasses; :mod:`toolbox.guidance.pointing` simulates them.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Optional
@@ -16,6 +17,7 @@ from ..validate import nonnegative, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..control.law import Controller
 from ..formation.rotational import HybridSyncGains
+from ..formation.translational_gains import TransLaw, TranslationalGains
 from ..errors import ToolboxInputError
 from ..orbit.constants import R_EARTH
 from ..orbit.kepler import OrbitalElements
@@ -104,23 +106,6 @@ class HybridFormationLaw:
 
 
 @dataclass(frozen=True)
-class TranslationalGains:
-    """(6.19)-(6.21) gains: K_p = kp I [N/m], K_d = kd I [N s/m], gamma [1/s] (0: PD+), per-axis force limit [N]."""
-
-    kp: float = 0.003
-    kd: float = 2.0
-    gamma: float = 0.0
-    force_limit: float = math.inf
-
-    def __post_init__(self):
-        object.__setattr__(self, "kp", positive(self.kp, "controller.kp_translation"))
-        object.__setattr__(self, "kd", positive(self.kd, "controller.kd_translation"))
-        object.__setattr__(self, "gamma", nonnegative(self.gamma, "controller.gamma_translation"))
-        if self.force_limit != math.inf:
-            object.__setattr__(self, "force_limit", positive(self.force_limit, "controller.force_limit"))
-
-
-@dataclass(frozen=True)
 class PointingNoise:
     """Ball-bounded uniform noise (Section 7.3.2): radii for r_l, v_l, p, p_dot, eps (q) and omega."""
 
@@ -156,6 +141,32 @@ class PointingNoise:
         return out
 
 
+def _default_translation() -> TranslationalGains:
+    """Section 7.3.1: the PD+ half of the 3+3DOF controller, K_p = 0.003 I, K_d = 2 I, unsaturated."""
+    return TranslationalGains(TransLaw.PD_PLUS, K_p=0.003, K_d=2.0)
+
+
+#: pointing keys of the translational gains (``[controller]`` table) -> TranslationalGains fields
+TRANSLATION_FIELDS = {"kp_translation": "K_p", "kd_translation": "K_d", "gamma_translation": "gamma",
+                      "force_limit": "force_limit"}
+_POINTING_KEY = {v: k for k, v in TRANSLATION_FIELDS.items()}
+
+
+def translation_from_dict(trans: dict) -> TranslationalGains:
+    """The ``[controller]`` keys ``kp_translation``, ``kd_translation``, ``gamma_translation`` and
+    ``force_limit`` (defaults 0.003, 2.0, 0, inf): law 'pd+' when gamma is 0, 'sliding' (6.19)-(6.21)
+    otherwise.  Errors name the pointing key."""
+    kw = {"K_p": 0.003, "K_d": 2.0, "gamma": 0.0, "force_limit": math.inf}
+    kw.update({TRANSLATION_FIELDS[k]: v for k, v in trans.items()})
+    gamma = kw["gamma"]
+    zero = isinstance(gamma, numbers.Real) and not isinstance(gamma, (bool, np.bool_)) and gamma == 0
+    try:
+        return TranslationalGains(TransLaw.PD_PLUS if zero else TransLaw.SLIDING, **kw)
+    except ToolboxInputError as exc:
+        name = exc.field.split(".")[-1]
+        raise ToolboxInputError(f"controller.{_POINTING_KEY.get(name, name)}", exc.problem) from None
+
+
 def _default_attitude_controller():
     from ..control.gains import PDPlusGains
 
@@ -184,7 +195,7 @@ class PointingCase:
     follower_w: Optional[np.ndarray] = None
     follower_w_frame: str = "inertial"
     attitude: object = field(default_factory=_default_attitude_controller)  # Controller | HybridFormationLaw
-    translation: TranslationalGains = field(default_factory=TranslationalGains)
+    translation: TranslationalGains = field(default_factory=_default_translation)
     noise: Optional[PointingNoise] = None
     earth_radius: float = R_EARTH  # sphere radius of the nadir mode (7.1)
 
@@ -209,6 +220,7 @@ class PointingCase:
         for f in ("follower_q_frame", "follower_w_frame"):
             if getattr(self, f) not in ("inertial", "orbit"):
                 raise ToolboxInputError(f.replace("follower_", "follower."), "must be 'inertial' or 'orbit'")
+        self._check_translation()
         if isinstance(self.attitude, HybridFormationLaw):
             return
         if not isinstance(self.attitude, Controller):
@@ -217,6 +229,20 @@ class PointingCase:
             raise ToolboxInputError("controller.law", "pointing supports 'pd+' and 'sliding'")
         if self.attitude.equilibrium not in ("+", "-", "shortest"):
             raise ToolboxInputError("controller.equilibrium", "pointing supports '+', '-' and 'shortest'")
+
+    def _check_translation(self) -> None:
+        """The pointing kernel evaluates (6.19)-(6.21) (gamma >= 0) with scalar gains K = k I."""
+        g = self.translation
+        if not isinstance(g, TranslationalGains):
+            raise ToolboxInputError("controller", "translation must be a TranslationalGains")
+        if g.law not in (TransLaw.SLIDING, TransLaw.PD_PLUS):
+            raise ToolboxInputError("controller.law", f"pointing runs the translational laws 'pd+' and 'sliding' "
+                                                      f"(6.19), got {g.law.value!r}")
+        for name in ("K_p", "K_d"):
+            try:
+                g.isotropic(name)
+            except ToolboxInputError as exc:
+                raise ToolboxInputError(f"controller.{_POINTING_KEY[name]}", exc.problem) from None
 
     @property
     def earth(self) -> Earth:

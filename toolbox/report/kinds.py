@@ -8,7 +8,10 @@ _RELATIVE_MODELS = {"true-anomaly": "(2.52)", "leader-orbit": "(2.62)", "followe
 #: Samples a fixed-step run records for the figures (every step when it has fewer): at least
 #: 1,000 per run, and so at least min(20 per second, 1,000).
 _FIXED_STEP_SAMPLES = 2000
-_TRANSLATION_EQUATIONS = {"sliding": "(6.19)-(6.21)", "i2-exp": "(6.23)", "scalar-exp": "(6.31)"}
+_TRANSLATION_EQUATIONS = {"sliding": "(6.19)-(6.21)", "pd+": "(6.19) with gamma = 0", "i2-exp": "(6.23)",
+                          "scalar-exp": "(6.31)"}
+#: the translational gains a pointing run uses ((6.19)-(6.21) has no exponential or I^2 gains)
+_POINTING_GAINS = ("law", "K_p", "K_d", "gamma", "force_limit")
 
 def _sparse(t) -> bool:
     """Fewer samples than min(20 per second, 1,000): the figures need a denser record."""
@@ -141,13 +144,14 @@ def _pointing_report(raw: dict, source: str) -> Report:
         rows += [("attitude law", "hybrid-formation: leader (4.15)-(4.17), follower (6.13)-(6.15)"),
                  *((f"attitude gain {k}", v) for k, v in _gain_rows(att))]
     rows += [("translation law", "(6.19)-(6.21) with constant p_d (gamma = 0: PD+ of Section 7.3.1)"),
-             *((f"translation gain {k}", v) for k, v in _gain_rows(case.translation))]
+             *((f"translation gain {k}", v) for k, v in _gain_rows(case.translation) if k in _POINTING_GAINS)]
     _law_section(rep, rows)
     rep.trajectories["pointing"] = traj
     rep.add_figure("pointing.png", plot_pointing(traj, title=(
         f"{case.reference.value} pointing; attitude "
         + (f"{att.law.value} {att.equation} {_gain_text(att.gains)}" if not case.hybrid else "hybrid-formation")
-        + f"; translation {_gain_text(case.translation)}")),
+        + "; translation " + " ".join(f"{k}={v}" for k, v in _gain_rows(case.translation)
+                                      if k in _POINTING_GAINS and v != "inf"))),
                    "Leader and follower attitude and rate errors, footprint distance, relative position error and "
                    "force (cf. Figures 7.4-7.9).")
     return rep
