@@ -21,7 +21,14 @@ from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import law_spec
 from toolbox.sim.hybrid import HybridSystem, Termination, ZenoGuard, check_solution, fixed_step_solution
 from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
-from toolbox.sim.integrate import Cause, hybrid_rk4_run, no_projection, python_rk4_run, rk4_run
+from toolbox.sim.integrate import (
+    Cause,
+    hybrid_rk4_run,
+    no_projection,
+    python_hybrid_rk4_run,
+    python_rk4_run,
+    rk4_run,
+)
 from toolbox.sim.noise import MeasurementNoise
 
 # ---------------------------------------------------------------------------
@@ -167,6 +174,32 @@ def test_clock_termination_causes():
     sol, _ = _clock_solution(3)  # non-finite flow after t = 0.5
     assert sol.termination is Termination.NONFINITE and np.all(np.isfinite(sol.x))
     assert "reduce dt" in sol.message
+
+
+@pytest.mark.parametrize("mode, jmax, zeno_n", [(0, 100, 100), (0, 1, 100), (1, 100, 5), (2, 100, 100), (3, 100, 100)])
+def test_interpreted_hybrid_loop_gives_the_compiled_numbers(mode, jmax, zeno_n):
+    """python_hybrid_rk4_run (the loop source run by the interpreter) against the compiled loop, every cause."""
+    a = _clock_run(mode, 10, jmax, zeno_n)
+    with np.errstate(invalid="ignore"):
+        b = python_hybrid_rk4_run(_clock_flow.py_func, _clock_jump_distance.py_func, _clock_flow_distance.py_func,
+                                  _clock_jump.py_func, no_projection, np.zeros(1), 0.0, 0.25, 10, 1, (mode,), 0,
+                                  1e-10, jmax, zeno_n, 100)
+    for u, v in zip(a, b):
+        assert np.array_equal(u, v)
+
+
+def test_generic_hybrid_system_on_the_shared_loop():
+    """simulate_hybrid(solver="RK4") of a Python HybridSystem: the compiled clock's samples, jumps and cause."""
+    from toolbox.sim.hybrid import simulate_hybrid
+
+    ref, _ = _clock_solution(0)
+    sol = simulate_hybrid(_Clock(), [0.0], (0.0, 2.5), solver="RK4", dt=0.25)
+    assert sol.termination is ref.termination is Termination.TSPAN
+    assert np.array_equal(sol.t, ref.t) and np.array_equal(sol.j, ref.j) and np.array_equal(sol.x, ref.x)
+    assert check_solution(_Clock(), sol).ok
+    # j0 and jmax: jspan = (3, 4) allows one jump, counted from j0
+    sol = simulate_hybrid(_Clock(), [0.0], (0.0, 2.5), (3, 4), solver="RK4", dt=0.25)
+    assert sol.termination is Termination.JSPAN and sol.j[0] == 3 and sol.j[-1] == 4 and sol.t[-1] == 2.0
 
 
 def test_termination_mirrors_the_cause_enum():

@@ -44,8 +44,11 @@ controller would see it); jumps happen at t_k, flows advance one step.  The (t, 
 semantics and :func:`check_solution` are the same; jump times are then known to dt.
 The compiled models (the Chapter 4 attitude laws, the Section 6.3.1 formation, the hybrid
 pointing loop) run the one compiled loop :func:`toolbox.sim.integrate.hybrid_rk4_run`, whose
-:class:`~toolbox.sim.integrate.Cause` codes :class:`Termination` mirrors;
-:func:`fixed_step_solution` turns its output into a :class:`HybridSolution`.
+:class:`~toolbox.sim.integrate.Cause` codes :class:`Termination` mirrors; a generic
+:class:`HybridSystem` runs the same loop source interpreted
+(:func:`~toolbox.sim.integrate.python_hybrid_rk4_run`).  :func:`fixed_step_solution` turns
+either output into a :class:`HybridSolution`.  On this path a non-finite state ends the run
+before it is recorded, and the Zeno guard counts ``zeno.jumps`` jumps at one step start.
 
 Scenario layer: what to call per law name
 -----------------------------------------
@@ -84,7 +87,7 @@ import numpy as np
 
 from ..validate import finite_float, positive
 from ..errors import SimulationError, ToolboxInputError
-from .integrate import Cause
+from .integrate import Cause, no_projection, python_hybrid_rk4_run
 
 __all__ = [
     "HybridSystem",
@@ -353,6 +356,8 @@ def simulate_hybrid(
     x = np.array(x0, dtype=float)
     if x.ndim != 1:
         raise ToolboxInputError("x0", "must be a 1-D state vector")
+    if not np.all(np.isfinite(x)):
+        raise ToolboxInputError("x0", "must be finite (NaN/inf found)")
     if solver == "RK4":
         return _simulate_fixed(system, x, t0, tf, j0, jmax, prio, positive(dt, "dt"), zeno)
     if solver not in ("RK45", "DOP853", "LSODA", "Radau", "BDF"):
@@ -467,61 +472,53 @@ def simulate_hybrid(
     )
 
 
+#: jumps the generic fixed-step record holds at least (and at least one per step)
+_FIXED_JCAP = 50000
+
+
 def _simulate_fixed(system, x, t0, tf, j0, jmax, prio, dt, zeno):
-    """Generic fixed-step RK4 with (t, j) semantics (Python loop; attitude systems use a compiled one)."""
+    """Fixed-step RK4 with (t, j) semantics on the shared loop :func:`toolbox.sim.integrate.hybrid_rk4_run`.
+
+    The system's Python methods run through the loop's interpreted twin
+    (:func:`~toolbox.sim.integrate.python_hybrid_rk4_run`).  Membership is the system's own
+    ``in_jump_set`` / ``in_flow_set`` (tolerance ``event_tol``), handed to the loop as distances
+    -1/+1 with loop tolerance 0; under flow priority a state in C n D does not jump (its jump
+    distance is +1).  Zeno: ``zeno.jumps`` jumps at one step start t_k (jumps at distinct steps are
+    dt apart, as in every compiled loop).
+    """
     n = int(round((tf - t0) / dt))
     if n < 1 or abs(t0 + n * dt - tf) > 1e-9 * max(1.0, abs(tf)):
         raise ToolboxInputError("dt", f"tspan {tf - t0} is not a whole number of steps dt = {dt}")
-    rec = _Recorder()
-    j = j0
-    rec.add(t0, j, x)
-    cause, msg = Termination.TSPAN, f"reached tf = {tf}"
-    jump_t = []
-    f = system.flow_map
-    for k in range(n + 1):
-        t = t0 + k * dt
-        if k > 0:
-            rec.add(t, j, x)
-        if not np.all(np.isfinite(x)):
-            cause, msg = Termination.NONFINITE, f"non-finite state at t = {t}"
-            break
-        if k == n:
-            break
-        stop = False
-        while system.in_jump_set(t, x) and (prio is Priority.JUMPS or not system.in_flow_set(t, x)):
-            if j >= jmax:
-                cause, msg, stop = Termination.JSPAN, f"reached jmax = {jmax}", True
-                break
-            x = np.array(system.jump_map(t, x), dtype=float)
-            j += 1
-            rec.add(t, j, x)
-            jump_t.append(t)
-            m = zeno.jumps
-            if len(jump_t) >= m and jump_t[-1] - jump_t[-m] < zeno.window:
-                cause, msg, stop = Termination.ZENO, f"Zeno: {m} jumps within {zeno.window:g} s at t = {t}", True
-                break
-        if stop:
-            break
-        if not system.in_flow_set(t, x):
-            cause, msg = Termination.OUTSIDE, f"state left C u D at t = {t}"
-            break
-        k1 = np.asarray(f(t, x))
-        k2 = np.asarray(f(t + dt / 2, x + dt / 2 * k1))
-        k3 = np.asarray(f(t + dt / 2, x + dt / 2 * k2))
-        k4 = np.asarray(f(t + dt, x + dt * k3))
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return HybridSolution(
-        t=np.array(rec.t), j=np.array(rec.j, dtype=np.int64), x=np.array(rec.x), termination=cause, message=msg,
-        priority=prio, solver={"solver": "RK4", "dt": dt},
-    )
+    inside, outside, no_aux = np.array([-1.0]), np.array([1.0]), np.zeros(0)
+
+    def flow(t, x, k, stage, P):
+        return np.asarray(system.flow_map(t, x), dtype=float), no_aux
+
+    def jump_distance(t, x, k, P):
+        jumps = system.in_jump_set(t, x) and (prio is Priority.JUMPS or not system.in_flow_set(t, x))
+        return inside if jumps else outside
+
+    def flow_distance(t, x, k, P):
+        return outside if system.in_flow_set(t, x) else inside
+
+    def jump(t, x, k, P, tol):
+        return np.array(system.jump_map(t, x), dtype=float), 0
+
+    jspan = jmax - j0
+    jcap = int(min(jspan, max(_FIXED_JCAP, n + 1)))
+    T, JJ, X, _, _, cause, k_end = python_hybrid_rk4_run(flow, jump_distance, flow_distance, jump, no_projection, x,
+                                                         t0, dt, n, 1, None, 0, 0.0, jspan, zeno.jumps, jcap)
+    return fixed_step_solution(T, JJ + j0, X, cause, t_final=tf, dt=dt, n=n, k_end=k_end, jmax=jmax, jcap=jcap,
+                               zeno_jumps=zeno.jumps, priority=prio, t0=t0)
 
 
 def fixed_step_solution(T, JJ, X, cause, *, t_final, dt, n, k_end, jmax, jcap, zeno_jumps, record_every=1,
-                        noise_seed=None) -> HybridSolution:
-    """The :class:`HybridSolution` of a compiled :func:`toolbox.sim.integrate.hybrid_rk4_run` run.
+                        noise_seed=None, priority=Priority.JUMPS, t0=0.0) -> HybridSolution:
+    """The :class:`HybridSolution` of a :func:`toolbox.sim.integrate.hybrid_rk4_run` run (compiled or interpreted).
 
     ``cause`` is the loop's :class:`~toolbox.sim.integrate.Cause` code; the message says what it
-    means for this run (the same wording for every model).
+    means for this run (the same wording for every model).  ``priority``: the rule the run
+    followed in C n D; ``t0``: its initial time (the step k ends at t0 + k dt).
     """
     term = Termination.from_cause(cause)
     t_end = float(T[-1]) if len(T) else float("nan")
@@ -529,9 +526,9 @@ def fixed_step_solution(T, JJ, X, cause, *, t_final, dt, n, k_end, jmax, jcap, z
         Termination.TSPAN: f"reached tf = {t_final}",
         Termination.JSPAN: f"reached jmax = {jmax} (or the jump record capacity {jcap})",
         Termination.OUTSIDE: f"state left C u D at t = {t_end:.6g}",
-        Termination.NONFINITE: f"non-finite state near t = {k_end * dt:.6g}; reduce dt",
+        Termination.NONFINITE: f"non-finite state near t = {t0 + k_end * dt:.6g}; reduce dt",
         Termination.ZENO: f"Zeno: {zeno_jumps} jumps at one sample time t = {t_end:.6g}",
     }
-    return HybridSolution(t=T, j=JJ, x=X, termination=term, message=msgs[term], priority=Priority.JUMPS,
+    return HybridSolution(t=T, j=JJ, x=X, termination=term, message=msgs[term], priority=Priority.parse(priority),
                           solver={"solver": "RK4", "dt": dt, "steps": int(n), "record_every": int(record_every),
                                   "noise_seed": noise_seed})

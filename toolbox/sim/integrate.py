@@ -49,8 +49,9 @@ the inputs of step k held.  No jump is taken at the final time t_n.  The result 
 hybrid time domain in which t and j never advance together, which
 :func:`toolbox.sim.hybrid.check_solution` verifies.
 
-The loops also run as plain Python (:func:`python_rk4_run`), with the same source, for
-a model whose functions are Python callables (for instance a user-supplied torque).
+The loops also run as plain Python (:func:`python_rk4_run`, :func:`python_hybrid_rk4_run`),
+with the same source, for a model whose functions are Python callables (for instance a
+user-supplied torque, or a :class:`toolbox.sim.hybrid.HybridSystem` subclass).
 """
 
 from __future__ import annotations
@@ -75,6 +76,7 @@ __all__ = [
     "hybrid_rk4_run",
     "no_projection",
     "python_rk4_run",
+    "python_hybrid_rk4_run",
 ]
 
 
@@ -354,3 +356,15 @@ def python_rk4_run(flow, x0, t0, dt, n, rec, P, naux):
     """
     run = _python_twins()["rk4_run"]
     return run(flow, np.asarray(x0, dtype=float), float(t0), float(dt), int(n), int(rec), P, int(naux))
+
+
+def python_hybrid_rk4_run(flow, jump_distance, flow_distance, jump, project, x0, t0, dt, n, rec, P, naux, tol, jmax,
+                          zeno_n, jcap):
+    """:func:`hybrid_rk4_run` executed by the interpreter, for model functions that are Python callables.
+
+    Parameters and returns as :func:`hybrid_rk4_run` (``project`` may be :func:`no_projection`):
+    the same loop source, so the same samples, jumps and :class:`Cause` for the same model.
+    """
+    run = _python_twins()["hybrid_rk4_run"]
+    return run(flow, jump_distance, flow_distance, jump, project, np.asarray(x0, dtype=float), float(t0), float(dt),
+               int(n), int(rec), P, int(naux), float(tol), int(jmax), int(zeno_n), int(jcap))
