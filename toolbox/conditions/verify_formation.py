@@ -24,16 +24,48 @@ from .verify_common import (
 
 
 # ---------------------------------------------------------------------------
+# Theorems 6.4 and 6.5: one seeded run of (2.62) and its flow-violation tally
+# ---------------------------------------------------------------------------
+def _translational_run(case, tg, lyap, delta_flow, tally, *, t_final, dt, record_every):
+    """Simulate ``case`` with ``tg`` (RK4), tally where the proof's V grows outside |x| > delta_flow.
+
+    ``lyap(X) -> (V, |x|)`` is the theorem's Lyapunov function and state norm, x = [p~, s];
+    dV/dt along the closed-loop flow (2.62) is the central difference of V along F(t, x) with
+    step 1e-4, tolerance 1e-7 (1 + |V|).  ``tally`` (keys n_viol, n_runs_viol, worst, lyap_err)
+    is updated in place; ``lyap_err`` is the largest relative gap between ``lyap`` and the
+    trajectory's own :meth:`~toolbox.formation.translational.TranslationalTrajectory.lyapunov`.
+    Returns (t, |x|) of the run.
+    """
+    from ..formation.translational import simulate_translational
+    from ..formation.translational_kernels import translational_rhs
+
+    traj = simulate_translational(case, tg, t_final, solver="RK4", dt=dt, record_every=record_every)
+    el = case.orbit
+    T, X = traj.t, traj.x
+    args = (tg.packed(), case.m_f, el.mu, el.a, el.e, case.M0, case.rho_d, case.disturbance, np.zeros(3),
+            np.zeros(12))
+    F = np.array([translational_rhs(float(tt), xx, *args) for tt, xx in zip(T, X)])
+    V, xn = lyap(X)
+    tally["lyap_err"] = max(tally["lyap_err"], float(np.max(np.abs(V - traj.lyapunov()) / (1.0 + np.abs(V)))))
+    hstep = 1e-4
+    Vdot = (lyap(X + hstep * F)[0] - lyap(X - hstep * F)[0]) / (2 * hstep)
+    outside = xn > delta_flow * (1 + 1e-9)
+    nb, ab, w = _flow_violations(Vdot, 1e-7 * (1.0 + np.abs(V)), outside)
+    tally["n_viol"] += nb
+    tally["n_runs_viol"] += ab
+    tally["worst"] = max(tally["worst"], w)
+    return T, xn
+
+
+def _new_tally() -> dict:
+    return {"n_viol": 0, "n_runs_viol": 0, "worst": -math.inf, "lyap_err": 0.0}
+
+
+# ---------------------------------------------------------------------------
 # Theorem 6.4: translational sliding law (6.19) on the leader-orbit model (2.62)
 # ---------------------------------------------------------------------------
 def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
-    from ..formation.translational import (
-        TranslationalCase,
-        TranslationalGains,
-        simulate_translational,
-        theorem_6_4_bound,
-    )
-    from ..formation.translational_kernels import translational_rhs as _trans_rhs
+    from ..formation.translational import TranslationalCase, TranslationalGains, theorem_6_4_bound
     from .theorems import check
 
     v = check("6.4", gains, b)
@@ -45,8 +77,6 @@ def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
     delta = delta_flow if has_res else 0.05 * b.pos_err
     R = math.sqrt(bd["sandwich_ratio"]) * delta
     Kp = np.asarray(tg.K_p)
-    P = tg.packed()
-    z3, z12 = np.zeros(3), np.zeros(12)
 
     def lyap(Xs, p_d):
         pt = Xs[:, 0:3] - p_d
@@ -55,8 +85,9 @@ def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
         return V, np.sqrt(np.sum(pt * pt, 1) + np.sum(s * s, 1))
 
     rng = np.random.default_rng(seed)
-    n_viol = n_runs_viol = entered = stayed = ended = 0
-    max_final, worst, lyap_err = 0.0, -math.inf, 0.0
+    tally = _new_tally()
+    entered = stayed = ended = 0
+    max_final = 0.0
     for _k in range(runs):
         c = _unit(rng) * 0.5 * b.force
         Bv = _unit(rng) * 0.5 * b.force
@@ -65,32 +96,20 @@ def _verify_6_4(gains, b, *, runs, seed, t_final, dt, record_every):
         pt0 = _unit(rng) * b.pos_err * rng.uniform(0.05, 1.0)
         pdot0 = _unit(rng) * b.vel_err * rng.random()
         case = TranslationalCase(rho0=p_d + pt0, rho_dot0=pdot0, rho_d=p_d, m_f=g.m_f, disturbance=dist)
-        traj = simulate_translational(case, tg, t_final, solver="RK4", dt=dt, record_every=record_every)
-        el = case.orbit
-        T, X = traj.t, traj.x
-        args = (P, case.m_f, el.mu, el.a, el.e, case.M0, p_d, dist, z3, z12)
-        F = np.array([_trans_rhs(float(tt), xx, *args) for tt, xx in zip(T, X)])
-        V, xn = lyap(X, p_d)
-        lyap_err = max(lyap_err, float(np.max(np.abs(V - traj.lyapunov()) / (1.0 + np.abs(V)))))
-        hstep = 1e-4
-        Vdot = (lyap(X + hstep * F, p_d)[0] - lyap(X - hstep * F, p_d)[0]) / (2 * hstep)
-        outside = xn > delta_flow * (1 + 1e-9)
-        nb, ab, w = _flow_violations(Vdot, 1e-7 * (1.0 + np.abs(V)), outside)
-        n_viol += nb
-        n_runs_viol += ab
-        worst = max(worst, w)
+        _, xn = _translational_run(case, tg, lambda Xs: lyap(Xs, p_d), delta_flow, tally, t_final=t_final, dt=dt,
+                                   record_every=record_every)
         e, st, en = _ball_entry(xn, delta, R)
         entered += e
         stayed += st
         ended += en
         max_final = max(max_final, float(xn[-1]))
-    details = {"max_Vdot_outside": worst, "t_final": t_final, "dt": dt, "solver": "RK4", "record_every": record_every,
-               "p_m": bd["p_m"], "sandwich_ratio": bd["sandwich_ratio"], "lyapunov": "B.277",
-               "lyapunov_vs_trajectory": lyap_err, "delta_formation_module": bd["delta"]}
+    details = {"max_Vdot_outside": tally["worst"], "t_final": t_final, "dt": dt, "solver": "RK4",
+               "record_every": record_every, "p_m": bd["p_m"], "sandwich_ratio": bd["sandwich_ratio"],
+               "lyapunov": "B.277", "lyapunov_vs_trajectory": tally["lyap_err"], "delta_formation_module": bd["delta"]}
     if not has_res:
         details["ball"] = delta
-    return VerifyReport("6.4", v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
-                        entered, stayed, ended, max_final, 0, details)
+    return VerifyReport("6.4", v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), tally["n_viol"],
+                        tally["n_runs_viol"], entered, stayed, ended, max_final, 0, details)
 
 
 # ---------------------------------------------------------------------------
@@ -299,8 +318,7 @@ def _i2_gains(g, i2):
 
 
 def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
-    from ..formation.translational import TranslationalCase, simulate_translational, theorem_6_5_bound
-    from ..formation.translational_kernels import translational_rhs as _trans_rhs
+    from ..formation.translational import TranslationalCase, theorem_6_5_bound
     from .theorems import check
 
     v = check("6.5", gains, b)
@@ -311,8 +329,6 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
     delta_flow = float(v.delta)
     delta = delta_flow if has_res else float(ball)
     R = delta  # (B.287) is exponential: no quadratic sandwich; the theorem's set is B_delta itself
-    P = tg.packed()
-    z3, z12 = np.zeros(3), np.zeros(12)
     kp, k1, kxi, gam = g.kpt, tg.k1, tg.k_xi, tg.gamma_eff
 
     def lyap(Xs, p_d, a):
@@ -324,9 +340,9 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
         return V, np.sqrt(np.sum(pt * pt, 1) + np.sum(s * s, 1))
 
     rng = np.random.default_rng(seed)
-    n_viol = n_runs_viol = entered = stayed = ended = 0
-    reexit = 0
-    max_final, worst, lyap_err = 0.0, -math.inf, 0.0
+    tally = _new_tally()
+    entered = stayed = ended = reexit = 0
+    max_final = 0.0
     tail = 0.8 * t_final
     for _k in range(runs):
         # Assumption 6.4: F_d = a + b(t), |b(t)| <= a_d = bounds.force; the mean |a| <= bounds.force too
@@ -337,20 +353,8 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
         pt0 = _unit(rng) * b.pos_err * rng.uniform(0.05, 1.0)
         pdot0 = _unit(rng) * b.vel_err * rng.random()
         case = TranslationalCase(rho0=p_d + pt0, rho_dot0=pdot0, rho_d=p_d, m_f=g.m_f, disturbance=dist)
-        traj = simulate_translational(case, tg, t_final, solver="RK4", dt=dt, record_every=record_every)
-        el = case.orbit
-        T, X = traj.t, traj.x
-        args = (P, case.m_f, el.mu, el.a, el.e, case.M0, p_d, dist, z3, z12)
-        F = np.array([_trans_rhs(float(tt), xx, *args) for tt, xx in zip(T, X)])
-        V, xn = lyap(X, p_d, a)
-        lyap_err = max(lyap_err, float(np.max(np.abs(V - traj.lyapunov()) / (1.0 + np.abs(V)))))
-        hstep = 1e-4
-        Vdot = (lyap(X + hstep * F, p_d, a)[0] - lyap(X - hstep * F, p_d, a)[0]) / (2 * hstep)
-        outside = xn > delta_flow * (1 + 1e-9)
-        nb, ab, w = _flow_violations(Vdot, 1e-7 * (1.0 + np.abs(V)), outside)
-        n_viol += nb
-        n_runs_viol += ab
-        worst = max(worst, w)
+        T, xn = _translational_run(case, tg, lambda Xs: lyap(Xs, p_d, a), delta_flow, tally, t_final=t_final,
+                                   dt=dt, record_every=record_every)
         inside = xn <= delta
         idx = np.flatnonzero(inside)
         if idx.size:
@@ -359,15 +363,16 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
             stayed += int(np.all(inside[T >= tail]))  # ||x|| -> B_delta (Barbalat): in B_delta over the tail
         ended += int(xn[-1] <= delta)
         max_final = max(max_final, float(xn[-1]))
-    details = {"max_Vdot_outside": worst, "t_final": t_final, "dt": dt, "solver": "RK4", "record_every": record_every,
-               "lyapunov": "B.285 (z of B.283)", "q_m": bd["q_m"], "delta_formation_module": bd["delta"],
-               "lyapunov_vs_trajectory": lyap_err, "runs_leaving_B_delta_after_entry": reexit,
+    details = {"max_Vdot_outside": tally["worst"], "t_final": t_final, "dt": dt, "solver": "RK4",
+               "record_every": record_every, "lyapunov": "B.285 (z of B.283)", "q_m": bd["q_m"],
+               "delta_formation_module": bd["delta"], "lyapunov_vs_trajectory": tally["lyap_err"],
+               "runs_leaving_B_delta_after_entry": reexit,
                "stay_window": (tail, t_final), "i2": {"k1": tg.k1, "k2": tg.k2, "k_i": tg.k_i, "k_xi": kxi},
                "state": "x = [p~, s]"}
     if not has_res:
         details["ball"] = delta
-    return VerifyReport("6.5", v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), n_viol, n_runs_viol,
-                        entered, stayed, ended, max_final, 0, details)
+    return VerifyReport("6.5", v.feasible, tuple(v.failed), runs, seed, float(delta), float(R), tally["n_viol"],
+                        tally["n_runs_viol"], entered, stayed, ended, max_final, 0, details)
 
 
 # ---------------------------------------------------------------------------
