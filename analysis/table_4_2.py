@@ -90,13 +90,24 @@ def _reason(label: str) -> str:
 
 
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
-        record_every: int = 100, quick: bool = False, disturbances: bool = True) -> dict:
-    """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed."""
+        record_every: int = 100, quick: bool = False, disturbances: bool = True, laws=None) -> dict:
+    """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed.
+
+    ``laws``: names of :data:`LAWS` to run (default all, in that order); each law's rows depend on
+    its own runs only, so a subset gives those rows unchanged.
+    """
     if quick:
         seeds = tuple(seeds)[:1]
+    names = list(LAWS) if laws is None else list(laws)
+    unknown = [n for n in names if n not in LAWS]
+    if unknown:
+        from toolbox.errors import ToolboxInputError
+
+        raise ToolboxInputError("laws", f"unknown law {unknown[0]!r}; expected some of {list(LAWS)}")
     body = RigidBody()
     rows, runs = [], {}
-    for name, (law, gains) in LAWS.items():
+    for name in names:
+        law, gains = LAWS[name]
         spec = law_spec(law, gains)
         tr = simulate_hybrid_attitude(body, spec, Q0, W0, t_final, max_step=0.25)
         assert check_solution(tr.system, tr.solution).ok

@@ -14,11 +14,12 @@ import pytest
 # ---------------------------------------------------------------------------
 # the numbers behind the notes
 # ---------------------------------------------------------------------------
-def test_section_4_4_1_energy_balance():
+@pytest.mark.xdist_group("study-section-4.4.1")
+def test_section_4_4_1_energy_balance(quick_study):
     """Jump-free runs of (3.17)/(4.15) meet kw int s^T s + kq gamma J_q/4 = V(0); the printed Table 4.1 does not."""
     from analysis import section_4_4_1 as m
 
-    res = m.run()
+    res = quick_study("section-4.4.1")  # m.run(), shared with the reproduce baseline
     rows = {r["label"]: r["measured"] for r in res["rows"]}
     thesis = m.THESIS
     cases = [("hybrid", "Fig. 4.2", 1.5, 2.0, 1, -0.244), ("continuous", "Fig. 4.2", 1.5, 2.0, -1, 0.304),

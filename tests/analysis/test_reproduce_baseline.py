@@ -18,12 +18,23 @@ from pathlib import Path
 
 import pytest
 
-from toolbox.reproduce import STUDIES, run_study
+from toolbox.reproduce import STUDIES
+
+from analysis import table_4_2
 
 BASELINE = json.loads((Path(__file__).parents[1] / "data" / "reproduce_quick.json").read_text())["studies"]
 
 #: studies whose quick mode takes more than about 20 s on 2 cores
 SLOW = {"table-3.4", "table-3.7", "table-4.2", "table-6.4", "section-7.3.1"}
+
+#: studies run as independent parts, one test each (so that the two workers of ``make test`` share
+#: the longest study): study -> (keyword of its ``run``, the parts).  Every part gives the same
+#: number of rows, in the study's row order.
+SPLIT = {"table-4.2": ("laws", tuple(table_4_2.LAWS))}
+
+#: studies whose quick result other tests read too (tests/analysis/conftest.py shares it; all of
+#: them carry xdist_group study-<id>, so they run on one worker)
+SHARED = ("section-4.4.1", "table-3.6")
 
 REL = 1e-9
 LIMIT = 0.05  # |rel_diff| above which a row must say why
@@ -45,15 +56,39 @@ def test_every_study_has_a_recorded_baseline():
     assert sorted(BASELINE) == sorted(STUDIES)
 
 
-@pytest.mark.parametrize(
-    "study", [pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s for s in sorted(BASELINE)]
-)
-def test_quick_mode_values_unchanged_and_explained(study):
-    res = run_study(study, quick=True)
+def _cases():
+    for s in sorted(BASELINE):
+        marks = [pytest.mark.slow] if s in SLOW else []
+        if s in SHARED:
+            marks.append(pytest.mark.xdist_group(f"study-{s}"))
+        if s in SPLIT:
+            for i, part in enumerate(SPLIT[s][1]):
+                yield pytest.param(s, i, marks=marks, id=f"{s}-{part}")
+        else:
+            yield pytest.param(s, None, marks=marks, id=s)
+
+
+def _quick_run(study: str, part, quick_study) -> dict:
+    """``run_study(study, quick=True)`` (the session's shared result), or the rows of one part of a split study."""
+    if part is None:
+        return quick_study(study)
+    import importlib
+
+    key, parts = SPLIT[study]
+    return importlib.import_module(STUDIES[study][0]).run(quick=True, **{key: (parts[part],)})
+
+
+@pytest.mark.parametrize("study, part", list(_cases()))
+def test_quick_mode_values_unchanged_and_explained(study, part, quick_study):
+    res = _quick_run(study, part, quick_study)
     rows = res["rows"]
     assert rows
     assert unexplained(res) == [], f"{study}: rows more than {LIMIT:.0%} off without a note"
     recorded = BASELINE[study]
+    if part is not None:
+        n_parts = len(SPLIT[study][1])
+        assert len(recorded) == n_parts * len(rows), f"{study}: {n_parts} x {len(rows)} rows, {len(recorded)} recorded"
+        recorded = recorded[part * len(rows):(part + 1) * len(rows)]
     assert len(rows) == len(recorded), f"{study}: {len(rows)} rows, {len(recorded)} recorded"
     moved = [(r["label"], old, r["measured"]) for old, r in zip(recorded, rows) if not _close(old, r["measured"])]
     assert moved == [], f"{study}: values moved (row, recorded, now): {moved}"

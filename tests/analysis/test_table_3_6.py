@@ -16,8 +16,9 @@ def test_table_3_6_is_registered():
 
 
 @pytest.mark.slow
-def test_table_3_6_noise_free_rows_and_noise_increments():
-    res = table_3_6.run(quick=True)
+@pytest.mark.xdist_group("study-table-3.6")
+def test_table_3_6_noise_free_rows_and_noise_increments(quick_study):
+    res = quick_study("table-3.6")  # table_3_6.run(quick=True), shared with the reproduce baseline
     rows = _rows(res)
     # Table 3.6 noise-free J_q, J_w: within 1.1 % of the printed 4.149/0.469 (static) and 4.152/0.822
     # (variable) from the Section 3.5.3 state (eta(0) = +0.3772), as Table 3.5 is
