@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test test-fast bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -16,8 +16,14 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/toolbox report --out out/report
 
+# loadgroup: each test is its own work unit, handed out as the workers free up (so both stay busy
+# to the end), except that tests sharing one expensive result (xdist_group) go to one worker
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
+
+# the unit tests only: everything not marked slow (the reproduction studies, long simulations, notebooks)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
