@@ -13,9 +13,10 @@ one complete classical RK4 step (the thesis's ODE4) for one run in registers;
 memory is ``O(block)`` per thread.  Float division by zero must not raise inside
 that loop (it would stop vectorisation), hence ``error_model="numpy"``.
 
-Batched state ``NS = 11`` (the single-run layout of :mod:`toolbox.sim.engine`
+Batched state ``NS = 14`` (the single-run layout of :mod:`toolbox.sim.engine`
 without q_d, which is the same for every run and is integrated once per step
-and block, outside the run loop):
+and block, outside the run loop, then three design metrics over the RK4 grid
+t_k = k dt, k = 0..n):
 
 =======  ===========================================
 0:4      q_IB
@@ -24,7 +25,17 @@ and block, outside the run loop):
 8        J_w = int e_w^T e_w dt        (2.124)
 9        J_p = int tau^T tau dt        (2.124)
 10       number of jumps (hybrid laws)
+11       max_k |tau(t_k)|^2            (applied torque: the law's at the step start, and at t_n)
+12       max_k max_i |tau_i(t_k)|
+13       last k with |eta~(t_k)| < cos(settle/2) (true state), -1 if none
 =======  ===========================================
+
+Per-run gains
+-------------
+With the closure flag ``GAINS`` the law parameters are a block array ``P (10, B)``
+(one packed row per run, the layout of ``Controller.packed()[1]``), loaded per
+lane inside the run loop; without it (the default) the shared tuple ``p`` is a
+loop constant, so the shared-gain kernel is the one it was (bit-identical).
 
 The per-run sign array ``S`` (B,) is the fixed equilibrium sign s of the Chapter 3
 laws, or the hybrid variable h of the Chapter 4 laws (updated in place at jumps).
@@ -108,9 +119,12 @@ from ..core.laws import (
 )
 from ..control.hybrid import jump_distance_s as _jump_distance_s, sliding_criterion_s as _sliding_criterion_s
 
-#: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws)
-NS = 11
-IQ, IW, IJQ, IJW, IJP, IJUMPS = 0, 4, 7, 8, 9, 10
+#: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws),
+#: peak |tau|^2, peak max_i |tau_i|, last grid index outside the settling cone
+NS = 14
+IQ, IW, IJQ, IJW, IJP, IJUMPS, IPK2, IPKAX, ISETTLE = 0, 4, 7, 8, 9, 10, 11, 12, 13
+#: packed law parameters per run (toolbox.core.laws P_SIZE)
+NP = 10
 #: runs per kernel block (a multiple of the SIMD width; every run, including the
 #: padding of the last block, goes through the same vectorised code path)
 BLOCK = 256
@@ -136,7 +150,7 @@ def _closed_loop_rhs_s(
     ``Jt``/``Jit``: the 9 entries of J and J^-1 (row major); ``N`` = measurement noise
     (n_q (4), n_w (3)), held over the step; ``D`` = q_d (4), ``R`` = (omega_d^D (3),
     d/dt omega_d^D (3)), ``U`` = tau_d(t) (3); the law cancels ``known * U``.
-    Returns (2 dq (4), dw (3), dJ_q, dJ_w, dJ_p, tau (3)).
+    Returns (2 dq (4), dw (3), dJ_q, dJ_w, dJ_p, tau (3), eta~ of the true state).
     (Grouped into tuples: CPython passes calls with more than 30 arguments as
     ``*args``, which Numba cannot inline.)
     """
@@ -182,7 +196,7 @@ def _closed_loop_rhs_s(
     gq = x * x + y * y + z * z
     gw = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
     gp = tau0 * tau0 + tau1 * tau1 + tau2 * tau2
-    return dq0, dq1, dq2, dq3, dw0, dw1, dw2, gq, gw, gp, tau0, tau1, tau2
+    return dq0, dq1, dq2, dq3, dw0, dw1, dw2, gq, gw, gp, tau0, tau1, tau2, e
 
 
 @njit(inline="always")
@@ -302,8 +316,23 @@ def noise_stream(keys, n, sq, sw):
     return out
 
 
+@njit(inline="always")
+def _lane_params(P, i, SAT):
+    """Run i's packed law parameters from the block array P (10, B) (no limit folds to inf)."""
+    return (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
+            P[9, i] if SAT else math.inf)
+
+
+@njit(inline="always")
+def _metrics(X, i, k, f, cset):
+    """Fold the applied torque f[10:13] and eta~ f[13] at grid point k into rows 11-13 of run i."""
+    X[11, i] = max(X[11, i], f[9])
+    X[12, i] = max(X[12, i], max(abs(f[10]), max(abs(f[11]), abs(f[12]))))
+    X[13, i] = float(k) if abs(f[13]) < cset else X[13, i]
+
+
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
-           sat: bool, hyb: int, noise: int, inertia: tuple):
+           sat: bool, hyb: int, noise: int, inertia: tuple, gains: bool = False):
     LAW = int(law)
     C = (int(codes[0]), int(codes[1]), int(codes[2]))
     TRACK = bool(track)
@@ -317,17 +346,20 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     JIC = np.array(inertia[9:], dtype=np.float64).reshape(3, 3)
     HYB = int(hyb)
     NOISE = int(noise)
+    GAINS = bool(gains)
     # part of the closure, hence of Numba's cache key (the njit options are not)
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
     @njit(fastmath=fastmath, error_model="numpy", cache=True)
-    def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, rec, REC, QD):
+    def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
 
         S (B,): equilibrium signs, or the hybrid h (updated in place at the jumps;
         H = [sigma, event tolerance]).  Z (n_samples, 7, B): given noise samples
         (NOISE_ARRAY), KEY (B,): stream keys and sq, sw the radii (NOISE_STREAM).
+        P (10, B): per-run law parameters (GAINS; else p is shared).  cset: cos of half
+        the settling angle (row 13 keeps the last k with |eta~(t_k)| < cset).
         With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
         and the shared q_d to QD (nrec, 4).  Returns the number of records.
         """
@@ -399,8 +431,9 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                             nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                         elif NOISE == NOISE_STREAM:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                        pr = _lane_params(P, i, SAT) if GAINS else pt
                         f = _closed_loop_rhs_s(
-                            LAW, C, DIAG, pt, S[i], J, Jt, Jit,
+                            LAW, C, DIAG, pr, S[i], J, Jt, Jit,
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                             (n0, n1, n2, n3, nw0, nw1, nw2),
                             (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
@@ -412,9 +445,25 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         REC[ir, 12, i] = f[12]
                     ir += 1
             if k == n:
+                # the metrics at t_n: the law's torque at the final state
+                for i in range(B):
+                    if NOISE == NOISE_ARRAY:
+                        n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
+                        nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
+                    elif NOISE == NOISE_STREAM:
+                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                    pr = _lane_params(P, i, SAT) if GAINS else pt
+                    f = _closed_loop_rhs_s(
+                        LAW, C, DIAG, pr, S[i], J, Jt, Jit,
+                        X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
+                        (n0, n1, n2, n3, nw0, nw1, nw2),
+                        (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
+                    )
+                    _metrics(X, i, k, f, cset)
                 break
             for i in range(B):
                 s = S[i]
+                pr = _lane_params(P, i, SAT) if GAINS else pt
                 q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                 w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
                 if NOISE == NOISE_ARRAY:
@@ -430,7 +479,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         ra0, ra1, ra2, aa0, aa1, aa2,
                     )
                     if HYB == HYB_SLIDING:
-                        crit = _sliding_criterion_s(pt[0], pt[8], J, e, x, y, z, ew0, ew1, ew2)
+                        crit = _sliding_criterion_s(pr[0], pr[8], J, e, x, y, z, ew0, ew1, ew2)
                     else:
                         crit = e
                     # branch-free (keeps the run loop vectorised): jump map h -> -h (4.11)/(4.16)
@@ -440,28 +489,29 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     S[i] = s
                 N = (n0, n1, n2, n3, nw0, nw1, nw2)
                 a = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pt, s, J, Jt, Jit,
+                    LAW, C, DIAG, pr, s, J, Jt, Jit,
                     q0, q1, q2, q3, w0, w1, w2, N,
                     (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                 )
                 b = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pt, s, J, Jt, Jit,
+                    LAW, C, DIAG, pr, s, J, Jt, Jit,
                     q0 + hq * a[0], q1 + hq * a[1], q2 + hq * a[2], q3 + hq * a[3],
                     w0 + h2 * a[4], w1 + h2 * a[5], w2 + h2 * a[6], N,
                     (Db0, Db1, Db2, Db3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
                 c = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pt, s, J, Jt, Jit,
+                    LAW, C, DIAG, pr, s, J, Jt, Jit,
                     q0 + hq * b[0], q1 + hq * b[1], q2 + hq * b[2], q3 + hq * b[3],
                     w0 + h2 * b[4], w1 + h2 * b[5], w2 + h2 * b[6], N,
                     (Dc0, Dc1, Dc2, Dc3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
                 d = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pt, s, J, Jt, Jit,
+                    LAW, C, DIAG, pr, s, J, Jt, Jit,
                     q0 + dq * c[0], q1 + dq * c[1], q2 + dq * c[2], q3 + dq * c[3],
                     w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6], N,
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
                 )
+                _metrics(X, i, k, a, cset)
                 X[0, i] = q0 + dt6q * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
                 X[1, i] = q1 + dt6q * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
                 X[2, i] = q2 + dt6q * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
@@ -480,12 +530,14 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         return ir
 
     @njit(parallel=True, error_model="numpy", cache=True)
-    def run_blocks(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw):
-        """All blocks X (n_blocks, NS, B) in place; prange over blocks (Z (n_blocks, ns, 7, B), KEY (n_blocks, B))."""
+    def run_blocks(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset):
+        """All blocks X (n_blocks, NS, B) in place; prange over blocks (Z (n_blocks, ns, 7, B), KEY (n_blocks, B),
+        P (n_blocks, 10, B) with GAINS, else (n_blocks, 0, B))."""
         REC = np.empty((0, NREC, B))
         QD = np.empty((0, 4))
         for b in prange(X.shape[0]):
-            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, H, Z[b], KEY[b], sq, sw, 1, REC, QD)
+            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, H, Z[b], KEY[b], sq, sw, P[b], cset, 1, REC,
+                      QD)
 
     return run_block, run_blocks
 
@@ -495,14 +547,15 @@ _KERNELS: dict = {}
 
 def get_kernels(law: int, codes, *, track: bool, diag: bool, record: bool = False, block: int = BLOCK,
                 fastmath=FASTMATH, sat: bool = True, hyb: int = HYB_NONE, noise: int = NOISE_NONE,
-                J=None, J_inv=None):
-    """(run_block, run_blocks) compiled for this configuration and inertia J, J^-1 (memoised)."""
+                J=None, J_inv=None, gains: bool = False):
+    """(run_block, run_blocks) compiled for this configuration and inertia J, J^-1 (memoised);
+    ``gains``: per-run law parameters (a block array P) instead of the shared p."""
     J = np.diag([4.35, 4.33, 3.664]) if J is None else np.asarray(J, dtype=float)
     J_inv = np.linalg.inv(J) if J_inv is None else np.asarray(J_inv, dtype=float)
     inertia = tuple(float(v) for v in np.concatenate((J.ravel(), J_inv.ravel())))
     fm = fastmath if isinstance(fastmath, bool) else frozenset(fastmath)
     key = (int(law), tuple(int(c) for c in codes), bool(track), bool(diag), bool(record), int(block), fm,
-           bool(sat), int(hyb), int(noise), inertia)
+           bool(sat), int(hyb), int(noise), inertia, bool(gains))
     if key not in _KERNELS:
         _KERNELS[key] = _build(*key[:6], set(fm) if not isinstance(fm, bool) else fm, *key[7:])
     return _KERNELS[key]

@@ -3,8 +3,9 @@ r"""Batched fixed-step simulation of many closed loops that differ in their init
 :func:`simulate_batch` is the array-level entry point the campaign runner uses:
 one :class:`~toolbox.sim.simulate.ClosedLoop` (plant, law, gains, reference,
 parametric disturbance), N initial states, and a per-run equilibrium sign.
-All runs share the law and gains; per-run gains are not supported (compare
-gain sets as separate variants of a campaign instead).  It integrates with the
+All runs share the law (its family and Table 3.1 function codes); the packed
+law parameters are shared, or one row per run (``gains``, for gain studies).
+It integrates with the
 compiled kernels of :mod:`toolbox.batch._kernels` (classical RK4 at ``dt``, the
 thesis's ODE4), which reproduce ``simulate(loop, q0, w0, t_final,
 solver="RK4", dt=dt)`` run by run to rounding.
@@ -21,6 +22,13 @@ stream keyed by (noise seed, global run index) (:func:`toolbox.batch._kernels.no
 so a run's noise does not depend on chunking, workers or block placement;
 ``noise_samples`` (N, n_samples, 7) feeds given samples instead (e.g.
 ``MeasurementNoise.samples``, to reproduce the single-run simulator).
+
+Design metrics over the RK4 grid t_k = k dt (k = 0..n), per run: ``peak_torque``
+max_k |tau(t_k)|_2 and ``peak_torque_axis`` max_k max_i |tau_i(t_k)| of the applied
+torque (the law's torque at each step start, after a jump for a hybrid law, and at
+t_n), and ``settling_time``: t_{k*+1} with k* the last grid index at which the
+principal angle 2 acos|eta~| of the true error quaternion exceeds ``settle_deg``
+(0 if it never does, +inf if it does at t_n).
 
 Not supported in batch (raises :class:`~toolbox.errors.ToolboxInputError`): a
 Python disturbance callable.
@@ -42,8 +50,8 @@ from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
 from ._kernels import (
-    BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, NOISE_ARRAY, NOISE_NONE, NOISE_STREAM, NREC, NS,
-    get_kernels, run_keys,
+    BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, IPK2, IPKAX, ISETTLE, NOISE_ARRAY, NOISE_NONE,
+    NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
 )
 
 __all__ = ["BatchRun", "HybridLoop", "simulate_batch", "equilibrium_signs", "kernels_for"]
@@ -100,7 +108,9 @@ class BatchRun:
     (nrec, 14, the single-run layout of :mod:`toolbox.sim.engine`) and ``tau``
     (nrec, 3), for the runs asked for in ``record`` (samples at the step grid; for a
     hybrid loop the pre-jump state at each sample).  Hybrid loops: ``sign`` is h(0),
-    ``h_f`` h(t_f) and ``jumps`` the number of jumps per run.
+    ``h_f`` h(t_f) and ``jumps`` the number of jumps per run.  ``peak_torque``,
+    ``peak_torque_axis`` and ``settling_time``: the design metrics of the module
+    docstring.
     """
 
     J_q: np.ndarray
@@ -112,6 +122,9 @@ class BatchRun:
     trajectories: dict
     jumps: Optional[np.ndarray] = None
     h_f: Optional[np.ndarray] = None
+    peak_torque: Optional[np.ndarray] = None
+    peak_torque_axis: Optional[np.ndarray] = None
+    settling_time: Optional[np.ndarray] = None
 
     @property
     def eps_f(self) -> np.ndarray:
@@ -144,15 +157,30 @@ def _packed(loop):
     return law, p, c, HYB_NONE, np.array([0.0, EVENT_TOL]), 1.0 if loop.controller.disturbance_known else 0.0
 
 
-def kernels_for(loop, record: bool = False, noise: int = NOISE_NONE):
-    """The compiled (run_block, run_blocks) pair for this loop's law and options."""
+def kernels_for(loop, record: bool = False, noise: int = NOISE_NONE, gains=None):
+    """The compiled (run_block, run_blocks) pair for this loop's law and options
+    (``gains``: the per-run parameter rows (N, 10), or None for the shared ones)."""
     law, p, c, hyb, _, _ = _packed(loop)
     J, Ji = loop.body.J_B, loop.body.J_inv
     diag = not (np.any(J - np.diag(np.diag(J))) or np.any(Ji - np.diag(np.diag(Ji))))
     track = not _is_regulation(loop)
-    sat = bool(np.isfinite(p[9]))
+    # the saturation is compiled in if any run has a finite per-axis limit p[9]
+    sat = bool(np.isfinite(p[9])) if gains is None else bool(np.any(np.isfinite(gains[:, 9])))
     return get_kernels(law, tuple(c), track=track, diag=diag, record=record, sat=sat, hyb=hyb, noise=noise,
-                       J=J, J_inv=Ji)
+                       J=J, J_inv=Ji, gains=gains is not None)
+
+
+def _check_gains(gains, n):
+    """Per-run packed law parameters (n, 10): finite, the per-axis limit (column 9) > 0 or +inf."""
+    g = np.asarray(gains, dtype=float)
+    if g.shape != (n, NP):
+        raise ToolboxInputError("gains", f"must have shape ({n}, {NP}) (one packed parameter row per run), "
+                                f"got {g.shape}")
+    if not np.all(np.isfinite(g[:, :9])):
+        raise ToolboxInputError("gains", "law parameters (columns 0-8) must be finite")
+    if not np.all(g[:, 9] > 0):
+        raise ToolboxInputError("gains", "the torque limit (column 9) must be > 0 (+inf: no limit)")
+    return np.ascontiguousarray(g)
 
 
 def equilibrium_signs(loop, q0: np.ndarray, w0: np.ndarray, equilibrium=None) -> np.ndarray:
@@ -197,6 +225,7 @@ def _pack(q0, w0, sign, nb):
     n = len(q0)
     X = np.zeros((nb * BLOCK, NS))
     X[:, 0] = 1.0  # padding runs sit at the equilibrium
+    X[:, ISETTLE] = -1.0  # no grid point outside the settling cone yet
     X[:n, 0:4] = q0
     X[:n, 4:7] = w0
     S = np.ones(nb * BLOCK)
@@ -225,6 +254,8 @@ def simulate_batch(
     record_every: int = 1,
     noise_samples=None,
     run_index=None,
+    gains=None,
+    settle_deg: float = 1.0,
 ) -> BatchRun:
     """Integrate N closed loops from q0 (N, 4), w0 (N, 3) over [0, t_final] with RK4 at dt.
 
@@ -238,6 +269,10 @@ def simulate_batch(
     min(k, n_samples - 1) at step k), instead of the stream of ``loop.noise``.
     ``run_index``: global run indices (N,) that key the noise stream (default 0..N-1;
     the campaign passes its run numbers, so chunking never changes a run's noise).
+    ``gains``: (N, 10) per-run packed law parameters in the layout of
+    ``loop.controller.packed()[1]`` (of ``loop.packed()[1]`` for a HybridLoop; column 9
+    is the per-axis torque limit), or None for the loop's shared ones.
+    ``settle_deg``: the principal-angle threshold of ``settling_time`` (degrees).
     """
     if not isinstance(loop, (ClosedLoop, HybridLoop)):
         raise ToolboxInputError("loop", "must be a ClosedLoop or a HybridLoop")
@@ -253,6 +288,15 @@ def simulate_batch(
         raise ToolboxInputError("q0", "must be unit quaternions (|q| = 1 to 1e-6)")
     n_steps = _steps(float(t_final), float(dt))
     n = len(q0)
+    if gains is not None:
+        gains = _check_gains(gains, n)
+    try:
+        settle = float(settle_deg)
+    except (TypeError, ValueError):
+        raise ToolboxInputError("settle_deg", f"must be a number, got {settle_deg!r}") from None
+    if not (np.isfinite(settle) and 0.0 < settle < 180.0):
+        raise ToolboxInputError("settle_deg", f"must be finite, in (0, 180) degrees, got {settle_deg!r}")
+    cset = float(np.cos(np.radians(settle) / 2.0))
     s = equilibrium_signs(loop, q0, w0, sign)
     law, p, c, hyb, H, known = _packed(loop)
     # noise: given samples, the loop's stream, or none
@@ -286,19 +330,20 @@ def simulate_batch(
         Z = _noise_blocks(noise_samples[sel], len(sel), nb) if mode == NOISE_ARRAY else np.zeros((nb, 0, 7, BLOCK))
         keys = run_keys(seed, run_index[sel]) if mode == NOISE_STREAM else np.zeros(len(sel), dtype=np.uint64)
         K = _blocked(keys[:, None], nb, np.uint64(0))[:, 0, :].copy()
-        return X, S, Z, K
+        G = _blocked(gains[sel], nb, p) if gains is not None else np.zeros((nb, 0, BLOCK))
+        return X, S, Z, K, G
 
     out_X = np.empty((n, NS))
     out_S = np.empty(n)
     if n:
         nb = -(-n // BLOCK)
-        X, S, Z, K = blocks(np.arange(n), nb)
-        _, run_blocks = kernels_for(loop, noise=mode)
+        X, S, Z, K, G = blocks(np.arange(n), nb)
+        _, run_blocks = kernels_for(loop, noise=mode, gains=gains)
         old = numba.get_num_threads()
         try:
             if threads is not None:
                 numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-            run_blocks(X, S, n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, H, Z, K, sq, sw)
+            run_blocks(X, S, n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, H, Z, K, sq, sw, G, cset)
         finally:
             numba.set_num_threads(old)
         out_X = X.transpose(0, 2, 1).reshape(nb * BLOCK, NS)[:n]
@@ -313,16 +358,16 @@ def simulate_batch(
             raise ToolboxInputError("record", f"run indices must lie in [0, {n})")
         if int(record_every) != record_every or record_every < 1:
             raise ToolboxInputError("record_every", "must be a positive integer")
-        run_block, _ = kernels_for(loop, record=True, noise=mode)
+        run_block, _ = kernels_for(loop, record=True, noise=mode, gains=gains)
         idx = np.array(record)
         for k0 in range(0, len(idx), BLOCK):
             sel = idx[k0:k0 + BLOCK]
-            X, S, Z, K = blocks(sel, 1)
+            X, S, Z, K, G = blocks(sel, 1)
             nrec = (n_steps + record_every - 1) // record_every + 1
             REC = np.empty((nrec, NREC, BLOCK))
             QD = np.empty((nrec, 4))
             m = run_block(X[0], S[0], n_steps, float(dt), p, J, Ji, ref, dist, known, qd0, H, Z[0], K[0], sq, sw,
-                          int(record_every), REC, QD)
+                          G[0], cset, int(record_every), REC, QD)
             t = np.array([k * dt for k in range(0, n_steps, record_every)] + [n_steps * dt])[:m]
             for j, r in enumerate(sel):
                 x = np.empty((m, 14))
@@ -331,8 +376,11 @@ def simulate_batch(
                 x[:, 11:14] = REC[:m, 7:10, j]
                 trajectories[int(r)] = {"t": t, "x": x, "tau": REC[:m, 10:13, j].copy(), "sign": int(s[r])}
     hybrid = isinstance(loop, HybridLoop)
+    kstar = out_X[:, ISETTLE]
+    settling = np.where(kstar < 0, 0.0, np.where(kstar >= n_steps, np.inf, (kstar + 1.0) * float(dt)))
     return BatchRun(
         J_q=out_X[:, IJQ].copy(), J_w=out_X[:, IJW].copy(), J_p=out_X[:, IJP].copy(),
         q_f=out_X[:, 0:4].copy(), w_f=out_X[:, 4:7].copy(), sign=s, trajectories=trajectories,
         jumps=out_X[:, IJUMPS].astype(np.int64) if hybrid else None, h_f=out_S.copy() if hybrid else None,
+        peak_torque=np.sqrt(out_X[:, IPK2]), peak_torque_axis=out_X[:, IPKAX].copy(), settling_time=settling,
     )
