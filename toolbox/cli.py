@@ -192,11 +192,13 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, plot_dir,
                f"{out['startup_s']:.2f} s), seed {out['seed']}")
     rows = []
     for name, v in out["variants"].items():
-        for f in ("J_p", "J_q", "J_w"):
+        for f in ("J_p", "J_q", "J_w", "peak_torque", "peak_torque_axis", "settling_time"):
+            if f not in v:
+                continue
             st = v[f]
             rows.append((name, f, f"{st['mean']:.4g}", f"{st['p5']:.4g}", f"{st['p50']:.4g}", f"{st['p95']:.4g}",
                          f"{st['max']:.4g}"))
-    click.echo(format_table(["variant", "functional", "mean", "p5", "median", "p95", "max"], rows))
+    click.echo(format_table(["variant", "quantity", "mean", "p5", "median", "p95", "max"], rows))
     for pair, w in out.get("win_rates", {}).items():
         click.echo(f"{pair}: " + ", ".join(f"{f} {100 * x['a_wins']:.1f}% / {100 * x['b_wins']:.1f}%"
                                            for f, x in w.items()))

@@ -44,6 +44,8 @@ from .translational import TRANS_FUNCTIONALS
 __all__ = ["run_campaign", "CampaignResult", "accuracy_check", "FUNCTIONALS"]
 
 FUNCTIONALS = ("J_p", "J_q", "J_w")
+#: design metrics per run (toolbox.sim.metrics): maxima over the RK4 grid, settling time to settle_deg
+METRICS = ("peak_torque", "peak_torque_axis", "settling_time")
 _PCT = (5, 25, 50, 75, 95, 99)
 
 
@@ -71,9 +73,10 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
         loop = spec.loop(v)
         sign = v.sign if v.sign is not None else None
         r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads,
-                           run_index=np.arange(start, stop))
+                           run_index=np.arange(start, stop), settle_deg=spec.settle_deg)
         out[v.name] = {"J_p": r.J_p, "J_q": r.J_q, "J_w": r.J_w, "sign": r.sign.astype(np.int8),
-                       "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1)}
+                       "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1),
+                       **{m: getattr(r, m) for m in METRICS}}
         if r.jumps is not None:
             out[v.name]["jumps"] = r.jumps.astype(np.int32)
             out[v.name]["h_f"] = r.h_f.astype(np.int8)
@@ -104,6 +107,13 @@ def _chunks(runs: int, chunk_size: int):
 # ---------------------------------------------------------------------------
 def _stats(x: np.ndarray) -> dict:
     x = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(x)):  # settling times of runs that never settle are inf
+        fin = x[np.isfinite(x)]
+        d = {"mean": math.inf, "std": float(fin.std(ddof=1)) if len(fin) > 1 else 0.0,
+             "min": float(x.min()), "max": float(x.max()), "inf_fraction": float(np.mean(np.isinf(x)))}
+        for p, v in zip(_PCT, np.percentile(x, _PCT, method="nearest")):
+            d[f"p{p}"] = float(v)
+        return d
     d = {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
          "min": float(x.min()), "max": float(x.max())}
     for p, v in zip(_PCT, np.percentile(x, _PCT)):
@@ -150,6 +160,9 @@ class CampaignResult:
         for n, a in self.variants.items():
             out["variants"][n]["plus_fraction"] = float(np.mean(a["sign"] > 0))
             out["variants"][n]["eps_f_max"] = float(np.max(a["eps_f"]))
+            for m in METRICS:
+                if m in a:
+                    out["variants"][n][m] = _stats(a[m])
             if "jumps" in a:  # hybrid laws: jumps per run and the fraction of runs that jumped
                 out["variants"][n]["jumps"] = _stats(a["jumps"])
                 out["variants"][n]["jumped_fraction"] = float(np.mean(a["jumps"] > 0))

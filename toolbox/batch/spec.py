@@ -133,6 +133,7 @@ class CampaignSpec:
     rho_dot_sd: Optional[tuple] = None
     record: tuple = ()
     accuracy_sample: int = 0
+    settle_deg: float = 1.0  # threshold of the settling time ([simulation] settle_deg)
     translational: Optional[object] = None  # TranslationalSpec of a [translational] section
     noise: Optional[MeasurementNoise] = None
     disturbance: Optional[Disturbance] = None
@@ -214,7 +215,7 @@ class CampaignSpec:
             w_sd=camp["w_sd"], rho_sd=camp["rho_sd"], rho_dot_sd=camp["rho_dot_sd"], record=camp["record"],
             accuracy_sample=camp["accuracy_sample"], noise=noise, disturbance=sc.loop.disturbance, w=camp["w"],
             q_initial=tuple(sc.q0) if camp["q"] == "initial" else None, q_sd_deg=camp["q_sd_deg"],
-            w_initial=tuple(sc.w0) if camp["w"] == "initial" else None, source=d,
+            w_initial=tuple(sc.w0) if camp["w"] == "initial" else None, source=d, settle_deg=sc.settle_deg,
         )
 
     @classmethod
@@ -278,7 +279,7 @@ class CampaignSpec:
         return {
             "inertia": self.body.J_B.tolist(),
             "reference": self.reference.name,
-            "t_final": self.t_final, "dt": self.dt, "solver": "RK4 (batched, compiled)",
+            "t_final": self.t_final, "dt": self.dt, "solver": "RK4 (batched, compiled)", "settle_deg": self.settle_deg,
             "runs": self.runs, "seed": self.seed, "q": self.q, "w": self.w, "w_sd": list(self.w_sd),
             "q_initial": None if self.q_initial is None else list(self.q_initial),
             "q_sd_deg": list(self.q_sd_deg) if self.q == "initial" else None,
