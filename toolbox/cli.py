@@ -15,36 +15,62 @@ import click
 from .jsonable import jsonable as _jsonable
 
 EXIT_USAGE = 2
+EXIT_RUNTIME = 1
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's code for a run stopped by Ctrl-C
+
+
+def _one_line(text: str) -> str:
+    """The message on one line (a multi-line message is joined with ' | ')."""
+    return " | ".join(part.strip() for part in str(text).strip().splitlines() if part.strip()) or "(no message)"
+
+
+def _fail(message: str, code: int):
+    click.echo(f"error: {_one_line(message)}", err=True)
+    sys.exit(code)
 
 
 class _OneLineGroup(click.Group):
-    """Click group whose usage errors and ToolboxInputErrors print one line and exit 2."""
+    """Click group whose errors print one line on stderr: usage mistakes and ToolboxInputErrors exit 2,
+    runtime failures (SimulationError, an unreachable scheduler) exit 1, Ctrl-C exits 130.  Any
+    other exception is one line naming its type, exit 1; ``toolbox --debug ...`` shows tracebacks."""
 
     def main(self, args=None, prog_name=None, **extra):
+        import warnings
+
+        from .errors import RunError, ToolboxInputError
+
+        argv = list(sys.argv[1:] if args is None else args)
+        debug = "--debug" in argv[: next((i for i, a in enumerate(argv) if not a.startswith("-")), len(argv))]
+        if not debug:  # overflow and invalid-value warnings would add lines; the failure itself is reported
+            warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            rv = super().main(args=args, prog_name=prog_name, standalone_mode=False, **extra)
+            rv = super().main(args=argv, prog_name=prog_name, standalone_mode=False, **extra)
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
-        except click.Abort:
-            click.echo("error: aborted", err=True)
-            sys.exit(1)
+        except (KeyboardInterrupt, click.Abort):
+            _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
         except click.UsageError as exc:
-            click.echo(f"error: {exc.format_message()}", err=True)
-            sys.exit(EXIT_USAGE)
+            _fail(exc.format_message(), EXIT_USAGE)
         except click.ClickException as exc:
-            click.echo(f"error: {exc.format_message()}", err=True)
-            sys.exit(exc.exit_code)
-        except ValueError as exc:
-            from .errors import ToolboxInputError
-
-            if isinstance(exc, ToolboxInputError):
-                click.echo(f"error: {exc}", err=True)
-                sys.exit(EXIT_USAGE)
-            raise
+            _fail(exc.format_message(), exc.exit_code)
+        except ToolboxInputError as exc:
+            if debug:
+                raise
+            _fail(str(exc), EXIT_USAGE)
+        except RunError as exc:
+            if debug:
+                raise
+            _fail(str(exc), EXIT_RUNTIME)
+        except MemoryError:
+            if debug:
+                raise
+            _fail("out of memory; reduce [simulation] t_final, raise dt or lower the runs", EXIT_RUNTIME)
+        except Exception as exc:  # a bug, not a user mistake: one line unless --debug asks for the traceback
+            if debug:
+                raise
+            _fail(f"internal {type(exc).__name__}: {exc} (toolbox --debug ... shows the traceback)", EXIT_RUNTIME)
         if isinstance(rv, int) and rv:
             sys.exit(rv)
-
-
 
 
 def _echo_json(obj) -> None:
@@ -53,7 +79,8 @@ def _echo_json(obj) -> None:
 
 @click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="spacecraft-formation-toolbox")
-def main():
+@click.option("--debug", is_flag=True, help="Show Python tracebacks and warnings instead of one-line errors.")
+def main(debug):
     """Attitude control and leader-follower spacecraft formations (Schlanbusch's thesis).
 
     Pick a law and gains in a scenario file, simulate it, check it against the

@@ -2,7 +2,8 @@
 
 Every user mistake raises :class:`ToolboxInputError`, a :class:`ValueError`
 subclass whose message names the offending field and the violated condition.
-The CLI turns it into one line on stderr and exit code 2.
+The CLI turns it into one line on stderr and exit code 2.  A run that fails
+(:class:`RunError`, e.g. :class:`SimulationError`) is one line and exit code 1.
 """
 
 from __future__ import annotations
@@ -17,5 +18,9 @@ class ToolboxInputError(ValueError):
         super().__init__(f"{field}: {problem}")
 
 
-class SimulationError(RuntimeError):
+class RunError(RuntimeError):
+    """A run failed for a reason the input did not show: the message says what to change."""
+
+
+class SimulationError(RunError):
     """The integrator reported failure; no partial result is returned quietly."""

@@ -108,10 +108,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "campaign": None,
     "bounds": None,
     "orbit": None,
-    "follower": None,
-    "followers": None,
     "perturbations": None,
-    "avoidance": None,
 }
 _TOP_KEYS = {"kind", "name", "description"}
 
@@ -244,9 +241,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     from .control.law import Controller
     from .sim.simulate import ClosedLoop, Solver
 
-    if not isinstance(d, dict):
-        raise ToolboxInputError("scenario", "must be a TOML table")
-    kind = d.get("kind", "attitude")
+    from .sections import check_structure
+
+    kind = check_structure(d, source, allow_empty=True)
     if kind != "attitude":
         if kind in KIND_HANDLERS:
             raise ToolboxInputError("kind", f"a {kind!r} scenario is not an attitude loop; toolbox simulate and "
@@ -340,22 +337,40 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
 
 
 def parse_toml(path) -> dict:
-    """Read a TOML file; a missing file or a syntax error raises ToolboxInputError."""
+    """Read a TOML file and check its top level (:func:`toolbox.sections.check_structure`).
+
+    A missing, unreadable, empty or binary file, a syntax error, or a bad top level
+    raises ToolboxInputError naming the file or the key.
+    """
+    from .sections import check_structure
+
     p = Path(path)
     try:
         with p.open("rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read()
     except FileNotFoundError:
         raise ToolboxInputError(str(path), "no such scenario file") from None
     except IsADirectoryError:
         raise ToolboxInputError(str(path), "is a directory, not a scenario file") from None
+    except OSError as exc:
+        raise ToolboxInputError(str(path), f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ToolboxInputError(str(path), f"is not a UTF-8 text file (byte {exc.start}); a scenario is TOML") from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ToolboxInputError(str(path), f"invalid TOML: {exc}") from None
+    check_structure(raw, str(path))
+    return raw
 
 
 def simulate_any(d: dict, source: str = "<dict>") -> dict:
     """Simulate a scenario of any kind and return its ``toolbox simulate --json`` summary."""
-    kind = d.get("kind", "attitude") if isinstance(d, dict) else "attitude"
+    from .sections import check_structure
+
+    kind = check_structure(d, source)
     if kind == "attitude":
         sc = scenario_from_dict(d, source)
         summary = sc.simulate().summary()

@@ -44,7 +44,31 @@ def nonnegative(value, field: str) -> float:
     return x
 
 
+def _no_text(value, field: str, expected: str) -> None:
+    """Reject strings, bools and tables anywhere in a nested list: ``np.array("1", float)`` would read
+    text as a number, and a string where a list belongs would be taken apart letter by letter."""
+    if isinstance(value, (str, bytes)):
+        raise ToolboxInputError(field, f"must be {expected}, got the string {value!r}")
+    if isinstance(value, (bool, np.bool_)):
+        raise ToolboxInputError(field, f"must be {expected}, got {value!r}")
+    if isinstance(value, dict):
+        raise ToolboxInputError(field, f"must be {expected}, got a table")
+    if isinstance(value, (list, tuple)):
+        for x in value:
+            _no_text(x, field, expected)
+
+
+def numeric_array(value, field: str, expected: str) -> np.ndarray:
+    """``np.array(value, dtype=float)`` for numbers and (nested) lists of numbers only."""
+    _no_text(value, field, expected)
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ToolboxInputError(field, f"must be {expected}, got {value!r}") from None
+
+
 def vector(value, field: str, n: int) -> np.ndarray:
+    _no_text(value, field, f"a list of {n} numbers")
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -67,7 +91,10 @@ def unit_quaternion(value, field: str, tol: float = UNIT_TOL) -> np.ndarray:
 
 
 def inertia(value, field: str = "inertia") -> np.ndarray:
-    """Principal moments (3,) or a full 3x3 matrix; symmetric positive definite."""
+    """Principal moments (3,) or a full 3x3 matrix: symmetric positive definite, and a rigid body's
+    principal moments J1, J2, J3 satisfy the triangle inequality J_i <= J_j + J_k (J = sum m (|r|^2 I - r r^T)
+    gives J_j + J_k - J_i = 2 sum m r_i^2 >= 0)."""
+    _no_text(value, field, "3 principal moments or a 3x3 matrix")
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -83,10 +110,15 @@ def inertia(value, field: str = "inertia") -> np.ndarray:
     lam = np.linalg.eigvalsh(a)
     if lam[0] <= 0.0:
         raise ToolboxInputError(field, f"must be positive definite, smallest eigenvalue {lam[0]:.6g} <= 0")
+    if lam[2] > (lam[0] + lam[1]) * (1.0 + 1e-12):
+        raise ToolboxInputError(field, f"principal moments {lam[0]:.6g}, {lam[1]:.6g}, {lam[2]:.6g} violate the "
+                                       f"triangle inequality J_max <= J_j + J_k of a rigid body")
     return a
 
 
 def choice(value, field: str, options) -> str:
+    if not isinstance(value, str):
+        raise ToolboxInputError(field, f"must be a string, one of {sorted(options)}; got {value!r}")
     if value not in options:
         raise ToolboxInputError(field, f"unknown value {value!r}; expected one of {sorted(options)}")
     return value

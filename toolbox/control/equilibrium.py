@@ -45,6 +45,8 @@ def known_equilibria() -> list[str]:
 def parse_equilibrium(spec) -> str:
     if isinstance(spec, (int, float)) and spec in (1, -1):
         return "+" if spec > 0 else "-"
+    if not isinstance(spec, str):
+        raise ToolboxInputError("equilibrium", f"must be a string, one of {known_equilibria()}; got {spec!r}")
     if spec not in SELECTORS and spec not in _LAZY_SELECTORS:
         raise ToolboxInputError("equilibrium", f"unknown equilibrium {spec!r}; expected one of {known_equilibria()}")
     return spec

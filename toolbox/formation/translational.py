@@ -54,7 +54,7 @@ from typing import Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..validate import nonnegative, positive, vector
+from ..validate import nonnegative, numeric_array, positive, vector
 from ..errors import SimulationError, ToolboxInputError
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
 from ..orbit.perturbations import PerturbationModel, Spacecraft
@@ -109,10 +109,7 @@ def default_orbit() -> OrbitalElements:
 
 def spd_matrix(value, field_name: str) -> np.ndarray:
     """A gain given as a scalar (times I), 3 diagonal entries or a 3x3 matrix; must be symmetric positive definite."""
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ToolboxInputError(field_name, f"must be a number, 3 numbers or a 3x3 matrix, got {value!r}") from None
+    a = numeric_array(value, field_name, "a number, 3 numbers or a 3x3 matrix")
     if a.ndim == 0:
         a = a * np.eye(3)
     elif a.shape == (3,):

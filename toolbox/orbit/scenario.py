@@ -272,7 +272,7 @@ def relative_orbit_run(raw: dict, n_samples: int = 201):
     sim = _check("simulation", raw.get("simulation", {}), {"t_final", "model", "rtol"})
     t_final = _relabel("simulation", positive, sim.get("t_final", 4 * orbit.period), "t_final")
     model = sim.get("model", "leader-orbit")
-    if model not in _MODELS:
+    if not isinstance(model, str) or model not in _MODELS:
         raise ToolboxInputError("simulation.model", f"unknown model {model!r}; expected one of {sorted(_MODELS)}")
     rtol = _relabel("simulation", positive, sim.get("rtol", 1e-11), "rtol")
 
