@@ -14,7 +14,7 @@ import math
 
 from .errors import ToolboxInputError
 
-__all__ = ["DEFAULT_MAX_STEPS", "MEMORY_CAP_BYTES", "max_steps", "check_steps", "check_memory"]
+__all__ = ["DEFAULT_MAX_STEPS", "MEMORY_CAP_BYTES", "max_steps", "check_steps", "check_memory", "check_scenario_budget"]
 
 #: default ``[simulation] max_steps``: steps of one run (or all runs of a batch, summed)
 DEFAULT_MAX_STEPS = 10_000_000
@@ -31,18 +31,55 @@ def max_steps(sim: dict | None, section: str = "simulation") -> int:
 
 
 def check_steps(t_final: float, dt: float, limit: int, *, runs: int = 1, section: str = "simulation",
-                what: str = "the run") -> int:
-    """Refuse ``runs * t_final / dt`` steps past ``limit``; return the steps of one run."""
+                what: str = "the run", field: str | None = None, hint: str | None = None) -> int:
+    """Refuse ``runs * t_final / dt`` steps past ``limit``; return the steps of one run.
+
+    The error names ``field`` (default ``<section>.max_steps``) and says what to change
+    (``hint``, default: reduce ``<section>.t_final``, raise its dt or raise ``[<section>] max_steps``).
+    """
     steps = t_final / dt
     total = steps * max(1, runs)
     if not math.isfinite(total) or total > limit:
         per = f" x {runs} runs" if runs > 1 else ""
         raise ToolboxInputError(
-            f"{section}.max_steps",
-            f"{what} needs t_final / dt = {t_final:.6g} / {dt:.6g} = {steps:.3g} steps{per}, past "
-            f"{section}.max_steps = {limit}; reduce {section}.t_final, raise {section}.dt or raise "
-            f"[{section}] max_steps")
+            field or f"{section}.max_steps",
+            f"{what} needs t_final / dt = {t_final:.6g} / {dt:.6g} = {steps:.3g} steps{per}, past the limit of "
+            f"{limit}; " + (hint or f"reduce {section}.t_final, raise {section}.dt or raise [{section}] max_steps"))
     return int(round(steps))
+
+
+#: ``[simulation] dt`` where a kind has one and leaves it out
+_DEFAULT_DT = 0.01
+#: adaptive-only kinds (no dt): one step per this many simulated seconds, an estimate of DOP853 on a
+#: low Earth orbit (period about 6000 s) at rtol = 1e-9
+_ADAPTIVE_S_PER_STEP = 10.0
+
+
+def check_scenario_budget(d: dict, kind: str) -> None:
+    """The step estimate of a scenario of any kind from its ``[simulation]`` table, before parsing the rest.
+
+    Values that are not positive numbers are left to the kind's own parser, which names them.
+    """
+    sim = d.get("simulation")
+    if not isinstance(sim, dict):
+        return
+    limit = max_steps(sim)
+    T, dt = sim.get("t_final"), sim.get("dt", _DEFAULT_DT)
+    if not _positive_number(T) or not _positive_number(dt):
+        return
+    if kind == "relative-orbit":
+        steps = T / _ADAPTIVE_S_PER_STEP
+        if not math.isfinite(steps) or steps > limit:
+            raise ToolboxInputError("simulation.max_steps", f"an adaptive relative-orbit run of t_final = {T:.6g} s "
+                                    f"needs about {steps:.3g} steps (one per {_ADAPTIVE_S_PER_STEP:g} s), past "
+                                    f"simulation.max_steps = {limit}; reduce simulation.t_final or raise "
+                                    f"[simulation] max_steps")
+        return
+    check_steps(float(T), float(dt), limit)
+
+
+def _positive_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
 
 
 def check_memory(n_bytes: float, field: str, hint: str) -> None:

@@ -37,7 +37,7 @@ class _OneLineGroup(click.Group):
     def main(self, args=None, prog_name=None, **extra):
         import warnings
 
-        from .errors import RunError, ToolboxInputError
+        from .errors import RunError, SimulationError, ToolboxInputError
 
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv[: next((i for i, a in enumerate(argv) if not a.startswith("-")), len(argv))]
@@ -60,7 +60,10 @@ class _OneLineGroup(click.Group):
         except RunError as exc:
             if debug:
                 raise
-            _fail(str(exc), EXIT_RUNTIME)
+            text = str(exc)
+            if isinstance(exc, SimulationError) and "reduce" not in text and "raise" not in text:  # every runtime failure says what to change
+                text += "; reduce [simulation] dt, the gains or the initial rates"
+            _fail(text, EXIT_RUNTIME)
         except MemoryError:
             if debug:
                 raise
@@ -122,8 +125,10 @@ def _pretty(v) -> str:
               help="Directory for report.html, report.md and the figures.")
 def report(file, out_dir):
     """Write the design report (HTML + Markdown with figures) for FILE or the embedded default."""
+    from .io import check_out_dir
     from .report import write_report
 
+    check_out_dir(out_dir, "--out")  # before any computation
     paths = write_report(file, out_dir)
     for p in paths:
         click.echo(f"wrote {p}")
@@ -141,8 +146,13 @@ def reproduce(study_id, list_ids, as_json, quick):
     if list_ids or study_id is None:
         if study_id is None and not list_ids:
             raise click.UsageError("give a study ID or --list")
+        if study_id is not None and study_id not in STUDIES:
+            from .errors import ToolboxInputError
+
+            raise ToolboxInputError("study_id", f"unknown study {study_id!r}; toolbox reproduce --list lists them")
         for sid, (module, title) in STUDIES.items():
-            click.echo(f"{sid:<20} {title}")
+            if study_id is None or sid == study_id:  # --list ID lists that study only
+                click.echo(f"{sid:<20} {title}")
         return
     result = run_study(study_id, quick=quick)
     if as_json:
@@ -184,8 +194,10 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
 
     from .batch import DEFAULT_CAMPAIGN, CampaignSpec, run_campaign
     from .errors import ToolboxInputError
+    from .io import check_out_path
     from .scenario import parse_toml
 
+    check_out_path(out_path, "--out")  # before any computation: the file written is exactly --out
     raw = parse_toml(file) if file else copy.deepcopy(DEFAULT_CAMPAIGN)
     for name, value in (("runs", runs), ("seed", seed), ("workers", workers)):
         if value is not None and value < (0 if name == "seed" else 1):
@@ -194,7 +206,7 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, as_json):
     res = run_campaign(spec, runs=runs, seed=seed, workers=workers, dask=use_dask, scheduler=scheduler,
                        progress=None if not as_json else False)
     Path(out_path).parent.mkdir(parents=True, exist_ok=True)
-    res.save(out_path)
+    res.save(out_path)  # atomic: an interrupted save leaves the previous file
     out = res.to_json_dict()
     out["saved"] = str(out_path)
     if as_json:
@@ -248,13 +260,24 @@ def select(q0, w0, method, inertia, kp, kd, t_final, as_json):
     from .control.gains import PDPlusGains
     from .selection import select_equilibrium
 
+    from .budget import DEFAULT_MAX_STEPS, check_steps
+    from .errors import ToolboxInputError
+    from .validate import positive
+
+    t_final = positive(t_final, "--t-final")
+    if method == "rollout":  # two PD+ rollouts at the RK4 step of 0.01 s
+        check_steps(t_final, 0.01, DEFAULT_MAX_STEPS, field="--t-final", what="each rollout",
+                    hint="reduce --t-final")
     J = _floats(inertia, "--inertia")
     if len(J) == 9:
         J = np.array(J).reshape(3, 3)
     elif len(J) != 3:
         raise click.BadParameter("needs 3 principal moments or 9 matrix entries", param_hint="--inertia")
-    res = select_equilibrium(_floats(q0, "--q0", 4), _floats(w0, "--w0", 3), RigidBody(J), PDPlusGains(kp, kd),
-                             method, t_final=t_final)
+    try:
+        body, gains = RigidBody(J), PDPlusGains(kp, kd)
+    except ToolboxInputError as exc:
+        raise ToolboxInputError(f"--{exc.field.split('.')[-1].replace('_', '-')}", exc.problem) from None
+    res = select_equilibrium(_floats(q0, "--q0", 4), _floats(w0, "--w0", 3), body, gains, method, t_final=t_final)
     out = {"method": method, "choice": res.choice, "rule": res.method, **dict(res.evidence)}
     if method == "rollout":
         out["P_plus"], out["P_minus"] = res.evidence["P_plus"], res.evidence["P_minus"]

@@ -100,7 +100,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "spacecraft": {"inertia", "mass"},
     "controller": None,  # law-dependent: toolbox.control.schema.LAWS
     "initial": {"q", "w", "euler", "normalize"},
-    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model"},
+    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model", "max_steps"},
     "reference": {"type", "q_d", "scale"},
     "noise": {"sigma_q", "sigma_w", "seed", "distribution"},
     "disturbance": {"constant", "amplitude", "frequency", "phase"},
@@ -380,8 +380,28 @@ def simulate_any(d: dict, source: str = "<dict>") -> dict:
         else:
             summary["law"] = sc.law
             summary["equilibrium"] = int(summary["h"])  # the final h is the equilibrium the run settled at
-        return summary
-    return kind_handler(kind)(d)
+        return _finite_summary(summary)
+    return _finite_summary(kind_handler(kind)(d))
+
+
+def _finite_summary(summary: dict) -> dict:
+    """The summary, or SimulationError if the run produced a non-finite number (an overflow that ended
+    inside the horizon): a wrong answer is never returned quietly."""
+    from .errors import SimulationError
+
+    def walk(v, key):
+        if isinstance(v, float) and not np.isfinite(v):
+            raise SimulationError(f"the run produced {key} = {v}; reduce the gains, the initial rates or the "
+                                  f"disturbance (or [simulation] dt)")
+        if isinstance(v, dict):
+            for k, x in v.items():
+                walk(x, k)
+        elif isinstance(v, (list, tuple)):
+            for x in v:
+                walk(x, key)
+
+    walk(summary, "summary")
+    return summary
 
 
 def load_scenario(path) -> Scenario:

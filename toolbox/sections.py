@@ -8,11 +8,13 @@ the keys inside them.  Here, before any kind-specific parsing:
 * a section read only by other kinds is an error that names the kinds that read it;
 * an unknown section is an error listing the sections the file's kind reads;
 * a section is a table (``[[followers]]`` and ``[[obstacles]]`` are arrays of tables),
-  never a scalar or a list.
+  never a scalar or a list;
+* the run's step estimate is within ``[simulation] max_steps`` (:mod:`toolbox.budget`).
 """
 
 from __future__ import annotations
 
+from .budget import check_scenario_budget
 from .errors import ToolboxInputError
 
 __all__ = ["KIND_SECTIONS", "TOP_KEYS", "check_structure"]
@@ -80,4 +82,5 @@ def check_structure(d, source: str = "scenario", *, allow_empty: bool = False) -
                     raise ToolboxInputError(f"{key}[{i}]", f"must be a table ([[{key}]]), got {_type_name(item)}")
         elif not isinstance(value, dict):
             raise ToolboxInputError(key, f"must be a table ([{key}]), got {_type_name(value)}")
+    check_scenario_budget(d, kind)
     return kind

@@ -34,7 +34,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import ToolboxInputError
+from ..errors import RunError, ToolboxInputError
+from ..io import atomic_write
 from ._kernels import BLOCK
 from .distributions import initial_states
 from .engine import equilibrium_signs, simulate_batch
@@ -97,6 +98,32 @@ def _warmup(spec: CampaignSpec) -> float:
 
 def _chunks(runs: int, chunk_size: int):
     return [(a, min(a + chunk_size, runs)) for a in range(0, runs, chunk_size)]
+
+
+#: wall time one in-process chunk aims at [s]: a compiled kernel does not see Ctrl-C, so the
+#: chunk length bounds how long an interrupted campaign takes to stop
+CHUNK_SECONDS = 0.3
+#: the largest in-process chunk [runs]
+MAX_CHUNK = 16384
+
+
+def _run_timed(spec: CampaignSpec, workers, bar, target: float = CHUNK_SECONDS) -> list:
+    """Run all runs in-process in chunks sized to about ``target`` seconds each.
+
+    The first chunk is one kernel block; each next chunk is sized from the measured time per
+    run (whole blocks, at most :data:`MAX_CHUNK`).  Chunking never changes a run's result.
+    """
+    results, a, size = [], 0, BLOCK
+    while a < spec.runs:
+        b = min(a + size, spec.runs)
+        t = time.perf_counter()
+        results.append(_run_chunk(spec, a, b, workers))
+        per_run = max((time.perf_counter() - t) / (b - a), 1e-9)
+        if bar is not None:
+            bar.update(b - a)
+        a = b
+        size = int(min(MAX_CHUNK, max(BLOCK, (target / per_run) // BLOCK * BLOCK)))
+    return results
 
 
 # ---------------------------------------------------------------------------
@@ -221,7 +248,12 @@ class CampaignResult:
         meta = {"provenance": self.provenance(), "summary": self.summary(), "wall_s": self.wall_s,
                 "startup_s": self.startup_s, "runs_per_s": self.runs_per_s, "accuracy": self.accuracy}
         arrays["provenance_json"] = np.array(json.dumps(meta, default=float))
-        np.savez_compressed(path, **arrays)
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:  # a file object: NumPy adds no ".npz", the file is exactly ``path``
+                np.savez_compressed(fh, **arrays)
+
+        atomic_write(path, write)
 
 
 # ---------------------------------------------------------------------------
@@ -253,8 +285,10 @@ def run_campaign(
     kernels on ``workers`` threads (default all cores).  ``dask=True``: an
     embedded ``LocalCluster`` with ``workers`` single-threaded worker processes
     (default 2); ``scheduler="tcp://host:port"``: an existing cluster.
-    ``chunk_size``: runs per execution chunk (default 16384 in-process, about
-    four chunks per Dask worker); it never changes the results.  ``progress``:
+    ``chunk_size``: runs per execution chunk (default: time-sized in-process, about
+    four chunks per Dask worker); it never changes the results.  Without it, in-process chunks are
+    sized to about :data:`CHUNK_SECONDS` of wall time each, so Ctrl-C (KeyboardInterrupt) stops a
+    campaign within about that time.  ``progress``:
     tqdm bar (default only when stderr is a TTY).
     """
     t0 = time.perf_counter()
@@ -275,16 +309,14 @@ def run_campaign(
         except ImportError:  # pragma: no cover
             raise ToolboxInputError("dask", "needs the 'dask' extra: pip install 'dask[distributed]'") from None
         if scheduler is not None:
-            client = Client(scheduler)
+            client = _connect(Client, scheduler)
         else:
             cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
             client = Client(cluster)
         n_workers = max(1, len(client.scheduler_info()["workers"]))
         chunk_size = chunk_size or max(BLOCK, -(-spec.runs // (4 * n_workers)))
-    else:
-        chunk_size = chunk_size or 16384
-    chunks = _chunks(spec.runs, chunk_size)
+    chunks = _chunks(spec.runs, chunk_size) if chunk_size else None
     bar = None
     try:
         if distributed:
@@ -298,11 +330,14 @@ def run_campaign(
         else:
             startup = time.perf_counter() - t0 + _warmup(spec)
             bar = _progress_bar(progress, spec.runs)
-            results = []
-            for a, b in chunks:
-                results.append(_run_chunk(spec, a, b, workers))
-                if bar is not None:
-                    bar.update(b - a)
+            if chunks is None:  # time-sized chunks: Ctrl-C stops the campaign within about CHUNK_SECONDS
+                results = _run_timed(spec, workers, bar)
+            else:
+                results = []
+                for a, b in chunks:
+                    results.append(_run_chunk(spec, a, b, workers))
+                    if bar is not None:
+                        bar.update(b - a)
             import numba
 
             execution = {"mode": "in-process", "threads": workers or numba.get_num_threads()}
@@ -313,7 +348,7 @@ def run_campaign(
             client.close()
         if cluster is not None:
             cluster.close()
-    execution.update(chunk_size=chunk_size, chunks=len(chunks))
+    execution.update(chunk_size=chunk_size or max(r["stop"] - r["start"] for r in results), chunks=len(results))
     res = _assemble(spec, results)
     wall = time.perf_counter() - t0
     res.wall_s, res.startup_s, res.execution = wall, startup, execution
@@ -328,6 +363,25 @@ def run_campaign(
     if spec.accuracy_sample:
         res.accuracy = accuracy_check(res, sample=spec.accuracy_sample)
     return res
+
+
+#: seconds to reach an existing Dask scheduler before giving up
+SCHEDULER_TIMEOUT = 5.0
+
+
+def _connect(Client, scheduler: str):
+    """A client of the scheduler at ``scheduler`` (``tcp://host:port`` or ``host:port``), or one-line errors:
+    a malformed address is a ToolboxInputError, an unreachable one a RunError after SCHEDULER_TIMEOUT s."""
+    import re
+
+    if not isinstance(scheduler, str) or not re.fullmatch(r"(?:(?:tcp|tls|ws|wss|ucx|inproc)://)?[\w.\-\[\]:]+:\d{1,5}",
+                                                          scheduler):
+        raise ToolboxInputError("--scheduler", f"must be a scheduler address such as tcp://host:8786, got {scheduler!r}")
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        raise RunError(f"--scheduler: cannot reach {scheduler} within {SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}); "
+                       f"start the scheduler or leave out --scheduler") from None
 
 
 def _run_dask(client, spec, chunks, bar):

@@ -33,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+from ..budget import check_steps, max_steps
 from ..validate import positive, vector
 from ..errors import ToolboxInputError
 
@@ -40,7 +41,7 @@ __all__ = ["TranslationalSpec", "translational_from_dict", "TRANS_FUNCTIONALS"]
 
 TRANS_FUNCTIONALS = ("J_pos", "J_vel", "J_pow")  # (2.125)
 _LAW_KEYS = ("law", "K_p", "K_d", "gamma", "k1", "k2", "k_i", "k_xi")
-_SECTION_KEYS = ("t_final", "dt", "rho_d", "m_f", "laws") + _LAW_KEYS
+_SECTION_KEYS = ("t_final", "dt", "rho_d", "m_f", "laws", "max_steps") + _LAW_KEYS
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,7 @@ def translational_from_dict(d: dict) -> TranslationalSpec:
         raise ToolboxInputError("translational.laws", f"law names must be unique, got {names}")
     t_final = positive(d.get("t_final", 1000.0), "translational.t_final")
     dt = positive(d.get("dt", 0.5), "translational.dt")
+    check_steps(t_final, dt, max_steps(d, "translational"), section="translational", what="each run")
     rho_d = tuple(float(v) for v in vector(d.get("rho_d", (10.0, 20.0, -30.0)), "translational.rho_d", 3))
     m_f = positive(d.get("m_f", 100.0), "translational.m_f")
     return TranslationalSpec(laws=tuple(laws), t_final=t_final, dt=dt, rho_d=rho_d, m_f=m_f)

@@ -190,7 +190,7 @@ def _disturbance(section, t):
 
 
 def _sim(t, default_T, default_dt):
-    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol"})
+    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol", "max_steps"})
     solver = t.get("solver", "auto")
     if solver not in ("auto", "DOP853", "RK45", "RK4"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")

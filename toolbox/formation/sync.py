@@ -60,7 +60,6 @@ from typing import Optional
 
 import numpy as np
 from numba import njit
-from scipy.integrate import solve_ivp
 
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
@@ -81,6 +80,7 @@ from ..core.laws import (
 )
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.guard import solve_finite
 from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
@@ -540,7 +540,7 @@ def integrate_pair(loop, x0, args, T, rk4, rhs, *, solver, dt, rtol, atol, n_sam
     if solver not in ("RK45", "DOP853"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45, DOP853, RK4")
     z = np.zeros(7)
-    sol = solve_ivp(lambda t, x: rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
+    sol = solve_finite(who, lambda t, x: rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
                     t_eval=np.linspace(0.0, T, int(n_samples)))
     if not sol.success:
         raise SimulationError(f"{who}: integrator failed: {sol.message}")

@@ -52,10 +52,10 @@ from enum import Enum
 from typing import Optional
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..validate import nonnegative, numeric_array, positive, vector
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.guard import solve_finite
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, elements_to_state
 from ..orbit.perturbations import PerturbationModel, Spacecraft
 from ..orbit.relative import inertial_from_relative
@@ -384,7 +384,7 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
         return math.sqrt((r + x[0]) ** 2 + x[1] ** 2 + x[2] ** 2) - el.body_radius
 
     crash.terminal = True
-    sol = solve_ivp(rhs, (0.0, T), x0, method=solver, rtol=rtol, atol=atol, t_eval=np.linspace(0.0, T, int(n_samples)),
+    sol = solve_finite("translational formation run", rhs, (0.0, T), x0, method=solver, rtol=rtol, atol=atol, t_eval=np.linspace(0.0, T, int(n_samples)),
                     events=crash)
     if not sol.success:
         raise SimulationError(f"simulate_translational: integrator failed: {sol.message}")

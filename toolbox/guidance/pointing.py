@@ -135,6 +135,7 @@ from ..control.equilibrium import select_sign
 from ..formation.rotational import HybridSyncGains
 from ..sim.hybrid import HybridSystem, Termination, fixed_step_solution, simulate_hybrid
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.guard import solve_finite
 from ..orbit.constants import OMEGA_EARTH
 from ..orbit.kepler import elements_from_altitudes, elements_to_state
 from . import _pointing_kernel as K
@@ -394,7 +395,6 @@ def simulate_pointing(
             raise SimulationError("RK4 produced a non-finite state; reduce dt")
         return PointingTrajectory(case, T, X, A, info)
 
-    from scipy.integrate import solve_ivp
 
     rtol = positive(rtol, "simulation.rtol")
     z = np.zeros(K.NNOISE)
@@ -421,7 +421,7 @@ def simulate_pointing(
     def fun(t, x):
         return K.pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, z)[0]
 
-    sol = solve_ivp(fun, (0.0, t_final), x0, method=solver, rtol=rtol, atol=atol, t_eval=t_eval)
+    sol = solve_finite("pointing run", fun, (0.0, t_final), x0, method=solver, rtol=rtol, atol=atol, t_eval=t_eval)
     if not sol.success:
         raise SimulationError(f"solve_ivp ({solver}) failed: {sol.message}")
     X = sol.y.T
@@ -441,7 +441,7 @@ _LEADER_KEYS = {"q", "w"}
 _FOLLOWER_KEYS = {"p", "p_dot", "p_d", "q", "q_frame", "w", "w_frame"}
 _TRANSLATION_KEYS = {"kp_translation", "kd_translation", "gamma_translation", "force_limit"}
 _NOISE_KEYS = {"sigma_r", "sigma_v", "sigma_p", "sigma_p_dot", "sigma_q", "sigma_w", "seed"}
-_SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample", "max_step"}
+_SIM_KEYS = {"t_final", "solver", "dt", "rtol", "sample", "max_step", "max_steps"}
 
 
 def _keys(section: str, table, allowed):

@@ -32,7 +32,7 @@ _FORM = {"task", "Lambda_r"}
 _CTRL = {"K_p", "K_d", "gamma", "saturation", "f_max", "anti_windup"}
 _FOLLOWER = {"rho", "rho_desired", "rho_dot", "mass", "malfunction_time"}
 _NOISE = {"sigma_p", "sigma_v", "seed"}
-_SIM = {"t_final", "dt"}
+_SIM = {"t_final", "dt", "max_steps"}
 _SUP = {"priority", "schedule"}
 
 

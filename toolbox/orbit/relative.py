@@ -23,11 +23,11 @@ from enum import Enum
 from typing import Callable, Optional
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.quaternion import qmul, rotation_matrix
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.guard import solve_finite
 from .constants import MU_EARTH
 from .frames import R_eci_orbit_from_state, orbit_frame_rates_exact, true_anomaly_rates_from_state
 from .kepler import OrbitalElements, elements_to_state
@@ -474,7 +474,7 @@ def simulate_relative(
         t_eval = np.linspace(0.0, T, int(n_samples))
     else:
         t_eval = np.asarray(t_eval, dtype=float)
-    sol = solve_ivp(rhs, (0.0, T), x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_finite("simulate_relative", rhs, (0.0, T), x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise SimulationError(f"simulate_relative ({model.value}): integrator failed: {sol.message}")
 

@@ -124,7 +124,7 @@ def attitude_disturbance(orbit, perturbations: PerturbationModel, J_B, spacecraf
       torque, which is incompatible with the thesis's Table 3.3 (its J_q grows
       by only 0.29 over a whole orbit).
     """
-    from scipy.integrate import solve_ivp
+    from ..sim.guard import solve_finite
 
     from .constants import MU_EARTH
 
@@ -143,7 +143,7 @@ def attitude_disturbance(orbit, perturbations: PerturbationModel, J_B, spacecraf
             a = -MU_EARTH * r / np.linalg.norm(r) ** 3 + perturbations.acceleration(t, r, v, spacecraft)
             return np.concatenate((v, a))
 
-        sol = solve_ivp(f, (0.0, t_final), np.concatenate((r0, v0)), method="DOP853", rtol=1e-10, atol=1e-6,
+        sol = solve_finite("orbit propagation", f, (0.0, t_final), np.concatenate((r0, v0)), method="DOP853", rtol=1e-10, atol=1e-6,
                         dense_output=True)
         if not sol.success:  # pragma: no cover
             from ..errors import SimulationError
@@ -269,7 +269,7 @@ def relative_orbit_run(raw: dict, n_samples: int = 201):
     if not isinstance(perturb_leader, bool):
         raise ToolboxInputError("perturbations.leader", f"must be true or false, got {perturb_leader!r}")
 
-    sim = _check("simulation", raw.get("simulation", {}), {"t_final", "model", "rtol"})
+    sim = _check("simulation", raw.get("simulation", {}), {"t_final", "model", "rtol", "max_steps"})
     t_final = _relabel("simulation", positive, sim.get("t_final", 4 * orbit.period), "t_final")
     model = sim.get("model", "leader-orbit")
     if not isinstance(model, str) or model not in _MODELS:

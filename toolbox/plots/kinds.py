@@ -7,8 +7,11 @@ their lines at the jumps and mark them (:func:`toolbox.plots.style.hybrid_plot`)
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from ..io import atomic_write
 from .style import DPI, figure, finish_panels, flow_intervals, hybrid_plot, jump_indices, legend, mark_jumps
 
 __all__ = ["plot_relative_orbit", "plot_synchronization", "plot_formation_rotation", "plot_formation_translation",
@@ -257,5 +260,5 @@ def plot_reconfiguration(result, title: str = "", path=None):
     for a in (axd, axf):
         a.grid(True, alpha=0.3)
     if path is not None:
-        fig.savefig(path, dpi=DPI, bbox_inches="tight")
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, bbox_inches="tight", format=Path(path).suffix[1:] or "png"))
     return fig

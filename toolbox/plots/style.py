@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_write
+
 #: Resolution of the written PNGs [dots per inch].
 DPI = 100
 
@@ -77,7 +79,7 @@ def finish(fig, path=None):
     fig.subplots_adjust(left=0.9 / w, right=1.0 - 2.3 / w, bottom=0.55 / h, top=1.0 - 0.35 / h, hspace=0.18)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=DPI, bbox_inches="tight")
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, bbox_inches="tight", format=Path(path).suffix[1:] or "png"))
     return fig
 
 

@@ -99,26 +99,24 @@ def write_report(file, out_dir) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..io import atomic_write, check_out_dir
     from ..plots.style import DPI
     from ..scenario import parse_toml
 
+    out = check_out_dir(out_dir, "--out")
     raw = parse_toml(file) if file else None
     rep = build_report(raw, source=str(file) if file else "embedded default")
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figures = []
-    for name, fig in rep.figures:
-        fig.savefig(out / name, dpi=DPI, bbox_inches="tight")  # outside legends stay whole
+    for name, fig in rep.figures:  # every file through atomic_write: an interrupted report leaves no half file
+        atomic_write(out / name, lambda tmp, fig=fig: fig.savefig(tmp, dpi=DPI, bbox_inches="tight", format="png"))
         plt.close(fig)
         figures.append(out / name)
-    md = out / "report.md"
-    md.write_text(rep.doc.markdown())
-    page = out / "report.html"
-    page.write_text(rep.doc.html())
+    md = atomic_write(out / "report.md", lambda tmp: tmp.write_text(rep.doc.markdown()))
+    page = atomic_write(out / "report.html", lambda tmp: tmp.write_text(rep.doc.html()))
     written = [page, md]
     if rep.summary is not None:
-        js = out / "summary.json"
-        js.write_text(json.dumps(_jsonable(rep.summary), indent=2))
-        written.append(js)
+        text = json.dumps(_jsonable(rep.summary), indent=2)
+        written.append(atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text)))
     return written + figures
 

@@ -84,6 +84,7 @@ import numpy as np
 
 from ..validate import finite_float, positive
 from ..errors import SimulationError, ToolboxInputError
+from .guard import NonFiniteDerivative, solve_finite
 from .integrate import Cause
 
 __all__ = [
@@ -357,7 +358,6 @@ def simulate_hybrid(
         return _simulate_fixed(system, x, t0, tf, j0, jmax, prio, positive(dt, "dt"), zeno)
     if solver not in ("RK45", "DOP853", "LSODA", "Radau", "BDF"):
         raise ToolboxInputError("solver", f"unknown solver {solver!r}")
-    from scipy.integrate import solve_ivp
 
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
@@ -428,10 +428,15 @@ def simulate_hybrid(
         if t_eval is not None:
             te = t_eval[(t_eval > t) & (t_eval < tf)]
             te = np.append(te, tf)  # the segment end is always an output
-        sol = solve_ivp(
-            system.flow_map, (t, tf), x, method=solver, rtol=rtol, atol=atol, max_step=ms,
-            events=events_cache["ev"], t_eval=te,
-        )
+        try:
+            sol = solve_finite(
+                f"hybrid run ({solver})",
+                system.flow_map, (t, tf), x, method=solver, rtol=rtol, atol=atol, max_step=ms,
+                events=events_cache["ev"], t_eval=te,
+            )
+        except NonFiniteDerivative as exc:  # the flow overflowed: the run ends at its last finite point
+            cause, msg = Termination.NONFINITE, f"solver: {exc}"
+            break
         nfev += int(sol.nfev)
         if sol.status == -1:
             if not np.all(np.isfinite(sol.y)):

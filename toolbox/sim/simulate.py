@@ -36,6 +36,7 @@ from ..core.laws import lyapunov as _lyapunov
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
+from .guard import solve_finite
 from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
 from .integrate import python_rk4_run
 from .disturbance import Disturbance
@@ -243,7 +244,6 @@ def simulate(
         info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if loop.noise is None else loop.noise.seed}
         return Trajectory(t=T, x=X, tau=TAU, sign=s, solver=info, reference=loop.reference)
 
-    from scipy.integrate import solve_ivp
 
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
@@ -269,8 +269,8 @@ def simulate(
             raise ToolboxInputError("t_eval", "must be increasing times inside [0, t_final]")
         if t_eval[-1] != t_final:  # the functionals are read at t_final, so it is always an output time
             t_eval = np.append(t_eval, t_final)
-    sol = solve_ivp(
-        fun, (0.0, t_final), x0, method=solver.value, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step
+    sol = solve_finite(
+        f"attitude run ({solver.value})", fun, (0.0, t_final), x0, method=solver.value, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step
     )
     if not sol.success:
         raise SimulationError(f"solve_ivp ({solver.value}) failed: {sol.message}")
