@@ -29,10 +29,20 @@ def _fail(message: str, code: int):
     sys.exit(code)
 
 
+class _Interrupted(Exception):
+    """Ctrl-C inside a command (click would print a blank line of its own for a KeyboardInterrupt)."""
+
+
 class _OneLineGroup(click.Group):
     """Click group whose errors print one line on stderr: usage mistakes and ToolboxInputErrors exit 2,
     runtime failures (SimulationError, an unreachable scheduler) exit 1, Ctrl-C exits 130.  Any
     other exception is one line naming its type, exit 1; ``toolbox --debug ...`` shows tracebacks."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise _Interrupted() from None
 
     def main(self, args=None, prog_name=None, **extra):
         import warnings
@@ -47,7 +57,7 @@ class _OneLineGroup(click.Group):
             rv = super().main(args=argv, prog_name=prog_name, standalone_mode=False, **extra)
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
-        except (KeyboardInterrupt, click.Abort):
+        except (_Interrupted, KeyboardInterrupt, click.Abort):
             _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
         except click.UsageError as exc:
             _fail(exc.format_message(), EXIT_USAGE)
@@ -61,7 +71,7 @@ class _OneLineGroup(click.Group):
             if debug:
                 raise
             text = str(exc)
-            if isinstance(exc, SimulationError) and "reduce" not in text and "raise" not in text:  # every runtime failure says what to change
+            if isinstance(exc, SimulationError) and "reduce" not in text and "raise" not in text:
                 text += "; reduce [simulation] dt, the gains or the initial rates"
             _fail(text, EXIT_RUNTIME)
         except MemoryError:

@@ -34,6 +34,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..budget import check_memory
 from ..errors import RunError, ToolboxInputError
 from ..io import atomic_write
 from ._kernels import BLOCK
@@ -293,6 +294,9 @@ def run_campaign(
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
+    # per run: the initial state twice (drawn, then assembled) and 6 numbers per variant
+    check_memory(spec.runs * 8.0 * (14 + 6 * max(1, len(spec.variants))), "campaign.runs",
+                 f"{spec.runs} runs; lower campaign.runs (or --runs) or split the campaign over seeds")
     if workers is not None:
         workers = int(workers)
         if workers < 1:

@@ -178,6 +178,11 @@ class SupervisorGains:
             raise ToolboxInputError("pd", "must be PDPlusGains")
         if not isinstance(self.sliding, SlidingGains):
             raise ToolboxInputError("sliding", "must be SlidingGains")
+        for name in ("partition", "hysteresis", "laws", "signs"):  # lists, never a scalar or a string
+            v = getattr(self, name)
+            if not isinstance(v, (list, tuple)):
+                raise ToolboxInputError(name, f"must be a list ({'3' if name in ('partition', 'hysteresis') else '4'} "
+                                              f"entries), got {v!r}")
         lam = tuple(finite_float(v, "partition") for v in self.partition)
         chi = tuple(finite_float(v, "hysteresis") for v in self.hysteresis)
         if len(lam) != 3 or len(chi) != 3:
@@ -190,7 +195,8 @@ class SupervisorGains:
                 raise ToolboxInputError(
                     "hysteresis", f"chi(Lambda_{p + 1}) = {chi[p]} must lie in ({edges[p]}, {edges[p + 1]})"
                 )
-        if len(self.laws) != 4 or any(v not in ("pd+", "sliding") for v in self.laws):
+        if len(self.laws) != 4 or any(not isinstance(v, str) or v not in ("pd+", "sliding")
+                                           for v in self.laws):
             raise ToolboxInputError("laws", "must be 4 entries, each 'pd+' or 'sliding'")
         if len(self.signs) != 4 or any(isinstance(v, bool) or v not in (1, -1) for v in self.signs):
             raise ToolboxInputError("signs", "must be 4 entries, each +1 or -1")

@@ -4,7 +4,10 @@
 false), so an overflowing law (an exponential gain, a huge rate or disturbance)
 would otherwise integrate NaNs to the end of the horizon, or grind on with
 shrinking steps.  :func:`solve_finite` raises :class:`toolbox.errors.SimulationError`
-at the first non-finite derivative instead, saying what to change.
+at the first non-finite derivative instead, saying what to change.  A stiff loop
+(an observer gain lp = 1e9) would take steps of nanoseconds: past
+:data:`EVALS_PER_SECOND` derivative evaluations per simulated second (and at
+least :data:`MIN_EVALS`) the run stops with a SimulationError too.
 """
 
 from __future__ import annotations
@@ -24,6 +27,10 @@ class NonFiniteDerivative(SimulationError):
         self.t = t
 
 HINT = "reduce the gains, the initial rates or the disturbance (or [simulation] dt)"
+#: derivative evaluations an adaptive run may use per simulated second (a PD+ run of 30 s uses a few thousand)
+EVALS_PER_SECOND = 2e4
+#: and at least this many, whatever the horizon
+MIN_EVALS = 50_000
 
 
 def solve_finite(who: str, fun, t_span, y0, **kw):
@@ -31,7 +38,15 @@ def solve_finite(who: str, fun, t_span, y0, **kw):
     derivative or a failed integration."""
     from scipy.integrate import solve_ivp
 
+    limit = max(MIN_EVALS, EVALS_PER_SECOND * abs(float(t_span[1]) - float(t_span[0])))
+    calls = [0]
+
     def guarded(t, x, *args):
+        calls[0] += 1
+        if calls[0] > limit:
+            raise SimulationError(f"{who}: the adaptive solver used {calls[0] - 1} derivative evaluations by t = {t:.6g} s "
+                                  f"(the limit is {EVALS_PER_SECOND:g} per simulated second): the loop is stiff; reduce "
+                                  f"the gains, or use solver = \"RK4\" with a small [simulation] dt")
         dx = fun(t, x, *args)
         if not np.all(np.isfinite(dx)):
             raise NonFiniteDerivative(f"{who}: the state or its derivative left the finite range at t = {t:.6g} s; {HINT}", t)
