@@ -159,7 +159,7 @@ def reproduce(study_id, list_ids, as_json, quick):
         if study_id is not None and study_id not in STUDIES:
             from .errors import ToolboxInputError
 
-            raise ToolboxInputError("study_id", f"unknown study {study_id!r}; toolbox reproduce --list lists them")
+            raise ToolboxInputError("study", f"unknown study {study_id!r}; see `toolbox reproduce --list`")
         for sid, (module, title) in STUDIES.items():
             if study_id is None or sid == study_id:  # --list ID lists that study only
                 click.echo(f"{sid:<20} {title}")

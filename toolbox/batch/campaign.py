@@ -103,7 +103,7 @@ def _chunks(runs: int, chunk_size: int):
 
 #: wall time one in-process chunk aims at [s]: a compiled kernel does not see Ctrl-C, so the
 #: chunk length bounds how long an interrupted campaign takes to stop
-CHUNK_SECONDS = 0.3
+CHUNK_SECONDS = 0.2
 #: the largest in-process chunk [runs]
 MAX_CHUNK = 16384
 

@@ -26,7 +26,7 @@ class NonFiniteDerivative(SimulationError):
         super().__init__(message)
         self.t = t
 
-HINT = "reduce the gains, the initial rates or the disturbance (or [simulation] dt)"
+HINT = "reduce the gains, the initial state or rates, or the disturbance (or [simulation] dt)"
 #: derivative evaluations an adaptive run may use per simulated second (a PD+ run of 30 s uses a few thousand)
 EVALS_PER_SECOND = 2e4
 #: and at least this many, whatever the horizon
