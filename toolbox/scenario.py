@@ -173,16 +173,18 @@ class Scenario:
     atol: float
     source: str = "<dict>"
     hybrid: Any = None  # (HybridLawSpec, {"h0", "q_e0", "z0"}) for the Chapter 4 / output-feedback laws
+    max_steps: int = 10_000_000  # [simulation] max_steps (toolbox.budget)
 
     def simulate(self, **overrides):
         """Trajectory of the scenario (a HybridTrajectory for the hybrid and output-feedback laws)."""
-        opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol)
+        opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol, max_steps=self.max_steps)
         opts.update(overrides)
         if self.hybrid is not None:
             from .sim.hybrid_attitude import simulate_hybrid_attitude
 
             spec, state = self.hybrid
             opts.pop("sign", None)
+            opts.pop("max_steps", None)  # checked in the scenario's budget (toolbox.budget)
             return simulate_hybrid_attitude(self.loop.body, spec, self.q0, self.w0, self.t_final,
                                             reference=self.loop.reference, noise=self.loop.noise,
                                             disturbance=self.loop.disturbance, **state, **opts)
@@ -333,7 +335,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
         base = disturbance if disturbance is not None else Disturbance()
         disturbance = dataclasses.replace(base, torque=torque)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
-    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid)
+    from .budget import max_steps
+
+    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid, max_steps(sim))
 
 
 def parse_toml(path) -> dict:

@@ -422,5 +422,5 @@ def simulate_output_feedback_sync(loop: OutputFeedbackSyncLoop, q_l0, w_l0, q_f0
     x0[33:36] = 0.0 if z_f0 is None else vector(z_f0, "follower.z0", 3)
     t, X, used = integrate_pair(loop, x0, loop._args(sl, sf), T, _of_sync_rk4, _of_sync_rhs, solver=solver, dt=dt,
                                 rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every,
-                                who="simulate_output_feedback_sync")
+                                who="output-feedback synchronization run")
     return OutputFeedbackSyncTrajectory(loop, t, X, sl, sf, used)

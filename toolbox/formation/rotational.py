@@ -417,7 +417,7 @@ def _run_rk4(system, x0, T, dt, noise, record_every, jmax, zeno):
                               zeno_jumps=zeno.jumps, record_every=record_every,
                               noise_seed=None if noise is None else noise.seed)
     if sol.termination is Termination.NONFINITE:
-        raise SimulationError(f"simulate_formation_attitude: {sol.message}")
+        raise SimulationError(f"rotational formation run: {sol.message}")
     return sol, system
 
 

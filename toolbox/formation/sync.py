@@ -506,7 +506,7 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     x0 = np.zeros(NX_SYNC)
     x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
     t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, sync_rhs, solver=solver, dt=dt,
-                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="simulate_sync")
+                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="synchronization run")
     return SyncTrajectory(loop, t, X, sl, sf)
 
 

@@ -358,7 +358,7 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
         t, X = translational_rk4(x0, dt, n, max(1, int(record_every)), P, case.m_f, mu, a, e, M0, case.rho_d,
                         case.disturbance, np.ascontiguousarray(noise))
         if not np.all(np.isfinite(X)):
-            raise SimulationError("simulate_translational: non-finite state")
+            raise SimulationError("translational formation run: non-finite state; reduce [simulation] dt or the gains")
         return TranslationalTrajectory(case, gains, t, X, _forces_along(case, gains, t, X, P, a, e, M0))
     if solver not in ("DOP853", "RK45"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")
@@ -387,9 +387,9 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
     sol = solve_finite("translational formation run", rhs, (0.0, T), x0, method=solver, rtol=rtol, atol=atol, t_eval=np.linspace(0.0, T, int(n_samples)),
                     events=crash)
     if not sol.success:
-        raise SimulationError(f"simulate_translational: integrator failed: {sol.message}")
+        raise SimulationError(f"translational formation run: the integrator failed: {sol.message}")
     if sol.status == 1:
-        raise SimulationError(f"simulate_translational: the follower reached the Earth at t = {sol.t_events[0][0]:.6g} s")
+        raise SimulationError(f"translational formation run: the follower reached the Earth at t = {sol.t_events[0][0]:.6g} s")
     X = sol.y.T.copy()
     return TranslationalTrajectory(case, gains, sol.t, X, _forces_along(case, gains, sol.t, X, P, a, e, M0))
 
@@ -414,7 +414,7 @@ def batch_translational(gains: TranslationalGains, rho0s, rho_dot0s, *, t_final:
     out, steps = translational_batch_rk4(X0, dt, n, gains.packed(), positive(m_f, "m_f"), el.mu, el.a, el.e, el.mean_anomaly, pd,
                             np.zeros(12), positive(rtol, "rtol"), positive(atol, "atol"))
     if not np.all(np.isfinite(out)):
-        raise SimulationError("batch_translational: non-finite state in some run")
+        raise SimulationError("translational campaign: non-finite state in some run; reduce [translational] dt or the gains")
     return {"J_pos": out[:, 12], "J_vel": out[:, 13], "J_pow": out[:, 14],
             "final_error": np.linalg.norm(out[:, 0:3] - pd, axis=1), "steps": steps,
             "refined_runs": int(np.sum(steps > n))}

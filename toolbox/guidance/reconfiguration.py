@@ -403,7 +403,7 @@ def simulate_reconfiguration(case: ReconfigurationCase) -> ReconfigurationResult
             _MODE[case.avoidance], 1 if case.rigid is RigidMode.BARYCENTER else 0, _SAT[case.saturation],
             sw_t, sw_order, True, case.anti_windup, R, RD, PD, PDD, F, JP, OB, LAM, SIG, EP, EV, DMIN)
     if not (np.all(np.isfinite(R)) and np.all(np.isfinite(JP))):
-        raise SimulationError("simulate_reconfiguration: the state left the finite range (reduce dt)")
+        raise SimulationError("reconfiguration run: the state left the finite range (reduce dt)")
     labels = ("leader",) + tuple(f"follower {i + 1}" for i in range(n)) + tuple(f"obstacle {k + 1}" for k in range(len(obs)))
     t = np.arange(N + 1) * dt
     k = int(np.argmin(DMIN))

@@ -474,9 +474,9 @@ def simulate_relative(
         t_eval = np.linspace(0.0, T, int(n_samples))
     else:
         t_eval = np.asarray(t_eval, dtype=float)
-    sol = solve_finite("simulate_relative", rhs, (0.0, T), x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_finite("relative-orbit run", rhs, (0.0, T), x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
-        raise SimulationError(f"simulate_relative ({model.value}): integrator failed: {sol.message}")
+        raise SimulationError(f"relative-orbit run ({model.value}): the integrator failed: {sol.message}")
 
     X = sol.y.T
     N = X.shape[0]

@@ -442,7 +442,7 @@ def simulate_hybrid(
             if not np.all(np.isfinite(sol.y)):
                 cause, msg = Termination.NONFINITE, f"solver: {sol.message}"
                 break
-            raise SimulationError(f"solve_ivp ({solver}) failed at t = {t}: {sol.message}")
+            raise SimulationError(f"the adaptive solver ({solver}) failed at t = {t}: {sol.message}")
         # with t_eval, a segment ended by an event before its first output time has no samples
         # (solve_ivp then returns y as an empty list); the event point below still ends it
         y = np.asarray(sol.y, dtype=float).reshape(len(x), -1)

@@ -36,6 +36,7 @@ from ..core.laws import lyapunov as _lyapunov
 from ..control.equilibrium import select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
+from ..budget import DEFAULT_MAX_STEPS, check_steps
 from .guard import solve_finite
 from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
 from .integrate import python_rk4_run
@@ -194,6 +195,7 @@ def simulate(
     record_every: int = 1,
     max_step: float = math.inf,
     sign: Optional[int] = None,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> Trajectory:
     """Simulate ``loop`` from (q0, w0) over [0, t_final].
 
@@ -207,6 +209,8 @@ def simulate(
     t_eval : optional output times (adaptive solvers); default: the solver's own steps.
     record_every : RK4 records every n-th step (memory for long runs).
     sign : force the equilibrium sign, bypassing the controller's selector.
+    max_steps : RK4 runs of more than ``t_final / dt`` steps are refused before anything is allocated
+        (default 10 million, the ``[simulation] max_steps`` default).
     """
     if not isinstance(loop, ClosedLoop):
         raise ToolboxInputError("loop", "must be a ClosedLoop")
@@ -224,6 +228,7 @@ def simulate(
 
     if solver is Solver.RK4:
         dt = positive(dt, "dt")
+        check_steps(t_final, dt, max_steps, field="max_steps", hint="reduce t_final, raise dt or raise max_steps")
         n = int(round(t_final / dt))
         if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
@@ -273,7 +278,7 @@ def simulate(
         f"attitude run ({solver.value})", fun, (0.0, t_final), x0, method=solver.value, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step
     )
     if not sol.success:
-        raise SimulationError(f"solve_ivp ({solver.value}) failed: {sol.message}")
+        raise SimulationError(f"the adaptive solver ({solver.value}) failed: {sol.message}")
     X = sol.y.T
     TAU = np.empty((len(sol.t), 3))
     for i, (t, x) in enumerate(zip(sol.t, X)):
