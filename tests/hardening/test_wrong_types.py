@@ -10,9 +10,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from toolbox.errors import ToolboxInputError
 from toolbox.scenario import simulate_any
 
-from .cases import BASES, leaves, load
+from .cases import EXAMPLES, leaves, load
 
-KEYS = [(base, sec, key, v) for base in BASES for sec, key, v in leaves(load(base))]
+#: every key of every example file: each kind, each law's gains and extra keys, [campaign], [bounds]
+KEYS = [(p.stem, sec, key, v) for p in sorted(EXAMPLES.glob("*.toml")) for sec, key, v in leaves(load(p.stem))]
 SCALARS = st.one_of(st.booleans(), st.integers(-10, 10), st.floats(-1e3, 1e3, allow_nan=False), st.text(max_size=4))
 
 
@@ -30,6 +31,13 @@ def wrong_type(v):
     if isinstance(v, list):
         return st.one_of(text, st.booleans(), tables, st.lists(text, min_size=1, max_size=4))
     return st.one_of(text, st.integers(), st.lists(SCALARS, max_size=2))  # a table
+
+
+def test_the_keys_span_every_kind():
+    from toolbox.scenario import KINDS
+
+    kinds = {load(base).get("kind", "attitude") for base, *_ in KEYS}
+    assert kinds == KINDS and len(KEYS) > 300
 
 
 @settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
