@@ -35,19 +35,19 @@ def test_sigint_stops_a_campaign_within_two_seconds(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "toolbox.cli", "campaign", str(scen), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        # wait until the kernels run: the warm-up (compile or cache load) is over once a chunk is under way
-        time.sleep(8.0)
+        # past the warm-up (the JIT compile or cache load takes seconds on a loaded host), into the chunks
+        time.sleep(30.0)
         assert proc.poll() is None, proc.communicate()
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=10)
+        _, err = proc.communicate(timeout=60)
         elapsed = time.monotonic() - t0
     finally:
         if proc.poll() is None:
             proc.kill()
     assert elapsed < 2.0, f"took {elapsed:.2f} s to stop"
     assert proc.returncode == 130, err
-    assert len(err.splitlines()) == 1 and "interrupted" in err and "Traceback" not in err
+    assert err.splitlines() == ["error: interrupted; nothing was written"], err
     assert not out.exists()
     assert [p for p in tmp_path.iterdir() if p.name != "long.toml"] == []  # no temporary file left either
 

@@ -101,6 +101,43 @@ def _chunks(runs: int, chunk_size: int):
     return [(a, min(a + chunk_size, runs)) for a in range(0, runs, chunk_size)]
 
 
+class _Interrupt:
+    """SIGINT during a campaign: raise KeyboardInterrupt as Python does, and remember it, because a
+    KeyboardInterrupt raised inside a ctypes callback (the JIT compiler's) is printed and dropped.
+    :meth:`check` re-raises it between chunks."""
+
+    def __init__(self):
+        self.seen = False
+
+    def handler(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def check(self):
+        if self.seen:
+            raise KeyboardInterrupt
+
+    def install(self):
+        """Take over SIGINT (main thread, default handler only); :meth:`restore` gives it back."""
+        import signal
+        import threading
+
+        self.seen, self.previous = False, None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self.handler)
+        return self
+
+    def restore(self):
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
+
+
+_INTERRUPT = _Interrupt()
+
 #: wall time one in-process chunk aims at [s]: a compiled kernel does not see Ctrl-C, so the
 #: chunk length bounds how long an interrupted campaign takes to stop
 CHUNK_SECONDS = 0.2
@@ -116,6 +153,7 @@ def _run_timed(spec: CampaignSpec, workers, bar, target: float = CHUNK_SECONDS) 
     """
     results, a, size = [], 0, BLOCK
     while a < spec.runs:
+        _INTERRUPT.check()
         b = min(a + size, spec.runs)
         t = time.perf_counter()
         results.append(_run_chunk(spec, a, b, workers))
@@ -322,6 +360,7 @@ def run_campaign(
         chunk_size = chunk_size or max(BLOCK, -(-spec.runs // (4 * n_workers)))
     chunks = _chunks(spec.runs, chunk_size) if chunk_size else None
     bar = None
+    interrupt = _INTERRUPT.install()
     try:
         if distributed:
             # every worker compiles / loads its kernels now; a worker lost here is
@@ -333,12 +372,14 @@ def run_campaign(
             execution = {"mode": "dask", "scheduler": client.scheduler.address, "workers": n_workers}
         else:
             startup = time.perf_counter() - t0 + _warmup(spec)
+            interrupt.check()
             bar = _progress_bar(progress, spec.runs)
             if chunks is None:  # time-sized chunks: Ctrl-C stops the campaign within about CHUNK_SECONDS
                 results = _run_timed(spec, workers, bar)
             else:
                 results = []
                 for a, b in chunks:
+                    interrupt.check()
                     results.append(_run_chunk(spec, a, b, workers))
                     if bar is not None:
                         bar.update(b - a)
@@ -346,12 +387,14 @@ def run_campaign(
 
             execution = {"mode": "in-process", "threads": workers or numba.get_num_threads()}
     finally:
+        interrupt.restore()
         if bar is not None:
             bar.close()
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
+    interrupt.check()  # a Ctrl-C dropped inside the JIT compiler still stops the campaign
     execution.update(chunk_size=chunk_size or max(r["stop"] - r["start"] for r in results), chunks=len(results))
     res = _assemble(spec, results)
     wall = time.perf_counter() - t0
