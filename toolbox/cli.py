@@ -15,36 +15,75 @@ import click
 from .jsonable import jsonable as _jsonable
 
 EXIT_USAGE = 2
+EXIT_RUNTIME = 1
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's code for a run stopped by Ctrl-C
+
+
+def _one_line(text: str) -> str:
+    """The message on one line (a multi-line message is joined with ' | ')."""
+    return " | ".join(part.strip() for part in str(text).strip().splitlines() if part.strip()) or "(no message)"
+
+
+def _fail(message: str, code: int):
+    click.echo(f"error: {_one_line(message)}", err=True)
+    sys.exit(code)
+
+
+class _Interrupted(Exception):
+    """Ctrl-C inside a command (click would print a blank line of its own for a KeyboardInterrupt)."""
 
 
 class _OneLineGroup(click.Group):
-    """Click group whose usage errors and ToolboxInputErrors print one line and exit 2."""
+    """Click group whose errors print one line on stderr: usage mistakes and ToolboxInputErrors exit 2,
+    runtime failures (SimulationError, an unreachable scheduler) exit 1, Ctrl-C exits 130.  Any
+    other exception is one line naming its type, exit 1; ``toolbox --debug ...`` shows tracebacks."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise _Interrupted() from None
 
     def main(self, args=None, prog_name=None, **extra):
+        import warnings
+
+        from .errors import RunError, SimulationError, ToolboxInputError
+
+        argv = list(sys.argv[1:] if args is None else args)
+        debug = "--debug" in argv[: next((i for i, a in enumerate(argv) if not a.startswith("-")), len(argv))]
+        if not debug:  # overflow and invalid-value warnings would add lines; the failure itself is reported
+            warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            rv = super().main(args=args, prog_name=prog_name, standalone_mode=False, **extra)
+            rv = super().main(args=argv, prog_name=prog_name, standalone_mode=False, **extra)
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
-        except click.Abort:
-            click.echo("error: aborted", err=True)
-            sys.exit(1)
+        except (_Interrupted, KeyboardInterrupt, click.Abort):
+            _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
         except click.UsageError as exc:
-            click.echo(f"error: {exc.format_message()}", err=True)
-            sys.exit(EXIT_USAGE)
+            _fail(exc.format_message(), EXIT_USAGE)
         except click.ClickException as exc:
-            click.echo(f"error: {exc.format_message()}", err=True)
-            sys.exit(exc.exit_code)
-        except ValueError as exc:
-            from .errors import ToolboxInputError
-
-            if isinstance(exc, ToolboxInputError):
-                click.echo(f"error: {exc}", err=True)
-                sys.exit(EXIT_USAGE)
-            raise
+            _fail(exc.format_message(), exc.exit_code)
+        except ToolboxInputError as exc:
+            if debug:
+                raise
+            _fail(str(exc), EXIT_USAGE)
+        except RunError as exc:
+            if debug:
+                raise
+            text = str(exc)
+            if isinstance(exc, SimulationError) and "reduce" not in text and "raise" not in text:
+                text += "; reduce [simulation] dt, the gains or the initial rates"
+            _fail(text, EXIT_RUNTIME)
+        except MemoryError:
+            if debug:
+                raise
+            _fail("out of memory; reduce [simulation] t_final, raise dt or lower the runs", EXIT_RUNTIME)
+        except Exception as exc:  # a bug, not a user mistake: one line unless --debug asks for the traceback
+            if debug:
+                raise
+            _fail(f"internal {type(exc).__name__}: {exc} (toolbox --debug ... shows the traceback)", EXIT_RUNTIME)
         if isinstance(rv, int) and rv:
             sys.exit(rv)
-
-
 
 
 def _echo_json(obj) -> None:
@@ -53,7 +92,8 @@ def _echo_json(obj) -> None:
 
 @click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="spacecraft-formation-toolbox")
-def main():
+@click.option("--debug", is_flag=True, help="Show Python tracebacks and warnings instead of one-line errors.")
+def main(debug):
     """Attitude control and leader-follower spacecraft formations (Schlanbusch's thesis).
 
     Pick a law and gains in a scenario file, simulate it, check it against the
@@ -95,8 +135,10 @@ def _pretty(v) -> str:
               help="Directory for report.html, report.md and the figures.")
 def report(file, out_dir):
     """Write the design report (HTML + Markdown with figures) for FILE or the embedded default."""
+    from .io import check_out_dir
     from .report import write_report
 
+    check_out_dir(out_dir, "--out")  # before any computation
     paths = write_report(file, out_dir)
     for p in paths:
         click.echo(f"wrote {p}")
@@ -114,8 +156,13 @@ def reproduce(study_id, list_ids, as_json, quick):
     if list_ids or study_id is None:
         if study_id is None and not list_ids:
             raise click.UsageError("give a study ID or --list")
+        if study_id is not None and study_id not in STUDIES:
+            from .errors import ToolboxInputError
+
+            raise ToolboxInputError("study", f"unknown study {study_id!r}; see `toolbox reproduce --list`")
         for sid, (module, title) in STUDIES.items():
-            click.echo(f"{sid:<20} {title}")
+            if study_id is None or sid == study_id:  # --list ID lists that study only
+                click.echo(f"{sid:<20} {title}")
         return
     result = run_study(study_id, quick=quick)
     if as_json:
@@ -166,8 +213,10 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, plot_dir,
 
     from .batch import DEFAULT_CAMPAIGN, CampaignSpec, run_campaign
     from .errors import ToolboxInputError
+    from .io import check_out_path
     from .scenario import parse_toml
 
+    check_out_path(out_path, "--out")  # before any computation: the file written is exactly --out
     raw = parse_toml(file) if file else copy.deepcopy(DEFAULT_CAMPAIGN)
     for name, value in (("runs", runs), ("seed", seed), ("workers", workers)):
         if value is not None and value < (0 if name == "seed" else 1):
@@ -176,7 +225,7 @@ def campaign(file, runs, seed, workers, use_dask, scheduler, out_path, plot_dir,
     res = run_campaign(spec, runs=runs, seed=seed, workers=workers, dask=use_dask, scheduler=scheduler,
                        progress=None if not as_json else False)
     Path(out_path).parent.mkdir(parents=True, exist_ok=True)
-    res.save(out_path)
+    res.save(out_path)  # atomic: an interrupted save leaves the previous file
     out = res.to_json_dict()
     out["saved"] = str(out_path)
     if plot_dir is not None:
@@ -308,13 +357,24 @@ def select(q0, w0, method, inertia, kp, kd, t_final, as_json):
     from .control.gains import PDPlusGains
     from .selection import select_equilibrium
 
+    from .budget import DEFAULT_MAX_STEPS, check_steps
+    from .errors import ToolboxInputError
+    from .validate import positive
+
+    t_final = positive(t_final, "--t-final")
+    if method == "rollout":  # two PD+ rollouts at the RK4 step of 0.01 s
+        check_steps(t_final, 0.01, DEFAULT_MAX_STEPS, field="--t-final", what="each rollout",
+                    hint="reduce --t-final")
     J = _floats(inertia, "--inertia")
     if len(J) == 9:
         J = np.array(J).reshape(3, 3)
     elif len(J) != 3:
         raise click.BadParameter("needs 3 principal moments or 9 matrix entries", param_hint="--inertia")
-    res = select_equilibrium(_floats(q0, "--q0", 4), _floats(w0, "--w0", 3), RigidBody(J), PDPlusGains(kp, kd),
-                             method, t_final=t_final)
+    try:
+        body, gains = RigidBody(J), PDPlusGains(kp, kd)
+    except ToolboxInputError as exc:
+        raise ToolboxInputError(f"--{exc.field.split('.')[-1].replace('_', '-')}", exc.problem) from None
+    res = select_equilibrium(_floats(q0, "--q0", 4), _floats(w0, "--w0", 3), body, gains, method, t_final=t_final)
     out = {"method": method, "choice": res.choice, "rule": res.method, **dict(res.evidence)}
     if method == "rollout":
         out["P_plus"], out["P_minus"] = res.evidence["P_plus"], res.evidence["P_minus"]

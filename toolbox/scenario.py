@@ -100,7 +100,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "spacecraft": {"inertia", "mass"},
     "controller": None,  # law-dependent: toolbox.control.schema.LAWS
     "initial": {"q", "w", "euler", "normalize"},
-    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model", "settle_deg"},
+    "simulation": {"t_final", "solver", "dt", "rtol", "atol", "model", "settle_deg", "max_steps"},
     "reference": {"type", "q_d", "scale"},
     "noise": {"sigma_q", "sigma_w", "seed", "distribution"},
     "disturbance": {"constant", "amplitude", "frequency", "phase"},
@@ -108,10 +108,7 @@ _SECTIONS: dict[str, set[str] | None] = {
     "campaign": None,
     "bounds": None,
     "orbit": None,
-    "follower": None,
-    "followers": None,
     "perturbations": None,
-    "avoidance": None,
     "tune": None,  # toolbox.tune.section (validated here for attitude scenarios)
 }
 _TOP_KEYS = {"kind", "name", "description"}
@@ -178,16 +175,18 @@ class Scenario:
     source: str = "<dict>"
     hybrid: Any = None  # (HybridLawSpec, {"h0", "q_e0", "z0"}) for the Chapter 4 / output-feedback laws
     settle_deg: float = 1.0  # settling threshold of the design metrics (toolbox.sim.metrics)
+    max_steps: int = 10_000_000  # [simulation] max_steps (toolbox.budget)
 
     def simulate(self, **overrides):
         """Trajectory of the scenario (a HybridTrajectory for the hybrid and output-feedback laws)."""
-        opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol)
+        opts = dict(solver=self.solver, dt=self.dt, rtol=self.rtol, atol=self.atol, max_steps=self.max_steps)
         opts.update(overrides)
         if self.hybrid is not None:
             from .sim.hybrid_attitude import simulate_hybrid_attitude
 
             spec, state = self.hybrid
             opts.pop("sign", None)
+            opts.pop("max_steps", None)  # checked in the scenario's budget (toolbox.budget)
             return simulate_hybrid_attitude(self.loop.body, spec, self.q0, self.w0, self.t_final,
                                             reference=self.loop.reference, noise=self.loop.noise,
                                             disturbance=self.loop.disturbance, **state, **opts)
@@ -246,9 +245,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     from .control.law import Controller
     from .sim.simulate import ClosedLoop, Solver
 
-    if not isinstance(d, dict):
-        raise ToolboxInputError("scenario", "must be a TOML table")
-    kind = d.get("kind", "attitude")
+    from .sections import check_structure
+
+    kind = check_structure(d, source, allow_empty=True)
     if kind != "attitude":
         if kind in KIND_HANDLERS:
             raise ToolboxInputError("kind", f"a {kind!r} scenario is not an attitude loop; toolbox simulate and "
@@ -346,26 +345,46 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
 
         tune_section(d, law_schema((d.get("controller") or {}).get("law", "pd+")).gain_keys)
     loop = ClosedLoop(body, controller, reference, disturbance, noise)
-    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid, settle_deg)
+    from .budget import max_steps
+
+    return Scenario(d, loop, q0, w0, t_final, solver, dt, rtol, atol, source, hybrid, settle_deg, max_steps(sim))
 
 
 def parse_toml(path) -> dict:
-    """Read a TOML file; a missing file or a syntax error raises ToolboxInputError."""
+    """Read a TOML file and check its top level (:func:`toolbox.sections.check_structure`).
+
+    A missing, unreadable, empty or binary file, a syntax error, or a bad top level
+    raises ToolboxInputError naming the file or the key.
+    """
+    from .sections import check_structure
+
     p = Path(path)
     try:
         with p.open("rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read()
     except FileNotFoundError:
         raise ToolboxInputError(str(path), "no such scenario file") from None
     except IsADirectoryError:
         raise ToolboxInputError(str(path), "is a directory, not a scenario file") from None
+    except OSError as exc:
+        raise ToolboxInputError(str(path), f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ToolboxInputError(str(path), f"is not a UTF-8 text file (byte {exc.start}); a scenario is TOML") from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ToolboxInputError(str(path), f"invalid TOML: {exc}") from None
+    check_structure(raw, str(path))
+    return raw
 
 
 def simulate_any(d: dict, source: str = "<dict>") -> dict:
     """Simulate a scenario of any kind and return its ``toolbox simulate --json`` summary."""
-    kind = d.get("kind", "attitude") if isinstance(d, dict) else "attitude"
+    from .sections import check_structure
+
+    kind = check_structure(d, source)
     if kind == "attitude":
         sc = scenario_from_dict(d, source)
         traj = sc.simulate()
@@ -377,8 +396,28 @@ def simulate_any(d: dict, source: str = "<dict>") -> dict:
         else:
             summary["law"] = sc.law
             summary["equilibrium"] = int(summary["h"])  # the final h is the equilibrium the run settled at
-        return summary
-    return kind_handler(kind)(d)
+        return _finite_summary(summary)
+    return _finite_summary(kind_handler(kind)(d))
+
+
+def _finite_summary(summary: dict) -> dict:
+    """The summary, or SimulationError if the run produced a non-finite number (an overflow that ended
+    inside the horizon): a wrong answer is never returned quietly."""
+    from .errors import SimulationError
+
+    def walk(v, key):
+        if isinstance(v, float) and not np.isfinite(v):
+            raise SimulationError(f"the run produced {key} = {v}; reduce the gains, the initial rates or the "
+                                  f"disturbance (or [simulation] dt)")
+        if isinstance(v, dict):
+            for k, x in v.items():
+                walk(x, k)
+        elif isinstance(v, (list, tuple)):
+            for x in v:
+                walk(x, key)
+
+    walk(summary, "summary")
+    return summary
 
 
 def load_scenario(path) -> Scenario:

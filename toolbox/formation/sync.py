@@ -60,7 +60,6 @@ from typing import Optional
 
 import numpy as np
 from numba import njit
-from scipy.integrate import solve_ivp
 
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
@@ -81,6 +80,7 @@ from ..core.laws import (
 )
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import SimulationError, ToolboxInputError
+from ..sim.guard import solve_finite
 from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
@@ -510,7 +510,7 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     x0 = np.zeros(NX_SYNC)
     x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
     t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, sync_rhs, solver=solver, dt=dt,
-                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="simulate_sync")
+                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="synchronization run")
     return SyncTrajectory(loop, t, X, sl, sf)
 
 
@@ -544,7 +544,7 @@ def integrate_pair(loop, x0, args, T, rk4, rhs, *, solver, dt, rtol, atol, n_sam
     if solver not in ("RK45", "DOP853"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, RK45, DOP853, RK4")
     z = np.zeros(7)
-    sol = solve_ivp(lambda t, x: rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
+    sol = solve_finite(who, lambda t, x: rhs(t, x, *args, z, z), (0.0, T), x0, method=solver, rtol=rtol, atol=atol,
                     t_eval=np.linspace(0.0, T, int(n_samples)))
     if not sol.success:
         raise SimulationError(f"{who}: integrator failed: {sol.message}")
