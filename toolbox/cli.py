@@ -290,6 +290,10 @@ def tune(file, grid, runs, out_dir, as_json):
     for name, value in (("grid", grid), ("runs", runs)):
         if value is not None and value < (2 if name == "grid" else 1):
             raise ToolboxInputError(f"--{name}", f"must be >= {2 if name == 'grid' else 1}, got {value}")
+    if out_dir:
+        from .io import check_out_dir
+
+        check_out_dir(out_dir, "--out")  # before any computation
     res = run_tune(parse_toml(file), grid=grid, runs=runs, progress=None if not as_json else False)
     out = res.to_json_dict()
     if out_dir:
@@ -303,7 +307,10 @@ def tune(file, grid, runs, out_dir, as_json):
 
         for name, fn in (("feasibility_map.png", plot_feasibility_map), ("pareto_front.png", plot_pareto_front)):
             plt.close(fn(res, d / name))
-        (d / "tune.json").write_text(json.dumps(_jsonable(out), indent=2))
+        from .io import atomic_write
+
+        text = json.dumps(_jsonable(out), indent=2)
+        atomic_write(d / "tune.json", lambda tmp: tmp.write_text(text))
         out["written"] = [str(d / n) for n in ("feasibility_map.png", "pareto_front.png", "tune.json")]
     if as_json:
         _echo_json(out)
