@@ -317,18 +317,12 @@ def noise_stream(keys, n, sq, sw):
 
 
 @njit(inline="always")
-def _lane_params(P, i, SAT):
-    """Run i's packed law parameters from the block array P (10, B) (no limit folds to inf)."""
-    return (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-            P[9, i] if SAT else math.inf)
-
-
-@njit(inline="always")
-def _metrics(X, i, k, f, cset):
-    """Fold the applied torque f[10:13] and eta~ f[13] at grid point k into rows 11-13 of run i."""
-    X[11, i] = max(X[11, i], f[9])
-    X[12, i] = max(X[12, i], max(abs(f[10]), max(abs(f[11]), abs(f[12]))))
-    X[13, i] = float(k) if abs(f[13]) < cset else X[13, i]
+def _metrics(pk2, pkax, kout, k, f, cset):
+    """Rows 11-13 of a run updated with the applied torque f[10:13] (|tau|^2 = f[9]) and
+    eta~ = f[13] at grid point k.  (Scalars in and out: an array argument of an inlined
+    function brings reference counting calls into the run loop, which stop vectorisation.)"""
+    return (max(pk2, f[9]), max(pkax, max(abs(f[10]), max(abs(f[11]), abs(f[12])))),
+            float(k) if abs(f[13]) < cset else kout)
 
 
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
@@ -431,7 +425,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                             nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                         elif NOISE == NOISE_STREAM:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                        pr = _lane_params(P, i, SAT) if GAINS else pt
+                        pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
+                              P[9, i] if SAT else math.inf) if GAINS else pt
                         f = _closed_loop_rhs_s(
                             LAW, C, DIAG, pr, S[i], J, Jt, Jit,
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
@@ -452,18 +447,20 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                     elif NOISE == NOISE_STREAM:
                         n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                    pr = _lane_params(P, i, SAT) if GAINS else pt
+                    pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
+                          P[9, i] if SAT else math.inf) if GAINS else pt
                     f = _closed_loop_rhs_s(
                         LAW, C, DIAG, pr, S[i], J, Jt, Jit,
                         X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                         (n0, n1, n2, n3, nw0, nw1, nw2),
                         (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                     )
-                    _metrics(X, i, k, f, cset)
+                    X[11, i], X[12, i], X[13, i] = _metrics(X[11, i], X[12, i], X[13, i], k, f, cset)
                 break
             for i in range(B):
                 s = S[i]
-                pr = _lane_params(P, i, SAT) if GAINS else pt
+                pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
+                      P[9, i] if SAT else math.inf) if GAINS else pt
                 q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                 w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
                 if NOISE == NOISE_ARRAY:
@@ -511,7 +508,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6], N,
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
                 )
-                _metrics(X, i, k, a, cset)
+                X[11, i], X[12, i], X[13, i] = _metrics(X[11, i], X[12, i], X[13, i], k, a, cset)
                 X[0, i] = q0 + dt6q * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
                 X[1, i] = q1 + dt6q * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
                 X[2, i] = q2 + dt6q * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
