@@ -139,5 +139,5 @@ def test_noise_distribution_errors():
 
     with pytest.raises(ToolboxInputError, match="noise.distribution"):
         MeasurementNoise(distribution="gauss")
-    with pytest.raises(ToolboxInputError, match="noise.distribution"):
-        simulate_batch(_loop(MeasurementNoise(distribution="box")), Q0[None], W0[None], 1.0)
+    # both distributions run in the batched kernels (the box stream: tests/batch/test_box_noise.py)
+    assert simulate_batch(_loop(MeasurementNoise(distribution="box")), Q0[None], W0[None], 0.1).J_p[0] > 0

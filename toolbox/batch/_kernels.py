@@ -7,7 +7,7 @@ constant, :data:`BLOCK`).  A block's state is a C-contiguous array of shape
 ``(NS, B)`` -- state index first, run index second -- so that the innermost
 loop runs over runs with unit stride and LLVM vectorises it (AVX-512 zmm, 8 runs
 per instruction; ymm, 4, without AVX-512).  A campaign holds ``(n_blocks, NS, B)`` arrays;
-``prange`` hands whole blocks to threads, and inside a block the *time loop is
+a thread pool hands whole blocks to threads (the kernel releases the GIL), and inside a block the *time loop is
 outside* and the loop over the block's runs inside.  Each inner iteration performs
 one complete classical RK4 step (the thesis's ODE4) for one run in registers;
 memory is ``O(block)`` per thread.  Float division by zero must not raise inside
@@ -95,7 +95,10 @@ Measurement noise
 ``NOISE_ARRAY``: given samples (n_samples, 7, B) per block (sample min(k, n_samples - 1)
 at step k).  ``NOISE_STREAM``: Section 2.8.1 noise drawn in the kernel from a
 counter-based stream (splitmix64 of (run key, 12 k + j)), so a run's noise depends on
-(seed, global run index) only: :func:`run_keys`, :func:`noise_stream`.
+(seed, global run index) only: :func:`run_keys`, :func:`noise_stream`.  ``NOISE_BOX``:
+the same counters, each component uniform in [-sigma/2, sigma/2] (7 uniforms per step;
+:func:`noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
+``distribution = "box"``).
 
 Extension point
 ---------------
@@ -106,9 +109,11 @@ translational laws of Chapter 6 run through :mod:`toolbox.batch.translational`.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
-from numba import njit, prange, uint64
+from numba import njit, uint64
 
 from ..core.quaternion import measured_q_s as _measured_q_s
 from ..core.laws import (
@@ -118,6 +123,7 @@ from ..core.laws import (
     tracking_errors_s as _tracking_errors_s,
 )
 from ..control.hybrid import jump_distance_s as _jump_distance_s, sliding_criterion_s as _sliding_criterion_s
+from ..sim.integrate import rk4_combine
 
 #: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws),
 #: peak |tau|^2, peak max_i |tau_i|, last grid index outside the settling cone
@@ -137,7 +143,7 @@ NREC = 13
 #: hybrid kinds of the batched kernels (0: continuous Chapter 3 law with fixed sign)
 HYB_NONE, HYB_PD, HYB_SLIDING = 0, 1, 2
 #: noise modes: none, samples given per run (n_blocks, n_samples, 7, B), in-kernel stream
-NOISE_NONE, NOISE_ARRAY, NOISE_STREAM = 0, 1, 2
+NOISE_NONE, NOISE_ARRAY, NOISE_STREAM, NOISE_BOX = 0, 1, 2, 3
 _FM_BITS = {"nnan": 1, "ninf": 2, "nsz": 4, "contract": 8, "arcp": 16, "afn": 32, "reassoc": 64, "fast": 128}
 
 
@@ -304,6 +310,28 @@ def _noise_sample(key, k, sq, sw):
     return (s1 * sa, s1 * ca, s2 * sb, s2 * cb, rho * cp, rho * sp, rw * z)
 
 
+@njit(inline="always")
+def _noise_box(key, k, sq, sw):
+    """Box noise of step k: each component sigma (u - 1/2), u uniform in (0, 1) (so |n_i| <= sigma/2;
+    u - 1/2 is exact), counters 12 k .. 12 k + 6 of the run's stream (Section 2.8.1, box reading)."""
+    c = uint64(k) * uint64(12)
+    return (sq * (_u01(key, c) - 0.5), sq * (_u01(key, c + uint64(1)) - 0.5), sq * (_u01(key, c + uint64(2)) - 0.5),
+            sq * (_u01(key, c + uint64(3)) - 0.5), sw * (_u01(key, c + uint64(4)) - 0.5),
+            sw * (_u01(key, c + uint64(5)) - 0.5), sw * (_u01(key, c + uint64(6)) - 0.5))
+
+
+@njit(cache=True)
+def noise_stream_box(keys, n, sq, sw):
+    """The batched box noise of runs with these keys for steps 0..n-1, shape (runs, n, 7)."""
+    out = np.empty((keys.shape[0], n, 7))
+    for i in range(keys.shape[0]):
+        for k in range(n):
+            s = _noise_box(keys[i], k, sq, sw)
+            for m in range(7):
+                out[i, k, m] = s[m]
+    return out
+
+
 @njit(cache=True)
 def noise_stream(keys, n, sq, sw):
     """The batched noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
@@ -345,13 +373,13 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
-    @njit(fastmath=fastmath, error_model="numpy", cache=True)
+    @njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)
     def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
 
         S (B,): equilibrium signs, or the hybrid h (updated in place at the jumps;
         H = [sigma, event tolerance]).  Z (n_samples, 7, B): given noise samples
-        (NOISE_ARRAY), KEY (B,): stream keys and sq, sw the radii (NOISE_STREAM).
+        (NOISE_ARRAY), KEY (B,): stream keys and sq, sw the radii (NOISE_STREAM) or box sides (NOISE_BOX).
         P (10, B): per-run law parameters (GAINS; else p is shared).  cset: cos of half
         the settling angle (row 13 keeps the last k with |eta~(t_k)| < cset).
         With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
@@ -375,10 +403,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         tol = H[1]
         nz = Z.shape[0]
         h2 = 0.5 * dt
-        dt6 = dt / 6.0
         hq = 0.5 * h2  # 1/2 of the kinematics folded in (exact)
         dq = 0.5 * dt
-        dt6q = 0.5 * dt6
         # shared desired attitude (integrated once per step, outside the run loop)
         D0 = qd0[0]; D1 = qd0[1]; D2 = qd0[2]; D3 = qd0[3]  # noqa: E702
         # regulation constants (folded away unless TRACK)
@@ -425,6 +451,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                             nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                         elif NOISE == NOISE_STREAM:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                        elif NOISE == NOISE_BOX:
+                            n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                         pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                               P[9, i] if SAT else math.inf) if GAINS else pt
                         f = _closed_loop_rhs_s(
@@ -447,6 +475,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                     elif NOISE == NOISE_STREAM:
                         n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                    elif NOISE == NOISE_BOX:
+                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                     pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                           P[9, i] if SAT else math.inf) if GAINS else pt
                     f = _closed_loop_rhs_s(
@@ -468,6 +498,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
                 elif NOISE == NOISE_STREAM:
                     n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                elif NOISE == NOISE_BOX:
+                    n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                 if HYB != HYB_NONE:
                     # jump set at the step start, on the measured state (as toolbox.control.hybrid_kernels.hybrid_rk4)
                     m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n0, n1, n2, n3)
@@ -509,32 +541,46 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
                 )
                 X[11, i], X[12, i], X[13, i] = _metrics(X[11, i], X[12, i], X[13, i], k, a, cset)
-                X[0, i] = q0 + dt6q * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
-                X[1, i] = q1 + dt6q * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
-                X[2, i] = q2 + dt6q * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
-                X[3, i] = q3 + dt6q * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
-                X[4, i] = w0 + dt6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
-                X[5, i] = w1 + dt6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
-                X[6, i] = w2 + dt6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
-                X[7, i] = X[7, i] + dt6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
-                X[8, i] = X[8, i] + dt6 * (a[8] + 2.0 * b[8] + 2.0 * c[8] + d[8])
-                X[9, i] = X[9, i] + dt6 * (a[9] + 2.0 * b[9] + 2.0 * c[9] + d[9])
+                # the shared RK4 combination; for q with step dq = dt/2, since (dt/2)/6 = (dt/6)/2
+                # exactly, this is the kinematics' 1/2 folded in (bit-identical)
+                X[0, i] = rk4_combine(q0, a[0], b[0], c[0], d[0], dq)
+                X[1, i] = rk4_combine(q1, a[1], b[1], c[1], d[1], dq)
+                X[2, i] = rk4_combine(q2, a[2], b[2], c[2], d[2], dq)
+                X[3, i] = rk4_combine(q3, a[3], b[3], c[3], d[3], dq)
+                X[4, i] = rk4_combine(w0, a[4], b[4], c[4], d[4], dt)
+                X[5, i] = rk4_combine(w1, a[5], b[5], c[5], d[5], dt)
+                X[6, i] = rk4_combine(w2, a[6], b[6], c[6], d[6], dt)
+                X[7, i] = rk4_combine(X[7, i], a[7], b[7], c[7], d[7], dt)
+                X[8, i] = rk4_combine(X[8, i], a[8], b[8], c[8], d[8], dt)
+                X[9, i] = rk4_combine(X[9, i], a[9], b[9], c[9], d[9], dt)
             if TRACK:
-                D0 = D0 + dt6 * (kd10 + 2.0 * kd20 + 2.0 * kd30 + kd40)
-                D1 = D1 + dt6 * (kd11 + 2.0 * kd21 + 2.0 * kd31 + kd41)
-                D2 = D2 + dt6 * (kd12 + 2.0 * kd22 + 2.0 * kd32 + kd42)
-                D3 = D3 + dt6 * (kd13 + 2.0 * kd23 + 2.0 * kd33 + kd43)
+                D0 = rk4_combine(D0, kd10, kd20, kd30, kd40, dt)
+                D1 = rk4_combine(D1, kd11, kd21, kd31, kd41, dt)
+                D2 = rk4_combine(D2, kd12, kd22, kd32, kd42, dt)
+                D3 = rk4_combine(D3, kd13, kd23, kd33, kd43, dt)
         return ir
 
-    @njit(parallel=True, error_model="numpy", cache=True)
+    REC0 = np.empty((0, NREC, B))
+    QD0 = np.empty((0, 4))
+
     def run_blocks(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset):
-        """All blocks X (n_blocks, NS, B) in place; prange over blocks (Z (n_blocks, ns, 7, B), KEY (n_blocks, B),
-        P (n_blocks, 10, B) with GAINS, else (n_blocks, 0, B))."""
-        REC = np.empty((0, NREC, B))
-        QD = np.empty((0, 4))
-        for b in prange(X.shape[0]):
-            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, H, Z[b], KEY[b], sq, sw, P[b], cset, 1, REC,
-                      QD)
+        """All blocks X (n_blocks, NS, B) in place (Z (n_blocks, ns, 7, B), KEY (n_blocks, B),
+        P (n_blocks, 10, B) with GAINS, else (n_blocks, 0, B)), a block per task on
+        ``numba.get_num_threads()`` threads (run_block releases the GIL).  (A ``prange``
+        closure over run_block was recompiled in every process: its cache key holds the
+        dispatcher, which differs per process, so start-up took seconds.)"""
+
+        def one(b):
+            run_block(X[b], S[b], n, dt, p, J, Ji, ref, dist, known, qd0, H, Z[b], KEY[b], sq, sw, P[b], cset, 1,
+                      REC0, QD0)
+
+        nt = min(numba.get_num_threads(), X.shape[0])
+        if nt <= 1:
+            for b in range(X.shape[0]):
+                one(b)
+        else:
+            with ThreadPoolExecutor(nt) as ex:
+                list(ex.map(one, range(X.shape[0])))
 
     return run_block, run_blocks
 

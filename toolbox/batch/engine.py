@@ -16,9 +16,10 @@ evaluated at every step start on the measured state and h -> -h applied there,
 exactly as the fixed-step path of :func:`toolbox.sim.hybrid_attitude.simulate_hybrid_attitude`
 (``solver="RK4"``), which the batched runs reproduce to rounding, jump counts included.
 
-Measurement noise (Section 2.8.1, uniform in the balls sigma_q B^4, sigma_w B^3,
-held over each step): with ``loop.noise`` the kernels draw it from a counter-based
-stream keyed by (noise seed, global run index) (:func:`toolbox.batch._kernels.noise_stream`),
+Measurement noise (Section 2.8.1, uniform in the balls sigma_q B^4, sigma_w B^3, or with
+``distribution = "box"`` per component in [-sigma/2, sigma/2], held over each step): with
+``loop.noise`` the kernels draw it from a counter-based stream keyed by (noise seed, global
+run index) (:func:`toolbox.batch._kernels.noise_stream`, :func:`~toolbox.batch._kernels.noise_stream_box`),
 so a run's noise does not depend on chunking, workers or block placement;
 ``noise_samples`` (N, n_samples, 7) feeds given samples instead (e.g.
 ``MeasurementNoise.samples``, to reproduce the single-run simulator).
@@ -51,7 +52,7 @@ from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
 from ._kernels import (
     BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, IPK2, IPKAX, ISETTLE, NOISE_ARRAY, NOISE_NONE,
-    NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
+    NOISE_BOX, NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
 )
 
 __all__ = ["BatchRun", "HybridLoop", "simulate_batch", "equilibrium_signs", "kernels_for"]
@@ -309,10 +310,8 @@ def simulate_batch(
             raise ToolboxInputError("noise_samples", f"must be finite, shape ({n}, n_samples >= 1, 7)")
         mode = NOISE_ARRAY
     elif loop.noise is not None:
-        if loop.noise.distribution != "ball":
-            raise ToolboxInputError("noise.distribution", f"the batched noise stream draws the ball; "
-                                    f"{loop.noise.distribution!r} noise runs in the single-run simulator")
-        mode = NOISE_STREAM
+        # the in-kernel stream of the noise's distribution ("ball" or "box")
+        mode = NOISE_BOX if loop.noise.distribution == "box" else NOISE_STREAM
         sq, sw = float(loop.noise.sigma_q), float(loop.noise.sigma_w)
     if run_index is None:
         run_index = np.arange(n, dtype=np.int64)
@@ -328,7 +327,8 @@ def simulate_batch(
     def blocks(sel, nb):
         X, S = _pack(q0[sel], w0[sel], s[sel], nb)
         Z = _noise_blocks(noise_samples[sel], len(sel), nb) if mode == NOISE_ARRAY else np.zeros((nb, 0, 7, BLOCK))
-        keys = run_keys(seed, run_index[sel]) if mode == NOISE_STREAM else np.zeros(len(sel), dtype=np.uint64)
+        keys = run_keys(seed, run_index[sel]) if mode in (NOISE_STREAM, NOISE_BOX) \
+            else np.zeros(len(sel), dtype=np.uint64)
         K = _blocked(keys[:, None], nb, np.uint64(0))[:, 0, :].copy()
         G = _blocked(gains[sel], nb, p) if gains is not None else np.zeros((nb, 0, BLOCK))
         return X, S, Z, K, G

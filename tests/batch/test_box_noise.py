@@ -1,0 +1,44 @@
+"""The box reading of the Section 2.8.1 noise in the batched in-kernel stream."""
+
+import numpy as np
+import pytest
+
+from toolbox.batch import simulate_batch
+from toolbox.batch._kernels import noise_stream_box, run_keys
+from toolbox.batch.distributions import initial_states
+from toolbox.sim.noise import MeasurementNoise
+from toolbox.sim.simulate import ClosedLoop
+
+SQ, SW = 0.05, 0.01
+
+
+def test_box_stream_is_uniform_in_the_box():
+    z = noise_stream_box(run_keys(3, np.arange(200)), 1000, SQ, SW).reshape(-1, 7)  # 200,000 samples
+    side = np.array([SQ] * 4 + [SW] * 3)
+    # bounds exact: sigma (u - 1/2) with u in (0, 1)
+    assert np.all(np.abs(z) <= side / 2)
+    # moments of U(-sigma/2, sigma/2): mean 0, variance sigma^2/12, E x^4 = sigma^4/80
+    # (200k samples: standard error of the mean sigma/sqrt(12 n) ~ 6.5e-4 sigma; 5 s.e. allowed)
+    assert np.all(np.abs(z.mean(axis=0)) <= 5 * side / np.sqrt(12 * len(z)))
+    np.testing.assert_allclose(z.var(axis=0), side**2 / 12, rtol=0.02)
+    np.testing.assert_allclose((z**4).mean(axis=0), side**4 / 80, rtol=0.03)
+    # the extremes are reached (uniform to the faces), components uncorrelated
+    assert np.all(np.abs(z).max(axis=0) >= 0.499 * side)
+    c = np.corrcoef(z.T)
+    assert np.max(np.abs(c - np.eye(7))) < 0.01
+
+
+def test_box_stream_drives_the_kernel():
+    """simulate_batch with distribution="box" equals the kernel fed the same samples as an array."""
+    st = initial_states(seed=2, start=0, stop=20, runs=20, q_kind="uniform", w_sd=(0.05, 0.5))
+    loop = ClosedLoop(noise=MeasurementNoise(seed=9, distribution="box"))
+    n = 300
+    r = simulate_batch(loop, st["q0"], st["w0"], n * 0.01, sign="+")
+    Z = noise_stream_box(run_keys(9, np.arange(20)), n + 1, SQ, SW)
+    g = simulate_batch(ClosedLoop(), st["q0"], st["w0"], n * 0.01, sign="+", noise_samples=Z)
+    for f in ("J_p", "J_q", "J_w", "q_f", "peak_torque", "settling_time"):
+        np.testing.assert_array_equal(getattr(r, f), getattr(g, f), err_msg=f)
+    # and it is not the ball stream
+    ball = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=9)), st["q0"], st["w0"], n * 0.01, sign="+")
+    assert not np.any(ball.J_p == r.J_p)
+    assert r.J_p == pytest.approx(ball.J_p, rel=0.5)
