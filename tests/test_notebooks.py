@@ -16,7 +16,8 @@ EXPECT = {
     "02_orbital_models": (["max |psi - e sin psi - M|"], 6),
     "04_gain_feasibility": (["tight feasible"], 1),
     "05_equilibrium_selection": (["hit rate"], 3),
-    "08_collision_avoidance": (["escape bound", "unstoppable head-on closing speeds"], 4),
+    "08_collision_avoidance": (["escape bound", "head-on closing speeds braking cannot stop"], 4),
+    "09_design_loop": (["design loop complete", "covers the scenario: True"], 3),
 }
 
 

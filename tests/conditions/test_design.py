@@ -64,3 +64,9 @@ def test_design_meets_the_conditions(theorem):
     b = Bounds(w_d=0.01, w_d_dot=0.001, disturbance=0.001, delta_w=1.0, residual=0.01 if theorem == "3.5" else None)
     g, v = design(theorem, b)
     assert v.feasible, str(v)
+
+
+def test_more_than_two_free_gains_must_be_pinned():
+    """The Chapter 6 cascade gains (kp, kd, kpt, kdt): design names the free gains instead of searching 4-D."""
+    with pytest.raises(ToolboxInputError, match="at most two gains"):
+        design("6.4", B)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -112,3 +113,51 @@ def test_pareto_front_is_non_dominated_and_dominates_the_rest(rows):
     for k in range(len(F)):
         if k not in front:
             assert any(np.all(F[i] <= F[k]) for i in front)
+
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "tune_pd_plus.toml"
+
+
+def test_pd_plus_example_front_is_rechecked_and_resimulated_over_the_campaign():
+    """Batched path (per-run gains): each Pareto point re-run as a campaign on the same draws."""
+    import tomllib
+
+    from toolbox.batch import CampaignSpec, run_campaign
+
+    raw = tomllib.loads(EXAMPLE.read_text())
+    # grid 12: coarser grids hold no point that both settles within 40 s and keeps the torque
+    # bound over the sublevel set of V below 0.5 N m (tune says so: see the next test)
+    res = tune(copy.deepcopy(raw), grid=12, progress=False)
+    assert res.theorem == "C3.1" and res.pareto, res.message
+    assert res.runs == raw["tune"]["runs"]
+    for row in res.pareto:
+        d = _point(raw, row["gains"])
+        d["campaign"]["runs"] = raw["tune"]["runs"]
+        camp = run_campaign(CampaignSpec.from_dict(copy.deepcopy(d)), progress=False)
+        a = camp["base"]
+        assert float(np.max(a["peak_torque_axis"])) <= raw["tune"]["peak_torque_axis"]
+        assert float(np.max(a["settling_time"])) <= raw["tune"]["settling_time"]
+        assert float(np.mean(a["J_p"])) == pytest.approx(row["J_p"], rel=1e-12)
+        assert float(np.max(a["settling_time"])) == row["settling_time"]
+        v = check_from_scenario(d)
+        assert v.feasible and v.passed, v.coverage.reasons
+
+
+def test_a_coarse_grid_says_saturation_is_what_empties_it():
+    import tomllib
+
+    res = tune(tomllib.loads(EXAMPLE.read_text()), grid=6, progress=False)
+    assert res.pareto == [] and "lets saturation act" in res.message
+    assert res.candidates.any()  # conditions, coverage and constraints hold somewhere: the torque bound decides
+
+
+def test_tune_cli_writes_the_figures(tmp_path):
+    out = CliRunner().invoke(main, ["tune", str(EXAMPLE), "--grid", "4", "--out", str(tmp_path / "t"), "--json"])
+    assert out.exit_code in (0, 1), out.output
+    d = json.loads(out.stdout)
+    for name in ("feasibility_map.png", "pareto_front.png", "tune.json"):
+        p = tmp_path / "t" / name
+        assert p.exists() and p.stat().st_size > 0
+    assert (tmp_path / "t" / "feasibility_map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert set(d) >= {"theorem", "evaluated", "feasible_points", "wall_s", "pareto", "best"}
+    assert out.exit_code == (0 if d["pareto"] else 1)

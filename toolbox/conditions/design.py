@@ -37,7 +37,7 @@ from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
 from ..validate import finite_float
 from . import chapter4 as c4
-from .params import Bounds, HybridOutputFeedbackGains, HybridPDGains, HybridSlidingGains, OutputFeedbackGains
+from .params import Bounds, HybridPDGains, HybridSlidingGains
 from .theorems import THEOREMS, check, theorem_id
 
 __all__ = ["design", "DESIGN_OBJECTIVES", "ZETA_MIN", "damping_ratio"]
@@ -201,10 +201,13 @@ def design(theorem, bounds: Bounds, *, objective: str = "damped", margin: float 
         prob.solve(solver=cp.CLARABEL)
         g = replace(base, **{k: v for k, v in (("kq", float(kq.value) * (1 + m)), ("kw", float(kw.value) * (1 + m)))
                              if k not in fixed})
-    elif cls in (OutputFeedbackGains, HybridOutputFeedbackGains) or issubclass(cls, OutputFeedbackGains):
-        g = _observer_gains(t, base, b, m, fixed)
+    elif "lp" in {f.name for f in dataclasses.fields(cls)} and "ld" in {f.name for f in dataclasses.fields(cls)}:
+        g = _observer_gains(t, base, b, m, fixed)  # the controller-observers (3.11, C3.2, 3.12, 4.3)
     else:
         names = tuple(k for k in _main_gains(cls) if k not in fixed)
+        if len(names) > 2:
+            raise ToolboxInputError("theorem", f"design searches at most two gains of Theorem {t}; pin the others "
+                                               f"(free now: {list(names)})")
         if not names:
             g = base
         else:
