@@ -42,6 +42,10 @@ def atomic_write(path, writer: Callable[[Path], None]) -> Path:
     tmp = Path(tmp)
     try:
         writer(tmp)
+        # mkstemp creates 0600; give the file the mode a plain open() would (0666 less the umask)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

@@ -402,10 +402,13 @@ def simulate_any(d: dict, source: str = "<dict>") -> dict:
 
 def _finite_summary(summary: dict) -> dict:
     """The summary, or SimulationError if the run produced a non-finite number (an overflow that ended
-    inside the horizon): a wrong answer is never returned quietly."""
+    inside the horizon): a wrong answer is never returned quietly.  ``settling_time = inf`` (the run
+    never settles) is an answer, not an overflow."""
     from .errors import SimulationError
 
     def walk(v, key):
+        if isinstance(v, float) and v == np.inf and str(key).endswith("settling_time"):
+            return  # a run that never settles: +inf is the answer (toolbox.sim.metrics)
         if isinstance(v, float) and not np.isfinite(v):
             raise SimulationError(f"the run produced {key} = {v}; reduce the gains, the initial rates or the "
                                   f"disturbance (or [simulation] dt)")

@@ -38,6 +38,9 @@ def test_min_gains_is_lightly_damped_and_damped_is_not():
     g_min, _ = design("C3.1", B, objective="min-gains")
     g_def, _ = design("C3.1", B)
     assert damping_ratio(g_min, B) < 0.1 < ZETA_MIN <= damping_ratio(g_def, B)
+    # the numbers the README quotes
+    assert (g_def.kp, g_def.kd) == (pytest.approx(0.9714, rel=1e-3), pytest.approx(2.0749, rel=1e-3))
+    assert (g_min.kp, g_min.kd) == (pytest.approx(14.573, rel=1e-3), pytest.approx(0.015172, rel=1e-3))
 
 
 @pytest.mark.parametrize("kwargs, field", [

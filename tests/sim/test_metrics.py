@@ -68,3 +68,27 @@ def test_simulate_reports_the_metrics_of_its_trajectory():
     assert s["settling_time"] == pytest.approx(tr.t[k + 1], abs=1e-12)
     assert s["peak_torque_axis"] == pytest.approx(0.5, rel=1e-12)  # saturated at the limit
     assert s["peak_torque"] == pytest.approx(np.max(np.linalg.norm(tr.tau, axis=1)), rel=1e-15)
+
+
+def test_formation_translation_reports_force_metrics_and_settling_in_metres():
+    import copy
+    import tomllib
+    from pathlib import Path
+
+    from toolbox.formation.scenario import formation_run
+    from toolbox.scenario import simulate_any
+
+    raw = tomllib.loads((Path(__file__).resolve().parents[2] / "examples" / "formation_translation.toml").read_text())
+    raw.setdefault("simulation", {})["settle_m"] = 50.0
+    s = simulate_any(copy.deepcopy(raw))
+    assert s["settle_m"] == 50.0
+    assert s["peak_force_axis"] <= s["peak_force"] <= math.sqrt(3) * s["peak_force_axis"] + 1e-12
+    runs, _ = formation_run(copy.deepcopy(raw))
+    tr = runs["translation"]
+    e = np.linalg.norm(tr.p_err, axis=1)
+    assert s["peak_force"] == pytest.approx(float(np.max(np.linalg.norm(tr.force, axis=1))), rel=1e-12)
+    if e[-1] > 50.0:
+        assert s["settling_time"] == math.inf
+    else:
+        k = np.flatnonzero(e > 50.0)
+        assert s["settling_time"] == (tr.t[k[-1] + 1] if len(k) else tr.t[0])

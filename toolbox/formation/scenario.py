@@ -190,7 +190,7 @@ def _disturbance(section, t):
 
 
 def _sim(t, default_T, default_dt):
-    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol", "max_steps"})
+    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol", "max_steps", "settle_m"})
     solver = t.get("solver", "auto")
     if solver not in ("auto", "DOP853", "RK45", "RK4"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")
@@ -421,6 +421,9 @@ def _translation(raw, samples=None):
     tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10),
                                 **_sampling(T, dt, samples))
     out = {"law": gains.law.value, **tr.summary()}
+    from ..sim.metrics import DEFAULT_SETTLE_M, settle_m_value
+
+    out.update(tr.metrics(settle_m_value((raw.get("simulation") or {}).get("settle_m", DEFAULT_SETTLE_M))))
     if gains.law.value == "sliding" and pert.is_empty:
         alpha = float(np.linalg.norm(np.abs(dist[0:3]) + np.abs(dist[3:6])))
         b = theorem_6_4_bound(case.m_f, gains.K_p, gains.K_d, gains.gamma, alpha)

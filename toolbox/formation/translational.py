@@ -218,6 +218,12 @@ class TranslationalTrajectory:
             V = V + 0.5 * g.k_xi * np.einsum("ni,ni->n", z, z)
         return V
 
+    def metrics(self, settle_m: float = 0.1) -> dict:
+        """peak_force, peak_force_axis [N] and settling_time of |p~| to ``settle_m`` [m] (:mod:`toolbox.sim.metrics`)."""
+        from ..sim.metrics import translational_metrics
+
+        return translational_metrics(self.t, self.p_err, self.force, settle_m)
+
     def summary(self) -> dict:
         pe = self.p_err[-1]
         return {"equation": self.gains.equation, "t_final": float(self.t[-1]), **self.functionals(),
