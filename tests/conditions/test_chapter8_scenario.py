@@ -128,3 +128,15 @@ def test_fifty_saturated_random_reconfigurations_auto_k_o_against_the_thesis_k_o
     assert [b["seed"] for b in auto["below_d"]] == [0] and auto["worst"] == pytest.approx(9.953, abs=1e-3)
     assert auto["below_d"][0]["pair"] == ["leader", "follower 8"]
     assert len(thesis["below_d"]) == 5 and thesis["worst"] == pytest.approx(7.813, abs=1e-3)
+
+
+def test_verify_8_runs_closed_loop_random_reconfigurations():
+    """verify("8", nsb={"reconfigurations": n}): (8.7) on the plant, unsaturated, keeps d in every run."""
+    from toolbox.conditions import Bounds, NSBGains, verify
+
+    r = verify("8", NSBGains(), Bounds(), runs=2, nsb={"reconfigurations": 3})
+    rec = r.details["reconfigurations"]
+    assert rec["runs"] == 3 and len(rec["min_distance"]) == 3
+    assert rec["worst"] >= rec["d"] and rec["below_d"] == []
+    with pytest.raises(ToolboxInputError, match="nsb.reconfigurations"):
+        verify("8", NSBGains(), Bounds(), runs=1, nsb={"reconfigurations": -1})

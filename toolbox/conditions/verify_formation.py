@@ -378,7 +378,10 @@ def _verify_6_5(gains, b, *, runs, seed, t_final, dt, record_every, ball, i2):
 # ---------------------------------------------------------------------------
 # Theorem "8": NSB kinematic loop with the static variable-gain collision avoidance (Section 8.4)
 # ---------------------------------------------------------------------------
-_NSB_DEFAULTS = {"d": 10.0, "formation_gain": 0.1, "n_obstacles": 2, "separated": True}
+#: ``reconfigurations``: also run that many seeded closed-loop random reconfigurations ((8.7) on the
+#: plant (8.1)-(8.5), :func:`toolbox.conditions.chapter8.verify_reconfigurations`) and report their
+#: minimum distances against d in ``details["reconfigurations"]`` (0: the kinematic check only)
+_NSB_DEFAULTS = {"d": 10.0, "formation_gain": 0.1, "n_obstacles": 2, "separated": True, "reconfigurations": 0}
 
 
 def _verify_8(gains, b, *, runs, seed, t_final, dt, ball, nsb):
@@ -495,6 +498,13 @@ def _verify_8(gains, b, *, runs, seed, t_final, dt, ball, nsb):
                "max_Vdot_outside": math.nan}
     details["overlapping_spheres_runs"] = int(sum(
         np.min(np.linalg.norm(o[:, None] - o[None], axis=2) + np.eye(len(o)) * 1e9) <= 2.0 * d for o in obst))
+    n_rec = opts["reconfigurations"]
+    if isinstance(n_rec, bool) or int(n_rec) != n_rec or n_rec < 0:
+        raise ToolboxInputError("nsb.reconfigurations", f"must be a non-negative integer, got {n_rec!r}")
+    if n_rec:
+        from .chapter8 import verify_reconfigurations
+
+        details["reconfigurations"] = verify_reconfigurations(gains, runs=int(n_rec), seed=seed, d=d)
     return VerifyReport("8", v.feasible, tuple(v.failed), runs, seed, float(ball), float(ball), int(bad.sum()),
                         int(np.sum(bad.any(0))), entered, stayed, ended, float(ef[-1].max()), 0, details,
                         int(act.sum()), int(viol859.sum()), int(np.sum(viol859.any(0))), int(collide.sum()), 0)
