@@ -94,14 +94,6 @@ def grid_points(spec: TuneSpec):
     return names, axes, pts
 
 
-def _with_gains(raw: dict, names, values) -> dict:
-    d = copy.deepcopy(raw)
-    d.pop("tune", None)
-    for k, v in zip(names, values):
-        d["controller"][k] = float(v)
-    return d
-
-
 def _versions() -> dict:
     import casadi
     import numba
@@ -198,24 +190,39 @@ def _progress(progress, total, desc):
     return tqdm(total=total, desc=desc, file=sys.stderr, unit="point")
 
 
-def _coverage_of_runs(v, theorem_gains, bounds, s, q0, w0, *, torque: bool):
-    """Coverage of the runs' initial states: the runs with the largest |x0| and the largest V(x0)."""
-    from ..conditions.coverage import coverage, initial_state_from_scenario, state_norm
+def _worst_norm_run(s, gains, q0, w0) -> int:
+    """The run with the largest |x0| of the proof's state (the one the region coverage decides on)."""
+    from ..conditions.coverage import initial_state_from_scenario, state_norm
+
+    if len(q0) == 1:
+        return 0
+    gamma = float(getattr(gains, "gamma", 0.0) or 0.0)
+    return int(np.argmax([state_norm(initial_state_from_scenario(replace(s, q0=q0[r], w0=w0[r])), gamma)
+                          for r in range(len(q0))]))
+
+
+def _coverage_of_runs(v, theorem_gains, bounds, s, q0, w0, *, torque: bool, worst=None):
+    """Coverage of the runs' initial states: the run with the largest |x0| (``worst``, if known) and,
+    with ``torque``, the run with the largest V(x0) (the largest sublevel set)."""
+    from ..conditions.coverage import coverage, initial_state_from_scenario, lyapunov_value
 
     gamma = float(getattr(theorem_gains, "gamma", 0.0) or 0.0)
     unknown = bounds.disturbance > 0
-    if len(q0) == 1:
-        st = initial_state_from_scenario(replace(s, q0=q0[0], w0=w0[0]))
-        return coverage(v, st, gamma=gamma, unknown_disturbance=unknown, torque=torque)
-    states = [initial_state_from_scenario(replace(s, q0=q0[r], w0=w0[r])) for r in range(len(q0))]
-    norms = [state_norm(st, gamma) for st in states]
-    worst = [int(np.argmax(norms))]
-    if torque:
-        from ..conditions.coverage import lyapunov_value
-
-        worst.append(int(np.argmax([lyapunov_value(st) for st in states])))
-    covs = [coverage(v, states[k], gamma=gamma, unknown_disturbance=unknown, torque=torque) for k in worst]
+    runs = [_worst_norm_run(s, theorem_gains, q0, w0) if worst is None else int(worst)]
+    if torque and len(q0) > 1:
+        runs.append(int(np.argmax([lyapunov_value(initial_state_from_scenario(replace(s, q0=q0[r], w0=w0[r])))
+                                   for r in range(len(q0))])))
+    covs = [coverage(v, initial_state_from_scenario(replace(s, q0=q0[k], w0=w0[k])), gamma=gamma,
+                     unknown_disturbance=unknown, torque=torque) for k in dict.fromkeys(runs)]
     return min(covs, key=lambda c: (bool(c.covers), -len(c.conditions)))
+
+
+def _at_gains(sc, g):
+    """The scenario ``sc`` with the law's gains replaced by ``g`` (validated by the dataclasses)."""
+    if sc.hybrid is None:
+        return replace(sc, loop=replace(sc.loop, controller=replace(sc.loop.controller, gains=g)))
+    spec, state = sc.hybrid
+    return replace(sc, hybrid=(replace(spec, gains=g), state))
 
 
 def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Optional[int] = None) -> TuneResult:
@@ -265,19 +272,21 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
     feasible = np.zeros(n, bool)
     covered = np.zeros(n, bool)
     bar = _progress(progress, n, "conditions")
+    base_gains = gains_from_table(law, base["controller"])
+    # the run with the largest |x0|: gain-independent unless gamma (the sliding variable) is varied
+    worst = None if "gamma" in names else _worst_norm_run(sc, base_gains, q0, w0)
     for i, x in enumerate(pts):
-        d = _with_gains(base, names, x)
         try:
-            s = scenario_from_dict(d, source="tune")
-            g = gains_from_table(law, d["controller"])
-        except ToolboxInputError:
+            g = replace(base_gains, **{k: float(v) for k, v in zip(names, x)})
+            s = _at_gains(sc, g)
+        except (ToolboxInputError, ValueError):
             continue  # outside a gain's own domain (e.g. sigma >= 1)
         scenarios[i], gains[i] = s, g
         v = closed_form_check(theorem, g, bounds)
         verdicts[i] = v
         feasible[i] = v.feasible
         if v.feasible:
-            covered[i] = bool(_coverage_of_runs(v, g, bounds, s, q0, w0, torque=False).covers)
+            covered[i] = bool(_coverage_of_runs(v, g, bounds, s, q0, w0, torque=False, worst=worst).covers)
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -312,7 +321,8 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
         if math.isfinite(limit):
             for i in fr:
                 if i not in dropped:
-                    cov = _coverage_of_runs(verdicts[i], gains[i], bounds, scenarios[i], q0, w0, torque=True)
+                    cov = _coverage_of_runs(verdicts[i], gains[i], bounds, scenarios[i], q0, w0, torque=True,
+                                            worst=worst)
                     if not cov.covers:
                         dropped[i] = cov
                         bad.append(i)
