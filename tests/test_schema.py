@@ -206,14 +206,22 @@ def test_campaign_solver_noise_and_perturbations_are_stated():
     d["simulation"]["solver"] = "auto"  # the default: campaigns run RK4 at dt, as their provenance says
     assert CampaignSpec.from_dict(d).solver == "rk4"
     d["simulation"]["solver"] = "RK4"
-    d["noise"] = {"sigma_q": 0.05, "sigma_w": 0.01, "seed": 4, "distribution": "box"}
+    d["noise"] = {"sigma_q": 0.05, "sigma_w": 0.01, "seed": 4}
+    spec = CampaignSpec.from_dict(d)
+    assert (spec.noise.sigma_q, spec.noise.sigma_w, spec.noise.seed) == (0.05, 0.01, 4)
+    assert spec.noise.distribution == "box" and spec.describe()["noise"]["distribution"] == "box"  # the default
+    noisy = run_campaign(spec, progress=False)["base"]["J_p"]
+    d["noise"]["distribution"] = "box"  # stated: the same campaign
+    assert np.array_equal(run_campaign(CampaignSpec.from_dict(d), progress=False)["base"]["J_p"], noisy)
+    d["noise"]["distribution"] = "ball"  # still selectable, and a different stream
+    spec_ball = CampaignSpec.from_dict(d)
+    assert spec_ball.noise.distribution == "ball" and spec_ball.describe()["noise"]["distribution"] == "ball"
+    ball = run_campaign(spec_ball, progress=False)["base"]["J_p"]
+    assert np.all(ball != noisy)
+    d["noise"]["distribution"] = "gauss"
     with pytest.raises(ToolboxInputError) as e:
         CampaignSpec.from_dict(d)
     assert e.value.field == "noise.distribution"
-    d["noise"]["distribution"] = "ball"
-    spec = CampaignSpec.from_dict(d)
-    assert (spec.noise.sigma_q, spec.noise.sigma_w, spec.noise.seed) == (0.05, 0.01, 4)
-    noisy = run_campaign(spec, progress=False)["base"]["J_p"]
     del d["noise"]
     clean = run_campaign(CampaignSpec.from_dict(d), progress=False)["base"]["J_p"]
     assert np.all(noisy != clean) and np.all(clean == clean[0])

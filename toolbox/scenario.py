@@ -29,7 +29,7 @@ An attitude scenario (the default ``kind = "attitude"``)::
     sigma_q = 0.05
     sigma_w = 0.01
     seed = 0
-    distribution = "ball"           # uniform in sigma B^n; "box": per component in [-sigma/2, sigma/2]
+    distribution = "box"            # per component in [-sigma/2, sigma/2] (default); "ball": uniform in sigma B^n
     [disturbance]                   # tau_d = constant + amplitude sin(frequency t + phase)
     constant = [0.0, 0.0, 0.0]
 
@@ -239,7 +239,7 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     from .attitude.dynamics import RigidBody
     from .attitude.quaternion import from_euler
     from .sim.disturbance import Disturbance
-    from .sim.noise import MeasurementNoise
+    from .sim.noise import DEFAULT_NOISE_DISTRIBUTION, MeasurementNoise
     from .sim.reference import Reference
     from .control.hybrid import HybridLawSpec
     from .control.law import Controller
@@ -308,7 +308,7 @@ def scenario_from_dict(d: dict, source: str = "<dict>") -> Scenario:
     if "noise" in d:
         n = d["noise"]
         noise = _prefixed("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0),
-                                                            n.get("distribution", "ball")))
+                                                            n.get("distribution", DEFAULT_NOISE_DISTRIBUTION)))
     disturbance = None
     if "disturbance" in d:
         disturbance = _prefixed("disturbance", lambda: Disturbance(**d["disturbance"]))

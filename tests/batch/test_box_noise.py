@@ -1,4 +1,4 @@
-"""The box reading of the Section 2.8.1 noise in the batched in-kernel stream."""
+"""The box reading of the Section 2.8.1 noise (the default) in the batched in-kernel stream."""
 
 import numpy as np
 import pytest
@@ -39,6 +39,25 @@ def test_box_stream_drives_the_kernel():
     for f in ("J_p", "J_q", "J_w", "q_f", "peak_torque", "settling_time"):
         np.testing.assert_array_equal(getattr(r, f), getattr(g, f), err_msg=f)
     # and it is not the ball stream
-    ball = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=9)), st["q0"], st["w0"], n * 0.01, sign="+")
+    ball = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=9, distribution="ball")), st["q0"], st["w0"], n * 0.01,
+                          sign="+")
     assert not np.any(ball.J_p == r.J_p)
     assert r.J_p == pytest.approx(ball.J_p, rel=0.5)
+
+
+def test_batched_default_is_the_box_stream_and_ball_still_runs():
+    """simulate_batch with MeasurementNoise() draws the box stream; distribution="ball" the ball stream."""
+    from toolbox.batch._kernels import noise_stream
+
+    st = initial_states(seed=2, start=0, stop=8, runs=8, q_kind="uniform", w_sd=(0.05, 0.5))
+    n = 200
+    r = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=5)), st["q0"], st["w0"], n * 0.01, sign="+")
+    box = noise_stream_box(run_keys(5, np.arange(8)), n + 1, SQ, SW)
+    fed = simulate_batch(ClosedLoop(), st["q0"], st["w0"], n * 0.01, sign="+", noise_samples=box)
+    np.testing.assert_array_equal(r.J_p, fed.J_p)
+    ball = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=5, distribution="ball")), st["q0"], st["w0"],
+                          n * 0.01, sign="+")
+    fed_ball = simulate_batch(ClosedLoop(), st["q0"], st["w0"], n * 0.01, sign="+",
+                              noise_samples=noise_stream(run_keys(5, np.arange(8)), n + 1, SQ, SW))
+    np.testing.assert_allclose(ball.J_p, fed_ball.J_p, rtol=1e-13)
+    assert not np.any(ball.J_p == r.J_p)

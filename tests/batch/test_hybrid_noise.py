@@ -158,13 +158,13 @@ def test_sincos2pi_against_extended_precision():
 
 def test_noise_stream_deterministic_per_run(states):
     """A run's noisy result depends on (seed, run index) only: not on chunking or neighbours."""
-    loop = ClosedLoop(noise=MeasurementNoise(seed=9))
+    loop = ClosedLoop(noise=MeasurementNoise(seed=9, distribution="ball"))
     q, w = states["q0"], states["w0"]
     full = simulate_batch(loop, q, w, 3.0, sign="+", run_index=np.arange(100, 140))
     part = simulate_batch(loop, q[17:20], w[17:20], 3.0, sign="+", run_index=np.arange(117, 120))
     np.testing.assert_array_equal(full.J_p[17:20], part.J_p)
     clean = simulate_batch(ClosedLoop(), q, w, 3.0, sign="+")
-    other = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=10)), q, w, 3.0, sign="+")
+    other = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=10, distribution="ball")), q, w, 3.0, sign="+")
     assert not np.any(full.J_p == clean.J_p) and not np.any(full.J_p == other.J_p[0])
     # the noise it used is the documented stream: feeding that stream gives the same runs
     Z = noise_stream(run_keys(9, np.arange(100, 140)), 300, 0.05, 0.01)

@@ -1,4 +1,4 @@
-"""Section 2.8.1 measurement noise: uniform in the ball sigma B^n, seeded, held over each RK4 step."""
+"""Section 2.8.1 measurement noise: inside sigma B^n (box by default, or the ball), seeded, held over each RK4 step."""
 
 import numpy as np
 import pytest
@@ -22,7 +22,40 @@ def _loop(noise):
 
 def test_section_2_8_1_defaults():
     n = MeasurementNoise()
-    assert (n.sigma_q, n.sigma_w, n.seed) == (0.05, 0.01, 0)
+    assert (n.sigma_q, n.sigma_w, n.seed, n.distribution) == (0.05, 0.01, 0, "box")
+
+
+def test_default_is_the_box_in_every_single_run_parser():
+    """MeasurementNoise, [noise] of a simulate scenario and of a formation scenario: box unless "ball" is named."""
+    import copy
+
+    from toolbox.formation.scenario import synchronization_run
+    from toolbox.scenario import DEFAULT_SCENARIO, scenario_from_dict
+
+    np.testing.assert_array_equal(MeasurementNoise(seed=5).samples(100),
+                                  MeasurementNoise(seed=5, distribution="box").samples(100))
+    # per component U(-sigma/2, sigma/2): bounded by sigma/2, variance sigma^2/12 (ball: sigma^2/(n + 2))
+    z = MeasurementNoise(seed=5).samples(100_000)
+    assert np.abs(z[:, 0:4]).max() <= 0.025 and np.abs(z[:, 4:7]).max() <= 0.005
+    np.testing.assert_allclose(z[:, 0:4].var(axis=0), 0.05**2 / 12, rtol=0.03)
+    d = copy.deepcopy(DEFAULT_SCENARIO)
+    d["noise"] = {"seed": 3}
+    assert scenario_from_dict(d).loop.noise.distribution == "box"
+    d["noise"]["distribution"] = "ball"
+    assert scenario_from_dict(d).loop.noise.distribution == "ball"
+    for dist in (None, "ball"):
+        n = {"seed": 1} if dist is None else {"seed": 1, "distribution": dist}
+        tr, _ = synchronization_run({"kind": "synchronization", "noise": n, "simulation": {"t_final": 0.05}})
+        assert tr.loop.noise.distribution == (dist or "box")
+
+
+def test_ball_still_selectable_and_noisier_than_the_box():
+    # the ball has twice the quaternion-noise variance of the box (sigma^2/6 against sigma^2/12), so a
+    # station-keeping PD+ run accrues more J_p with it; both are seeded and repeat exactly
+    box = simulate(_loop(MeasurementNoise(seed=2)), [1, 0, 0, 0], [0, 0, 0], 20.0, solver="RK4", dt=0.01)
+    ball = simulate(_loop(MeasurementNoise(seed=2, distribution="ball")), [1, 0, 0, 0], [0, 0, 0], 20.0,
+                    solver="RK4", dt=0.01)
+    assert 1.3 < ball.J_p / box.J_p < 3.0
 
 
 def test_samples_repeat_exactly_and_depend_on_seed():
@@ -35,7 +68,7 @@ def test_samples_repeat_exactly_and_depend_on_seed():
 
 
 def test_samples_inside_their_balls():
-    s = MeasurementNoise(sigma_q=0.05, sigma_w=0.01, seed=3).samples(20000)
+    s = MeasurementNoise(sigma_q=0.05, sigma_w=0.01, seed=3, distribution="ball").samples(20000)
     rq = np.linalg.norm(s[:, :4], axis=1)
     rw = np.linalg.norm(s[:, 4:], axis=1)
     assert rq.max() <= 0.05 and rw.max() <= 0.01
@@ -107,14 +140,14 @@ def test_noise_held_over_each_step_and_initial_sign_from_measurement():
 def test_shortest_equilibrium_sees_the_noisy_initial_measurement():
     # true eta(0) = cos(pi/2 + 0.01) = -0.0100 < 0, so noise-free "shortest" picks -1; with seed 3
     # the measured eta(0) is +0.0069 (sample 0 of that seed), so the noisy run picks +1, and
-    # seed 4 (measured -0.0246) keeps -1.  The selector uses what the controller measures.
+    # ball noise, seed 4 (measured -0.0246) keeps -1.  The selector uses what the controller measures.
     from toolbox.attitude.quaternion import from_angle_axis
 
     q0 = from_angle_axis(np.pi + 0.02, [0.0, 0.0, 1.0])
     assert q0[0] == pytest.approx(-0.0099998, abs=1e-7)
     assert simulate(_loop(None), q0, W0, 0.1).sign == -1
-    assert simulate(_loop(MeasurementNoise(seed=3)), q0, W0, 0.1).sign == 1
-    assert simulate(_loop(MeasurementNoise(seed=4)), q0, W0, 0.1).sign == -1
+    assert simulate(_loop(MeasurementNoise(seed=3, distribution="ball")), q0, W0, 0.1).sign == 1
+    assert simulate(_loop(MeasurementNoise(seed=4, distribution="ball")), q0, W0, 0.1).sign == -1
 
 
 def test_box_noise_stays_in_the_ball_with_the_stated_variances():
@@ -125,7 +158,7 @@ def test_box_noise_stays_in_the_ball_with_the_stated_variances():
     # per-component variance sigma^2/12 (ball: sigma^2/(n + 2)); 200k samples: ~0.5 % sampling error
     np.testing.assert_allclose(nz[:, 0:4].var(axis=0), 0.05**2 / 12, rtol=0.02)
     np.testing.assert_allclose(nz[:, 4:7].var(axis=0), 0.01**2 / 12, rtol=0.02)
-    ball = MeasurementNoise(seed=4).samples(200_000)
+    ball = MeasurementNoise(seed=4, distribution="ball").samples(200_000)
     np.testing.assert_allclose(ball[:, 0:4].var(axis=0), 0.05**2 / 6, rtol=0.02)
     # seeded and used by the simulator like the ball
     a = simulate(_loop(MeasurementNoise(seed=4, distribution="box")), Q0, W0, 1.0)

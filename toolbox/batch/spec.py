@@ -30,10 +30,12 @@ scenario's own manoeuvre, equal to ``toolbox simulate`` (RK4 at the same dt) to 
 Batched laws: ``pd+``, ``sliding``, ``pd+exp``, ``pd+nonlinear``, ``hybrid-pd+`` and
 ``hybrid-sliding`` (per-run h, jump set checked at every step start, h -> -h; ``h0`` fixes
 h(0), default sign eta~(0) as in simulate).  The observer laws and the supervisor have no
-batched kernel: a one-line error names ``controller.law``.  ``[noise]`` (ball distribution)
-is drawn in the kernels from a counter-based stream keyed by ([noise] seed, run index), so
-a noisy run is statistically, not sample-for-sample, the single-run simulator's; ``[noise]
-distribution = "box"`` and the ``[perturbations]`` torques (a Python callable) are errors.
+batched kernel: a one-line error names ``controller.law``.  ``[noise]`` is drawn in the
+kernels from a counter-based stream keyed by ([noise] seed, run index), so a noisy run is
+statistically, not sample-for-sample, the single-run simulator's; ``distribution`` is
+``"box"`` by default (each component sigma (u - 1/2), u uniform in [0, 1)) or ``"ball"``
+(uniform in sigma B^n), as for ``toolbox simulate``.  The ``[perturbations]`` torques (a
+Python callable) are an error.
 The parametric ``[disturbance]`` and ``torque_limit`` run in the kernels.  Optional
 ``rho_sd`` and ``rho_dot_sd`` (numbers or [a, b]) draw relative positions/velocities
 (Table 6.4) for a ``[translational]`` section.
@@ -198,10 +200,7 @@ class CampaignSpec:
         if "perturbations" in d:
             raise ToolboxInputError("perturbations", "the orbital disturbance torques are a Python callable; the "
                                                      "batched kernels take the parametric [disturbance] only")
-        noise = sc.loop.noise
-        if noise is not None and noise.distribution != "ball":
-            raise ToolboxInputError("noise.distribution", f"the batched noise stream draws the ball; "
-                                                          f"{noise.distribution!r} noise runs in simulate only")
+        noise = sc.loop.noise  # "box" (default) or "ball": both streams run in the kernels
         ctrl_d = _section(d, "controller")
         compare, variants = _variants(camp["compare"], ctrl_d, base)
         trans = None
@@ -288,7 +287,8 @@ class CampaignSpec:
             "rho_dot_sd": None if self.rho_dot_sd is None else list(self.rho_dot_sd),
             "compare": self.compare,
             "noise": None if self.noise is None else {"sigma_q": self.noise.sigma_q, "sigma_w": self.noise.sigma_w,
-                                                      "seed": self.noise.seed, "stream": "toolbox.batch._kernels.noise_stream"},
+                                                      "seed": self.noise.seed, "distribution": self.noise.distribution,
+                                                      "stream": "toolbox.batch._kernels.noise_stream"},
             "disturbance": None if self.disturbance is None else self.disturbance.packed().tolist(),
             "translational": None if self.translational is None else self.translational.describe(),
             "variants": {v.name: {**ctrl(v.controller), "sign": v.sign} for v in self.variants},

@@ -106,7 +106,7 @@ from ..attitude.dynamics import RigidBody
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
 from ..sim.disturbance import Disturbance
-from ..sim.noise import MeasurementNoise
+from ..sim.noise import DEFAULT_NOISE_DISTRIBUTION, MeasurementNoise
 from ..sim.reference import Reference
 
 __all__ = ["simulate_synchronization", "simulate_formation", "synchronization_run", "formation_run"]
@@ -230,7 +230,7 @@ def _pair_common(raw, F):
     if "noise" in raw:
         n = _check("noise", raw["noise"], {"sigma_q", "sigma_w", "seed", "distribution"})
         noise = _relabel("noise", lambda: MeasurementNoise(n.get("sigma_q", 0.05), n.get("sigma_w", 0.01), n.get("seed", 0),
-                                                           n.get("distribution", "ball")))
+                                                           n.get("distribution", DEFAULT_NOISE_DISTRIBUTION)))
     return mode, dist, noise, _sim(raw.get("simulation", {}), 100.0, 0.01)
 
 

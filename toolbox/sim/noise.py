@@ -1,8 +1,9 @@
-r"""Measurement noise of Section 2.8.1: uniform in the ball sigma B^n.
+r"""Measurement noise of Section 2.8.1: inside the ball sigma B^n.
 
-The controller sees ``q_m = (q + sigma_q b4) / |q + sigma_q b4|`` (renormalised, as
-the thesis states) and ``omega_m = omega + sigma_w b3``, with b uniform in the unit
-ball.  Without noise (or with n_q = 0) the controller sees q itself: the normalisation
+The controller sees ``q_m = (q + n_q) / |q + n_q|`` (renormalised, as the thesis
+states) and ``omega_m = omega + n_w``, with n_q in sigma_q B^4 and n_w in sigma_w B^3.
+By default (``distribution = "box"``) every component is uniform in [-sigma/2, sigma/2];
+``"ball"`` draws n uniform in the ball sigma B^n.  Without noise (or with n_q = 0) the controller sees q itself: the normalisation
 is part of the noise model, not a silent correction of the integrated state
 (:func:`toolbox.attitude.quaternion._measured_q_s`).  Samples are drawn once per fixed integration step (zero-order hold over
 the step, as a Simulink noise block at the solver's sample time), from a seeded
@@ -18,7 +19,7 @@ import numpy as np
 from ..validate import nonnegative
 from ..errors import ToolboxInputError
 
-__all__ = ["MeasurementNoise", "NOISE_DISTRIBUTIONS", "uniform_ball"]
+__all__ = ["DEFAULT_NOISE_DISTRIBUTION", "MeasurementNoise", "NOISE_DISTRIBUTIONS", "uniform_ball"]
 
 
 def uniform_ball(rng: np.random.Generator, n: int, dim: int, radius: float) -> np.ndarray:
@@ -33,22 +34,27 @@ def uniform_ball(rng: np.random.Generator, n: int, dim: int, radius: float) -> n
 #: uniform in [-sigma/2, sigma/2] (the largest cube inside sigma B^4; what a Simulink uniform
 #: block or ``sigma*(rand(n,1) - 0.5)`` gives)
 NOISE_DISTRIBUTIONS = ("ball", "box")
+#: the distribution of every single run and campaign that does not name one
+DEFAULT_NOISE_DISTRIBUTION = "box"
 
 
 @dataclass(frozen=True)
 class MeasurementNoise:
     """Section 2.8.1 noise: sigma_q = 0.05 on q, sigma_w = 0.01 rad/s on omega.
 
-    The thesis says only that the noise lies in sigma B^n.  ``distribution = "ball"``
-    (default) is uniform in the ball; ``"box"`` is uniform per component in
-    [-sigma/2, sigma/2], which also stays inside sigma B^n and gives Table 3.3's static
-    J_p (analysis/table_3_3.py).  The batched campaign stream draws the ball only.
+    The thesis says only that the noise lies in sigma B^n.  ``distribution = "box"``
+    (default) is uniform per component in [-sigma/2, sigma/2], the largest cube inside
+    sigma B^n: with it Table 4.3's hybrid PD+ J_p is 22.75 against the thesis's 22.78 and
+    Table 3.3's static J_p is within 3 % (analysis/table_4_2.py, analysis/table_3_3.py),
+    where ``"ball"`` (uniform in the ball sigma B^n) gives +87 % and +72 %.  The batched
+    campaign kernels draw both (``[noise] distribution``), from their own counter-based
+    stream: a campaign run is statistically, not sample-for-sample, this one.
     """
 
     sigma_q: float = 0.05
     sigma_w: float = 0.01
     seed: int = 0
-    distribution: str = "ball"
+    distribution: str = DEFAULT_NOISE_DISTRIBUTION
 
     def __post_init__(self):
         object.__setattr__(self, "sigma_q", nonnegative(self.sigma_q, "noise.sigma_q"))
