@@ -1,7 +1,8 @@
 """Shared protocol of the Section 3.5.1-3.5.2 functional tables (3.2, 3.3, 3.5, 3.6).
 
 Each law is run (a) noise-free with the default DOP853 at rtol = atol = 1e-9 and (b) with the
-Section 2.8.1 measurement noise (sigma_q = 0.05, sigma_w = 0.01) under RK4 at
+Section 2.8.1 measurement noise (sigma_q = 0.05, sigma_w = 0.01; by default per component
+uniform in [-sigma/2, sigma/2], :class:`~toolbox.sim.noise.MeasurementNoise`) under RK4 at
 dt = 0.01 s, over several seeds (mean and sample standard deviation).  The
 thesis's runs used one noise realisation of its own, which cannot be recreated:
 with noise, agreement can only be statistical.  The noisy runs also carry the
@@ -18,7 +19,7 @@ from toolbox.attitude.dynamics import RigidBody
 from toolbox.orbit.perturbations import PerturbationModel, Spacecraft
 from toolbox.orbit.scenario import attitude_disturbance, orbit_from_dict
 from toolbox.sim.disturbance import Disturbance
-from toolbox.sim.noise import MeasurementNoise
+from toolbox.sim.noise import DEFAULT_NOISE_DISTRIBUTION, MeasurementNoise
 from toolbox.sim.simulate import ClosedLoop, simulate
 
 from ._common import mean_sd, provenance, row, thesis_q
@@ -46,14 +47,14 @@ def orbital_disturbance(t_final: float) -> Disturbance:
 
 
 def functional_rows(controllers: dict, thesis: dict, t_final: float, seeds: int, q0=Q0, w0=W0,
-                    distribution: str = "ball", noise_free: bool = True) -> tuple[list, dict]:
+                    distribution: str = DEFAULT_NOISE_DISTRIBUTION, noise_free: bool = True) -> tuple[list, dict]:
     """Rows for each controller x (J_p, J_q, J_w): noise-free (unless ``noise_free=False``) and noisy
     mean over seeds, with the noise ``distribution`` of :class:`MeasurementNoise`."""
     rows = []
     raw = {}
     record = max(1, int(t_final / 0.01) // 2000)
     dist = orbital_disturbance(t_final)
-    box = distribution == "box"
+    ball = distribution == "ball"
     for label, ctrl in controllers.items():
         clean = simulate(ClosedLoop(controller=ctrl), q0, w0, t_final) if noise_free else None
         noisy = []
@@ -67,8 +68,8 @@ def functional_rows(controllers: dict, thesis: dict, t_final: float, seeds: int,
             if clean:
                 rows.append(row(f"{label} {key} (noise-free)", thesis_value, clean.functionals[key], CLEAN))
             m, sd = mean_sd([n[key] for n in noisy])
-            what = "noise per component U(-sigma/2, sigma/2), a reading; " if box else ""
-            rows.append(row(f"{label} {key} ({'box ' if box else ''}noise + disturbances, {seeds} seeds)",
+            what = ("noise uniform in the ball sigma B^n" if ball else "noise per component U(-sigma/2, sigma/2)") + "; "
+            rows.append(row(f"{label} {key} ({'ball ' if ball else ''}noise + disturbances, {seeds} seeds)",
                             thesis_value, m, f"mean, sd {sd:.3g}; {what}{NOISY}"))
     return rows, raw
 
@@ -84,7 +85,7 @@ def study(study_id: str, title: str, controllers: dict, thesis: dict, t_final: f
         "provenance": provenance(
             noise_free_solver="DOP853 rtol=atol=1e-9 (simulate default)",
             noisy_solver="RK4 dt=0.01",
-            noise="Section 2.8.1: sigma_q=0.05, sigma_w=0.01",
+            noise=f"Section 2.8.1: sigma_q=0.05, sigma_w=0.01, {DEFAULT_NOISE_DISTRIBUTION}",
             disturbance="gravity gradient + drag at r_c=[0.1,0,0] m; orbit 600x750 km, i=71 deg, J2 + drag",
             seeds=list(range(seeds)),
             t_final=t_final,

@@ -60,8 +60,13 @@ def run(t_final: float = 10.0, seeds=(0, 1, 2, 3, 4)) -> dict:
     rows.append(row("Fig. 4.9 first h switch with noise (s)", 1.0, m, f"sd {sd:.3g} over {len(seeds)} seeds"))
     ok = [v for v in r_t if np.isfinite(v)]
     m, sd = mean_sd(ok) if ok else (np.nan, 0.0)
-    rows.append(row("Fig. 4.9 first observer reset with noise (s)", 0.4, m,
-                    f"sd {sd:.3g}; reset in {len(ok)}/{len(seeds)} seeds"))
+    r = row("Fig. 4.9 first observer reset with noise (s)", 0.4, m,
+            f"sd {sd:.3g}; reset in {len(ok)}/{len(seeds)} seeds")
+    if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
+        r["note"] += (f"; the reset is marginal (noise-free eta_eb dips to {eta_eb(tr).min():.4f} against 0.9), so "
+                      f"its time depends on the noise realisation: the mean is {abs(m - 0.4) / sd:.1f} sd from the "
+                      "thesis's 'about 0.4 s' read off Figure 4.9" if sd > 0 else "")
+    rows.append(r)
     half = simulate(t_final, gains=dict(lp=20))
     assert check_solution(half.system, half.solution).ok
     runs["lp=20"] = half

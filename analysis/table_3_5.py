@@ -31,6 +31,6 @@ def run(quick: bool = False, seeds: int | None = None) -> dict:
                 seeds or (3 if quick else 20), q0=Q0_352)
     for r in res["rows"]:
         if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05 and "noise +" in r["label"]:
-            r["note"] += ("; the ball-uniform noise adds more J_p in 50 s than the thesis's noise did (its value is "
-                          "within 1 % of our noise-free one); Tables 3.3 and 4.3 point to a per-component box noise")
+            r["note"] += ("; the Section 2.8.1 noise adds more J_p in 50 s than the thesis's noise did (its value is "
+                          "within 1 % of our noise-free one)")
     return res

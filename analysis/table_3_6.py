@@ -1,7 +1,8 @@
 """Table 3.6: the Table 3.5 laws over one orbital period (5896 s), from the Table 3.5 initial state.
 
 The noise-free functionals match; the printed increments over the orbit (J_p +0.166 static,
-+0.017 variable) are 55x and 160x smaller than the Section 2.8.1 noise gives, and their ratio
++0.017 variable) are 26x and 72x smaller than the Section 2.8.1 noise gives (the default box
+noise, quick mode, one seed: +4.29 and +1.23; 55x and 160x with the ball-uniform noise), and their ratio
 (~10) exceeds what any white measurement noise can give with these gains ((1.8/0.7)^2 = 6.6 at
 most), so the noisy rows are expected to disagree.
 """

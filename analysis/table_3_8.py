@@ -5,12 +5,13 @@ z0 = 0, sinusoid reference (3.34), noise sigma_q = sigma_w = 0.01; static kp = 4
 ld = 150; variable kp = 10, kd = 7, lp = 100, ld = 75, k1 = k2 = k3 = 1.  Columns J_p | J_q | J_eq
 (J_eq = int e_eq^T e_eq, (3.33)).  Table 3.8: 15 s; Table 3.9: one orbit (5896 s).
 
-Measured: noise-free runs reproduce Table 3.8 to 1-3 %.  With the noise as we model it (uniform in
-the ball, a new sample every 0.01 s step, fed to the observer through the high gain l_d), J_p grows
-by ~9 /s (static) and ~0.8 /s (variable), far more than the thesis's 0.024 /s and 0.010 /s implied by
-Tables 3.8 -> 3.9; the thesis's noise reached the law much more weakly than this model (a lower
-effective amplitude or a filtered signal).  The ordering (variable gains less noise-sensitive)
-reproduces.
+Measured: noise-free runs reproduce Table 3.8 to 1-3 %.  With the noise as we model it (the default
+per-component box, uniform in [-sigma/2, sigma/2], a new sample every 0.01 s step, fed to the
+observer through the high gain l_d), J_p grows by ~4.3 /s (static) and ~0.43 /s (variable; quick
+mode, 15 s to 600 s; ~8.6 /s and ~0.87 /s uniform in the ball), far more than the thesis's
+0.024 /s and 0.010 /s implied by Tables 3.8 -> 3.9; the thesis's noise reached the law much more
+weakly than this model (a lower effective amplitude or a filtered signal). The ordering (variable
+gains less noise-sensitive) reproduces.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ def run(t_short: float = 15.0, t_orbit: float = 5896.0, seeds=(0, 1), sigma_nois
                 r = row(f"{label} {name} {key} (noise {sigma_noise})", th, m,
                         f"mean of {len(seeds)} seeds, sd {sd:.3g}, t_f = {tf} s")
                 if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
-                    r["note"] += ("; ball-uniform noise, a new sample each 0.01 s step, reaches the torque through "
+                    r["note"] += ("; box noise, a new sample each 0.01 s step, reaches the torque through "
                                   "the high observer gain l_d: J_p grows far faster than the thesis's (module "
                                   "docstring); the thesis's noise reached the law much more weakly; cause not found")
                 rows.append(r)

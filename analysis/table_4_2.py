@@ -5,10 +5,12 @@ sliding kq = 1, kw = 2, gamma = 1; supervisor PD+ (4, 5) and sliding (0.5, 1, 1)
 partition (4.22) and hysteresis (4.23); sigma = 0.1 for the hybrid laws (not stated in 4.4.2).
 
 Table 4.2: noise-free (RK45 at 1e-9, located jumps).  Table 4.3: Section 2.8.1 noise
-(sigma_q = 0.05, sigma_w = 0.01) over one orbit (5896 s) with the compiled RK4 at 0.01 s, over
-several noise seeds (mean and spread), and once more with the noise per component uniform in
-[-sigma/2, sigma/2] (``distribution="box"``), which puts PD+'s J_p within 0.2 %.  The thesis used one realisation of its own noise generator,
-so exact agreement is impossible; only the noise-driven part of J_p depends on it.
+(sigma_q = 0.05, sigma_w = 0.01; the default per-component box, uniform in [-sigma/2, sigma/2])
+over one orbit (5896 s) with the compiled RK4 at 0.01 s, over several noise seeds (mean and
+spread), which puts PD+'s J_p within 0.2 %, and once more with the noise uniform in the ball
+sigma B^n (``distribution="ball"``), which puts it 87 % above.  The thesis used one realisation
+of its own noise generator, so exact agreement is impossible; only the noise-driven part of J_p
+depends on it.
 
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
@@ -84,8 +86,9 @@ def _reason(label: str) -> str:
     else:
         why = ""
     if label.startswith("Table 4.3") and "J_p" in label:
-        why += ("; with the box noise PD+ comes within 0.2 % (box rows), so the ball-uniform noise's J_p is too high"
-                if "box" not in label else "; box noise, one realisation (the thesis's cannot be recreated)")
+        why += ("; the ball-uniform noise has twice the quaternion-noise variance of the default box noise, with "
+                "which PD+ comes within 0.2 %" if "ball" in label
+                else "; box noise, the thesis's own realisation cannot be recreated")
     return why
 
 
@@ -144,27 +147,28 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             m, sd = mean_sd(vals[key])
             th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
             rows.append(row(f"Table 4.3 {name} {key}", th, m,
-                            f"mean of {len(seeds)} seeds, sd {sd:.3g}; jumps per run {jumps}; t_f = {noisy_t_final} s"))
-        # the same with the noise per component U(-sigma/2, sigma/2) (MeasurementNoise "box"; a reading)
+                            f"box noise, mean of {len(seeds)} seeds, sd {sd:.3g}; jumps per run {jumps}; "
+                            f"t_f = {noisy_t_final} s"))
+        # the same with the noise uniform in the ball sigma B^n (MeasurementNoise "ball"; the other reading)
         trb = simulate_hybrid_attitude(body, spec, Q0, W0, noisy_t_final,
-                                       noise=MeasurementNoise(seed=seeds[0], distribution="box"),
+                                       noise=MeasurementNoise(seed=seeds[0], distribution="ball"),
                                        record_every=record_every)
         assert check_solution(trb.system, trb.solution).ok
-        runs[(name, "box noise")] = trb
+        runs[(name, "ball noise")] = trb
         for k, key in enumerate(KEYS):
             th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
-            rows.append(row(f"Table 4.3 {name} {key}, box noise", th, getattr(trb, key),
-                            f"noise per component U(-sigma/2, sigma/2), seed {seeds[0]}; {trb.jumps} jumps"))
+            rows.append(row(f"Table 4.3 {name} {key}, ball noise", th, getattr(trb, key),
+                            f"noise uniform in the ball sigma B^n, seed {seeds[0]}; {trb.jumps} jumps"))
     for r in rows:
         if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
             r["note"] += _reason(r["label"])
     note = ("Noise-free PD+ reproduces Table 4.2 to 0.2 % and, with noise, Table 4.3's J_q/J_w to 1 %. The hybrid "
             "sliding run differs (J_q 3.51 vs 4.04); no simple reading of the gains recovers 4.040/0.774/5.021. The "
-            "supervisor follows (4.22)-(4.23) and ends in the sliding region near eta = -1. With noise (5896 s, "
-            "3 seeds, spread < 0.1 %) J_p ranks Supervisor < Sliding < PD+ as in Table 4.3 (10.1 / 24.3 / 42.6 vs "
-            "7.9 / 10.8 / 22.8): the noise-driven part is 1.6-3.4x the thesis's. With the noise per component "
-            "U(-sigma/2, sigma/2) (also inside sigma B^n, as Section 2.8.1 states) PD+ gives J_p 22.75 against "
-            "22.78 and the supervisor 7.1 against 7.9: the thesis's noise was most likely that.")
+            "supervisor follows (4.22)-(4.23) and ends in the sliding region near eta = -1. With the default noise "
+            "per component U(-sigma/2, sigma/2) (inside sigma B^n, as Section 2.8.1 states; 5896 s, seed 0) J_p "
+            "ranks Supervisor < Sliding < PD+ as in Table 4.3 (7.1 / 14.1 / 22.75 vs 7.9 / 10.8 / 22.8): PD+ is "
+            "within 0.2 %, so the thesis's noise was most likely that. Uniform in the ball sigma B^n (3 seeds, "
+            "spread < 0.1 %) gives 10.1 / 24.3 / 42.6, a noise-driven part 1.6-3.4x the thesis's.")
     return {"name": "table-4.2-4.3", "rows": rows, "runs": runs, "note": note,
             "provenance": provenance(t_final=t_final, noisy_t_final=noisy_t_final, seeds=list(seeds))}
 
@@ -197,7 +201,8 @@ def fig_4_8(result, seed=None, t_max=30.0, axes=None):
     if axes is None:
         _, axes = plt.subplots(3, 1, figsize=(6, 7), sharex=True)
     for ax, name in zip(axes, LAWS):
-        keys = [k for k in result["runs"] if k[0] == name and k[1] != "noise-free"]
+        # the default-noise runs are keyed by seed (the others: "noise-free", "orbital torques", "ball noise")
+        keys = [k for k in result["runs"] if k[0] == name and not isinstance(k[1], str)]
         tr = result["runs"][keys[0] if seed is None else (name, seed)]
         m = tr.t <= t_max
         for i, lab in enumerate((r"$\tau_x$", r"$\tau_y$", r"$\tau_z$")):

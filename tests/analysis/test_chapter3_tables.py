@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import pytest
 
 from analysis import table_3_2, table_3_3, table_3_5
@@ -70,9 +72,31 @@ def test_static_pd_identities_behind_the_table_3_5_reading():
     assert simulate(loop, Q0, w0, 50.0).J_q > 5.0
 
 
+@functools.lru_cache(maxsize=None)
+def _table_3_3_one_seed():
+    return table_3_3.run(seeds=1)
+
+
+@pytest.mark.slow
+def test_table_3_3_static_row_within_5_percent_with_the_default_noise():
+    """The default (box) Section 2.8.1 noise over one orbit: static PD+ J_p 6.657 against the printed 6.476
+    (+2.8 %), J_q 4.303 against 4.489 (-4.1 %); uniform in the ball J_p is 11.14 (+72 %)."""
+    from toolbox.sim.noise import MeasurementNoise
+
+    assert MeasurementNoise().distribution == "box"
+    rows = _rows(_table_3_3_one_seed())
+    noisy = "Static PD+ {} (noise + disturbances, 1 seeds)"
+    for key, th in (("J_p", 6.476), ("J_q", 4.489)):
+        assert rows[noisy.format(key)]["measured"] == pytest.approx(th, rel=0.05), key
+    assert rows["Static PD+ J_p (ball noise + disturbances, 1 seeds)"]["rel_diff"] > 0.5
+    # J_w's -9.6 % is there noise-free (-9.7 %): the noise moves it by < 0.2 %, and the row says why
+    jw, jw_clean = rows[noisy.format("J_w")], rows["Static PD+ J_w (noise-free)"]
+    assert jw["measured"] == pytest.approx(jw_clean["measured"], rel=0.002) and jw["note"].strip()
+
+
 @pytest.mark.slow
 def test_table_3_3_one_orbit_noise_dominates_energy():
-    res = table_3_3.run(seeds=1)
+    res = _table_3_3_one_seed()
     raw = res["raw"]
     for law in ("Static PD+", "Exponential PD+"):
         clean, noisy = raw[law]["noise_free"], raw[law]["noisy"][0]

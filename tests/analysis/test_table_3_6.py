@@ -36,7 +36,7 @@ def test_table_3_6_noise_free_rows_and_noise_increments(quick_study):
     # static J_p (0.833, README table), to the 3 printed digits
     assert rows["Static PD+ J_p (noise-free)"]["measured"] == pytest.approx(0.833, abs=1e-3)
     # with the Section 2.8.1 noise the orbit adds far more J_p than the thesis's increments
-    # (+0.166 static, +0.017 variable): more than 20x for both laws (README: 55x and 160x)
+    # (+0.166 static, +0.017 variable): more than 20x for both laws (README: 26x and 72x with the default box)
     for law, inc in table_3_6.INCREMENT.items():
         clean = res["raw"][law]["noise_free"]["J_p"]
         noisy = res["raw"][law]["noisy"][0]["J_p"]

@@ -49,10 +49,10 @@ def test_table_4_2_short():
     # Table 4.2 PD+ reproduces to 0.5 % (thesis 3.861 | 0.556 | 4.439)
     for key, th in zip(("J_q", "J_w", "J_p"), (3.861, 0.556, 4.439)):
         assert rows[f"Table 4.2 PD+ {key}"]["measured"] == pytest.approx(th, rel=0.005)
-    # noise raises J_p, barely touches J_q; the box noise (half the variance) raises it less
+    # noise raises J_p, barely touches J_q; the default box noise (half the ball's variance) raises it less
     assert rows["Table 4.3 PD+ J_p"]["measured"] > rows["Table 4.2 PD+ J_p"]["measured"]
-    assert rows["Table 4.2 PD+ J_p"]["measured"] < rows["Table 4.3 PD+ J_p, box noise"]["measured"] \
-        < rows["Table 4.3 PD+ J_p"]["measured"]
+    assert rows["Table 4.2 PD+ J_p"]["measured"] < rows["Table 4.3 PD+ J_p"]["measured"] \
+        < rows["Table 4.3 PD+ J_p, ball noise"]["measured"]
     assert rows["Table 4.3 PD+ J_q"]["measured"] == pytest.approx(rows["Table 4.2 PD+ J_q"]["measured"], rel=0.01)
     # the Section 2.8.1 orbital torques (~1e-6 N m) move the functionals by far less than 1e-4
     for name in ("PD+", "Sliding surface", "Supervisor"):
@@ -85,16 +85,17 @@ def test_table_3_8_short():
 
 
 @pytest.mark.slow
-def test_table_4_3_pd_plus_with_box_noise_over_the_orbit():
-    # Section 2.8.1 noise per component U(-sigma/2, sigma/2): hybrid PD+ over one orbit gives
-    # Table 4.3's J_p = 22.78 within 1 % (the ball gives 42.6), and J_q, J_w within 1 %
+def test_table_4_3_pd_plus_with_the_default_noise_over_the_orbit():
+    # the default Section 2.8.1 noise (per component U(-sigma/2, sigma/2)): hybrid PD+ over one orbit
+    # gives Table 4.3's J_p = 22.78 within 1 % (measured 22.748; the ball gives 42.6), and J_q, J_w within 1 %
     from toolbox.attitude.dynamics import RigidBody
     from toolbox.control.hybrid import law_spec
     from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
     from toolbox.sim.noise import MeasurementNoise
 
+    assert MeasurementNoise().distribution == "box"
     law, gains = table_4_2.LAWS["PD+"]
     tr = simulate_hybrid_attitude(RigidBody(), law_spec(law, gains), table_4_2.Q0, table_4_2.W0, 5896.0,
-                                  noise=MeasurementNoise(seed=0, distribution="box"), record_every=1000)
+                                  noise=MeasurementNoise(seed=0), record_every=1000)
     for key, th in zip(("J_q", "J_w", "J_p"), table_4_2.THESIS_43["PD+"]):
         assert getattr(tr, key) == pytest.approx(th, rel=0.01), key
