@@ -147,7 +147,7 @@ def test_a_coarse_grid_says_saturation_is_what_empties_it():
     import tomllib
 
     res = tune(tomllib.loads(EXAMPLE.read_text()), grid=6, progress=False)
-    assert res.pareto == [] and "lets saturation act" in res.message
+    assert res.pareto == [] and ("lets saturation act" in res.message or "saturates" in res.message)
     assert res.candidates.any()  # conditions, coverage and constraints hold somewhere: the torque bound decides
 
 

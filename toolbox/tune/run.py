@@ -309,8 +309,13 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
         meets &= np.nan_to_num(metrics[k], nan=math.inf) <= lim
     meets[[i for i in range(n) if i not in set(idx)]] = False
     # 3. the Pareto front, with saturation coverage and (optionally) the tight certificates
-    cand = list(np.flatnonzero(feasible & covered & meets))
     limit = float(sc.loop.controller.torque_limit if sc.hybrid is None else sc.hybrid[0].torque_limit)
+    saturated = np.zeros(n, bool)
+    if math.isfinite(limit):
+        # necessary for the torque coverage: the runs themselves never reach the limit (the states
+        # they pass through lie in the set the bound is taken over)
+        saturated = np.nan_to_num(metrics["peak_torque_axis"], nan=math.inf) >= limit * (1.0 - 1e-12)
+    cand = list(np.flatnonzero(feasible & covered & meets & ~saturated))
     dropped = {}
     front = []
     message = ""
@@ -338,6 +343,9 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
         elif not np.any(feasible & covered & meets):
             message = "no certified gain point in the box meets the constraints " + \
                       ", ".join(f"{k} <= {v:g}" for k, v in spec.constraints.items())
+        elif not np.any(feasible & covered & meets & ~saturated):
+            message = f"every certified point that meets the constraints saturates (reaches torque_limit = {limit:g}) " \
+                      "in the simulated runs"
         else:
             message = "every certified point that meets the constraints lets saturation act (torque bound above " \
                       f"torque_limit = {limit:g})"
