@@ -233,7 +233,13 @@ def _mix64(z):
 def _u01(key, counter):
     """Uniform in (0, 1) from (run key, counter): splitmix64 of key + (counter + 1) * golden."""
     z = _mix64(key + (counter + uint64(1)) * uint64(_GOLDEN))
-    return (float(z >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+    # float(z >> 11) exactly, as 2^26 a + b from two int32 halves: AVX2 has no vector
+    # uint64 -> double conversion, so float(z >> 11) was done lane by lane with scalar
+    # extracts; int32 -> double is one vector instruction (both parts and the sum are exact)
+    v = z >> uint64(11)
+    a = numba.int32(v >> uint64(26))
+    b = numba.int32(v & uint64(0x3FFFFFF))
+    return ((float(a) * 67108864.0 + float(b)) + 0.5) * (1.0 / 9007199254740992.0)
 
 
 @njit(cache=True)
