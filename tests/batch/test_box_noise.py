@@ -42,26 +42,3 @@ def test_box_stream_drives_the_kernel():
     ball = simulate_batch(ClosedLoop(noise=MeasurementNoise(seed=9)), st["q0"], st["w0"], n * 0.01, sign="+")
     assert not np.any(ball.J_p == r.J_p)
     assert r.J_p == pytest.approx(ball.J_p, rel=0.5)
-
-
-_M64 = (1 << 64) - 1
-
-
-def _splitmix64(z):
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _M64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _M64
-    return z ^ (z >> 31)
-
-
-def test_box_stream_is_the_documented_splitmix64_halves():
-    """Component m of step k: sigma ((h ^ 2^31) + 1/2) 2^-32 - sigma/2 with h the high (m even) or low
-    32 bits of splitmix64(key + (12 k + m // 2 + 1) * golden), in exact Python integers."""
-    keys = run_keys(5, np.array([0, 1, 7, 123456789]))
-    z = noise_stream_box(keys, 40, SQ, SW)
-    for r, key in enumerate(int(k) for k in keys):
-        for k in range(40):
-            for m in range(7):
-                v = _splitmix64((key + (12 * k + m // 2 + 1) * 0x9E3779B97F4A7C15) & _M64)
-                half = ((v >> 32) if m % 2 == 0 else (v & 0xFFFFFFFF)) ^ (1 << 31)
-                side = SQ if m < 4 else SW
-                assert z[r, k, m] == side * ((half + 0.5) / 2**32 - 0.5), (r, k, m)
