@@ -25,6 +25,28 @@ import tracemalloc
 import numpy as np
 
 
+_FRESH = """
+import json
+from toolbox.batch import DEFAULT_CAMPAIGN, run_campaign
+spec = {k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()}
+r = run_campaign(spec, runs=256, progress=False)  # the kernels are on disk: warm cache
+again = run_campaign(spec, runs=256, progress=False)
+print(json.dumps({"startup_s": r.startup_s, "kernels_s": again.startup_s}))
+"""
+
+
+def fresh_startup() -> dict:
+    """``startup_s`` of a default campaign in a new process (warm kernel cache), and of a second
+    campaign in that process (kernel dispatch only: Numba's typing and target contexts are set up)."""
+    import json
+    import os
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _FRESH], capture_output=True, text=True, check=True,
+                         env=dict(os.environ))
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def run(runs: int = 100000, baseline_runs: int = 200, repeats: int = 3) -> list:
     from toolbox.batch import DEFAULT_CAMPAIGN, run_campaign
     from toolbox.batch.distributions import initial_states
@@ -35,6 +57,9 @@ def run(runs: int = 100000, baseline_runs: int = 200, repeats: int = 3) -> list:
     hyb = {k: dict(v) for k, v in spec.items()}
     hyb["controller"] = {"law": "hybrid-sliding", "kq": 1.0, "kw": 2.0, "gamma": 1.0, "sigma": 0.1}
     run_campaign(spec, runs=512, progress=False)  # JIT / cache load outside the measurement
+    fresh = [fresh_startup() for _ in range(3)]  # best of 3: the machine is shared
+    first = min(f["startup_s"] for f in fresh)
+    kern = min(f["kernels_s"] for f in fresh)
     run_campaign(hyb, runs=512, progress=False)
     tracemalloc.start()
     res = run_campaign(spec, progress=False)
@@ -78,6 +103,10 @@ def run(runs: int = 100000, baseline_runs: int = 200, repeats: int = 3) -> list:
          "target": 20000.0, "baseline": None},
         {"name": "campaign start-up (JIT cache load)", "value": res.startup_s, "unit": "s", "target": None,
          "baseline": None},
+        {"name": "campaign startup_s, fresh process, warm cache", "value": first, "unit": "s", "target": 0.3,
+         "baseline": None},
+        {"name": "  second campaign in that process (kernels only)", "value": kern, "unit": "s",
+         "target": None, "baseline": None},
         {"name": "campaign peak traced memory", "value": peak / 2**20, "unit": "MB", "target": 500.0,
          "baseline": None},
         {"name": "campaign process max RSS", "value": rss, "unit": "MB", "target": 500.0, "baseline": None},

@@ -65,6 +65,88 @@ def _block(X, S, n, dt, kp, kd):
             X[7, i] = X[7, i] + d6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
 
 
+@njit(fastmath={"nnan", "nsz", "contract"}, error_model="numpy", cache=True)
+def _block_hybrid(X, S, n, dt, kp, kd, sigma, tol):
+    """Hybrid PD+ (4.9)-(4.11), regulation: at each step start h -> -h where h eta + sigma <= tol
+    (the jump set D of (4.10)), then the PD+ step above with s = h."""
+    for _ in range(n):
+        for i in range(X.shape[1]):
+            if S[i] * X[0, i] + sigma <= tol:
+                S[i] = -S[i]
+        _block(X, S, 1, dt, kp, kd)
+
+
+@njit(inline="always")
+def _fn(q0, q1, q2, q3, w0, w1, w2, s, kp, kd, n):
+    """PD+ on the measured state q_m = (q + n_q)/|q + n_q|, w_m = w + n_w (Section 2.8.1)."""
+    m0 = q0 + n[0]
+    m1 = q1 + n[1]
+    m2 = q2 + n[2]
+    m3 = q3 + n[3]
+    r = 1.0 / np.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
+    hs = 0.5 * s
+    t0 = -kp * hs * (m1 * r) - kd * (w0 + n[4])
+    t1 = -kp * hs * (m2 * r) - kd * (w1 + n[5])
+    t2 = -kp * hs * (m3 * r) - kd * (w2 + n[6])
+    dq0 = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
+    dq1 = 0.5 * (q0 * w0 + q2 * w2 - q3 * w1)
+    dq2 = 0.5 * (q0 * w1 + q3 * w0 - q1 * w2)
+    dq3 = 0.5 * (q0 * w2 + q1 * w1 - q2 * w0)
+    dw0 = JI[0] * (t0 + (J[1] - J[2]) * w1 * w2)
+    dw1 = JI[1] * (t1 + (J[2] - J[0]) * w2 * w0)
+    dw2 = JI[2] * (t2 + (J[0] - J[1]) * w0 * w1)
+    return dq0, dq1, dq2, dq3, dw0, dw1, dw2, t0 * t0 + t1 * t1 + t2 * t2
+
+
+@njit(inline="always")
+def _splitmix(z):
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(fastmath={"nnan", "nsz", "contract"}, error_model="numpy", cache=True)
+def _block_box(X, S, K, n, dt, kp, kd, sq, sw):
+    """PD+ with box noise held over each step: component m of step k is sigma (u - 1/2), u from the
+    top 53 bits of splitmix64(key + (12 k + m + 1) golden), the obvious way (uint64 arithmetic and
+    conversions; the toolbox's stream, so the runs must agree)."""
+    h = 0.5 * dt
+    d6 = dt / 6.0
+    g = np.uint64(0x9E3779B97F4A7C15)
+    for k in range(n):
+        for i in range(X.shape[1]):
+            z = np.empty(7)
+            for m in range(7):
+                v = _splitmix(K[i] + (np.uint64(12 * k + m) + np.uint64(1)) * g)
+                z[m] = (sq if m < 4 else sw) * ((float(v >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0) - 0.5)
+            x = (X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i])
+            s = S[i]
+            a = _fn(x[0], x[1], x[2], x[3], x[4], x[5], x[6], s, kp, kd, z)
+            b = _fn(x[0] + h * a[0], x[1] + h * a[1], x[2] + h * a[2], x[3] + h * a[3],
+                    x[4] + h * a[4], x[5] + h * a[5], x[6] + h * a[6], s, kp, kd, z)
+            c = _fn(x[0] + h * b[0], x[1] + h * b[1], x[2] + h * b[2], x[3] + h * b[3],
+                    x[4] + h * b[4], x[5] + h * b[5], x[6] + h * b[6], s, kp, kd, z)
+            d = _fn(x[0] + dt * c[0], x[1] + dt * c[1], x[2] + dt * c[2], x[3] + dt * c[3],
+                    x[4] + dt * c[4], x[5] + dt * c[5], x[6] + dt * c[6], s, kp, kd, z)
+            for r in range(7):
+                X[r, i] = x[r] + d6 * (a[r] + 2.0 * b[r] + 2.0 * c[r] + d[r])
+            X[7, i] = X[7, i] + d6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
+
+
+@njit(parallel=True, cache=True)
+def plain_rk4_hybrid(X, S, n, dt, kp, kd, sigma, tol):
+    """plain_rk4 with the hybrid PD+ jumps (S holds h, updated in place)."""
+    for b in prange(X.shape[0]):
+        _block_hybrid(X[b], S[b], n, dt, kp, kd, sigma, tol)
+
+
+@njit(parallel=True, cache=True)
+def plain_rk4_box(X, S, K, n, dt, kp, kd, sq, sw):
+    """plain_rk4 with box measurement noise from the per-run keys K (n_blocks, BLOCK)."""
+    for b in prange(X.shape[0]):
+        _block_box(X[b], S[b], K[b], n, dt, kp, kd, sq, sw)
+
+
 @njit(parallel=True, cache=True)
 def plain_rk4(X, S, n, dt, kp, kd):
     """Advance all blocks X (n_blocks, 8, BLOCK) by n RK4 steps of dt (prange over blocks)."""
@@ -72,8 +154,10 @@ def plain_rk4(X, S, n, dt, kp, kd):
         _block(X[b], S[b], n, dt, kp, kd)
 
 
-def plain_campaign(q0, w0, t_final=30.0, dt=0.01, kp=1.0, kd=2.0):
-    """J_p of every run (shortest-equilibrium sign), and the wall time of the integration."""
+def plain_campaign(q0, w0, t_final=30.0, dt=0.01, kp=1.0, kd=2.0, kind="pd+", sigma=0.1, keys=None,
+                   sq=0.0, sw=0.0):
+    """J_p of every run (shortest-equilibrium sign), and the wall time of the integration.
+    ``kind``: "pd+", "hybrid-pd+" (jump threshold ``sigma``) or "box" (noise sides sq, sw, run ``keys``)."""
     n = len(q0)
     nb = -(-n // BLOCK)
     X = np.zeros((nb * BLOCK, 8))
@@ -84,8 +168,16 @@ def plain_campaign(q0, w0, t_final=30.0, dt=0.01, kp=1.0, kd=2.0):
     S[:n] = np.where(q0[:, 0] >= 0.0, 1.0, -1.0)
     X = np.ascontiguousarray(X.reshape(nb, BLOCK, 8).transpose(0, 2, 1))
     S = S.reshape(nb, BLOCK)
+    n_steps = int(round(t_final / dt))
     t = time.perf_counter()
-    plain_rk4(X, S, int(round(t_final / dt)), dt, kp, kd)
+    if kind == "hybrid-pd+":
+        plain_rk4_hybrid(X, S, n_steps, dt, kp, kd, sigma, 1e-10)
+    elif kind == "box":
+        K = np.zeros(nb * BLOCK, dtype=np.uint64)
+        K[:n] = keys
+        plain_rk4_box(X, S, K.reshape(nb, BLOCK), n_steps, dt, kp, kd, sq, sw)
+    else:
+        plain_rk4(X, S, n_steps, dt, kp, kd)
     wall = time.perf_counter() - t
     return X.transpose(0, 2, 1).reshape(-1, 8)[:n, 7], wall
 
@@ -104,36 +196,54 @@ def vector_width() -> str:
 
 def run(runs: int = 100000, repeats: int = 3) -> list:
     from toolbox.batch import simulate_batch
+    from toolbox.batch._kernels import run_keys
     from toolbox.batch.distributions import initial_states
+    from toolbox.batch.engine import HybridLoop
+    from toolbox.control.hybrid import law_spec
     from toolbox.sim.noise import MeasurementNoise
     from toolbox.sim.simulate import ClosedLoop
 
     st = initial_states(1, 0, runs, runs, "uniform", (0.1, 0.1))
+    q0, w0 = st["q0"], st["w0"]
     loop = ClosedLoop()
+    sigma = 0.1
+    hyb = HybridLoop(law=law_spec("hybrid-pd+", {"kp": 1.0, "kd": 2.0, "sigma": sigma}))
     box = ClosedLoop(noise=MeasurementNoise(distribution="box"))
-    plain_campaign(st["q0"][:BLOCK], st["w0"][:BLOCK], t_final=0.01)  # JIT / cache load
-    simulate_batch(loop, st["q0"][:8], st["w0"][:8], 0.01)
-    simulate_batch(box, st["q0"][:8], st["w0"][:8], 0.01)
-    best_p = best_t = best_b = np.inf
-    for _ in range(repeats):  # interleaved: both see the same machine load
-        jp, wall = plain_campaign(st["q0"], st["w0"])
-        best_p = min(best_p, wall)
-        t = time.perf_counter()
-        r = simulate_batch(loop, st["q0"], st["w0"], 30.0)
-        best_t = min(best_t, time.perf_counter() - t)
-        t = time.perf_counter()
-        simulate_batch(box, st["q0"], st["w0"], 30.0)
-        best_b = min(best_b, time.perf_counter() - t)
-    agree = float(np.max(np.abs(r.J_p / jp - 1.0)))
+    keys = run_keys(box.noise.seed, np.arange(runs))
+    nbox = max(BLOCK, runs // 10)  # the plain box stream is slow: a tenth of the runs
+    cases = {
+        "pd+": (loop, {}, runs, {}),
+        "hybrid": (hyb, {"kind": "hybrid-pd+", "sigma": sigma}, runs, {}),
+        "box": (box, {"kind": "box", "sq": box.noise.sigma_q, "sw": box.noise.sigma_w}, nbox, {}),
+    }
+    for name, (lp, kw, m, _) in cases.items():  # JIT / cache load
+        kw1 = dict(kw, keys=keys[:BLOCK]) if name == "box" else kw
+        plain_campaign(q0[:BLOCK], w0[:BLOCK], t_final=0.01, **kw1)
+        simulate_batch(lp, q0[:8], w0[:8], 0.01)
+    best = {name: [np.inf, np.inf] for name in cases}
+    agree = {}
+    for _ in range(repeats):  # interleaved: all see the same machine load
+        for name, (lp, kw, m, _) in cases.items():
+            kw1 = dict(kw, keys=keys[:m]) if name == "box" else kw
+            jp, wall = plain_campaign(q0[:m], w0[:m], **kw1)
+            t = time.perf_counter()
+            r = simulate_batch(lp, q0[:m], w0[:m], 30.0)
+            best[name] = [min(best[name][0], wall), min(best[name][1], time.perf_counter() - t)]
+            agree[name] = float(np.max(np.abs(r.J_p / jp - 1.0)))
+    rate = {name: (cases[name][2] / b[0], cases[name][2] / b[1]) for name, b in best.items()}
     return [
-        {"name": "plain SoA RK4 PD+ (blocks of 1024, state + J_p) runs/s", "value": runs / best_p,
+        {"name": "plain SoA RK4 PD+ (blocks of 1024, state + J_p) runs/s", "value": rate["pd+"][0],
          "unit": "runs/s", "target": None, "baseline": None},
-        {"name": "toolbox PD+ kernel / plain SoA RK4 (rate ratio)", "value": best_p / best_t, "unit": "x",
-         "target": 0.9, "baseline": None},
-        {"name": "toolbox vs plain J_p max rel diff", "value": agree, "unit": "", "target": 1e-12,
-         "baseline": None},
+        {"name": "toolbox PD+ kernel / plain SoA RK4 (rate ratio)", "value": rate["pd+"][1] / rate["pd+"][0],
+         "unit": "x", "target": 0.9, "baseline": rate["pd+"][0]},
+        {"name": "toolbox hybrid PD+ (4.9)-(4.11) / plain (rate ratio)", "value": rate["hybrid"][1] / rate["hybrid"][0],
+         "unit": "x", "target": None, "baseline": rate["hybrid"][0]},
+        {"name": "toolbox box-noise PD+ / plain (rate ratio)", "value": rate["box"][1] / rate["box"][0],
+         "unit": "x", "target": None, "baseline": rate["box"][0]},
+        {"name": "toolbox vs plain J_p max rel diff (PD+, hybrid, box)",
+         "value": max(agree.values()), "unit": "", "target": 1e-12, "baseline": None},
         {"name": "box-noise PD+ kernel / noise-free (rate ratio, Section 2.8.1 box stream)",
-         "value": best_t / best_b, "unit": "x", "target": 0.7, "baseline": None},
+         "value": rate["box"][1] / rate["pd+"][1], "unit": "x", "target": 0.7, "baseline": None},
         {"name": "host vector width", "value": vector_width(), "unit": "", "target": None, "baseline": None},
     ]
 
