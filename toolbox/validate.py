@@ -94,6 +94,16 @@ def inertia(value, field: str = "inertia") -> np.ndarray:
     """Principal moments (3,) or a full 3x3 matrix: symmetric positive definite, and a rigid body's
     principal moments J1, J2, J3 satisfy the triangle inequality J_i <= J_j + J_k (J = sum m (|r|^2 I - r r^T)
     gives J_j + J_k - J_i = 2 sum m r_i^2 >= 0)."""
+    a = spd3(value, field)
+    lam = np.linalg.eigvalsh(a)
+    if lam[2] > (lam[0] + lam[1]) * (1.0 + 1e-12):
+        raise ToolboxInputError(field, f"principal moments {lam[0]:.6g}, {lam[1]:.6g}, {lam[2]:.6g} violate the "
+                                       f"triangle inequality J_max <= J_j + J_k of a rigid body")
+    return a
+
+
+def spd3(value, field: str) -> np.ndarray:
+    """3 diagonal entries or a full 3x3 matrix, symmetric positive definite (a weight, not a body)."""
     _no_text(value, field, "3 principal moments or a 3x3 matrix")
     try:
         a = np.array(value, dtype=float)
@@ -110,9 +120,6 @@ def inertia(value, field: str = "inertia") -> np.ndarray:
     lam = np.linalg.eigvalsh(a)
     if lam[0] <= 0.0:
         raise ToolboxInputError(field, f"must be positive definite, smallest eigenvalue {lam[0]:.6g} <= 0")
-    if lam[2] > (lam[0] + lam[1]) * (1.0 + 1e-12):
-        raise ToolboxInputError(field, f"principal moments {lam[0]:.6g}, {lam[1]:.6g}, {lam[2]:.6g} violate the "
-                                       f"triangle inequality J_max <= J_j + J_k of a rigid body")
     return a
 
 

@@ -78,7 +78,15 @@ def test_band_is_the_percentiles_of_the_recorded_runs(tiny):
 def test_histograms_use_extra_metrics_when_the_summary_has_them(tiny):
     import matplotlib.pyplot as plt
 
-    fig = plot_campaign_histograms(tiny)
+    # a result whose summary has the functionals only: two panels
+    plain = copy.copy(tiny)
+    plain.variants = {n: dict(a) for n, a in tiny.variants.items()}
+    only = tiny.summary()
+    for n in only["variants"]:
+        for k in ("peak_torque", "peak_torque_axis", "settling_time"):
+            only["variants"][n].pop(k, None)
+    plain.summary = lambda: only
+    fig = plot_campaign_histograms(plain)
     assert [a.get_xlabel() for a in fig.axes] == [HISTOGRAM_METRICS["J_p"], HISTOGRAM_METRICS["J_q"]]
     plt.close(fig)
     # a result whose kernels also report the peak torque, its axis and the settling time

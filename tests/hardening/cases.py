@@ -256,6 +256,28 @@ NAMED = [
     ("reproduce-unknown", ["reproduce", "table-9.9"], {}, 2, "study"),
     ("reproduce-list-unknown", ["reproduce", "--list", "table-9.9"], {}, 2, "study"),
     ("reproduce-nothing", ["reproduce"], {}, 2, "--list"),
+    # tune
+    ("tune-no-section", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n'}, 2, "tune"),
+    ("tune-no-controller", ["tune", "{s}"], {"s": '[tune]\nvary = { kp = [0.1, 1.0] }\n'}, 2, "controller"),
+    ("tune-unknown-key", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n[tune]\nvary = { kp = [0.1, 1.0] }\n'
+                                                 'foo = 1\n'}, 2, "tune.foo"),
+    ("tune-vary-not-a-gain", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n[tune]\nvary = { kq = [0.1, 1.0] }\n'},
+     2, "tune.vary.kq"),
+    ("tune-range-reversed", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n[tune]\nvary = { kp = [1.0, 0.1] }\n'},
+     2, "tune.vary.kp"),
+    ("tune-range-text", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n[tune]\nvary = { kp = ["0.1", 1.0] }\n'},
+     2, "tune.vary.kp[0]"),
+    ("tune-objective-unknown", ["tune", "{s}"], {"s": '[controller]\nlaw = "pd+"\n[tune]\nvary = { kp = [0.1, 1.0] }\n'
+                                                       'objectives = ["speed"]\n'}, 2, "tune.objectives[0]"),
+    ("tune-no-theorem", ["tune", "{s}"], {"s": '[controller]\nlaw = "supervisor"\n[tune]\nvary = { kp = [0.1, 1.0] }\n'},
+     2, "controller.law"),
+    ("tune-grid-option", ["tune", str(EXAMPLES / "tune_pd_plus.toml"), "--grid", "1"], {}, 2, "--grid"),
+    ("tune-out-under-file", ["tune", str(EXAMPLES / "tune_pd_plus.toml"), "--out", "{s}/x"], {"s": "x = 1\n"}, 2,
+     "--out"),
+    # init
+    ("init-unknown-kind", ["init", "orbitz"], {}, 2, "KIND"),
+    ("init-unknown-law", ["init", "attitude", "--law", "pd-"], {}, 2, "--law"),
+    ("init-no-overwrite", ["init", "attitude", "--out", "{s}"], {"s": "x = 1\n"}, 2, "--out"),
     # the command line itself
     ("unknown-command", ["simulat"], {}, 2, "simulat"),
     ("unknown-option", ["simulate", "--fast", "{s}"], {"s": "x = 1\n"}, 2, "--fast"),

@@ -24,6 +24,14 @@ def _random_spd(rng, n=3, scale=1.0):
     return scale * (M @ M.T + n * np.eye(n))
 
 
+def _random_inertia(rng):
+    """A rigid body's inertia: J = R diag(b + c, a + c, a + b) R^T from second moments a, b, c of the
+    mass (so J satisfies the triangle inequality J_i <= J_j + J_k), in a random frame R."""
+    a, b, c = rng.uniform(0.5, 3.0, size=3)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return Q @ np.diag([b + c, a + c, a + b]) @ Q.T
+
+
 def _random_state(rng):
     q = rng.normal(size=4)
     return np.concatenate((q / np.linalg.norm(q), rng.normal(size=3)))
@@ -48,7 +56,7 @@ def test_models_are_named_casadi_functions_built_once():
 @pytest.mark.parametrize("seed", range(5))
 def test_casadi_jacobians_match_finite_differences(seed):
     rng = np.random.default_rng(seed)
-    J = _random_spd(rng)
+    J = _random_inertia(rng)
     x = _random_state(rng)
     tau = rng.normal(size=3)
     m = rigid_body_model()
@@ -83,7 +91,7 @@ def test_linearization_is_5_24(sign):
 @pytest.mark.parametrize("sign", [1, -1])
 def test_closed_loop_poles_equal_casadi_eigenvalues(sign):
     rng = np.random.default_rng(7)
-    J = _random_spd(rng)
+    J = _random_inertia(rng)
     lin = linearize(J, sign, closed_loop=True, kp=1.3, kd=2.1)
     ev = np.sort_complex(np.linalg.eigvals(lin.A))
     assert np.allclose(np.sort_complex(lin.ss.poles()), ev, atol=1e-10)
@@ -125,7 +133,7 @@ def _riccati_solution(J, Qt, R, e0, w0, tf):
 @pytest.mark.parametrize("seed", range(3))
 def test_closed_form_lq_matches_riccati(seed):
     rng = np.random.default_rng(100 + seed)
-    J = _random_spd(rng)
+    J = _random_inertia(rng)
     Qt = _random_spd(rng, scale=0.5)  # full Q
     R = _random_spd(rng, scale=0.3)  # full R
     tf = rng.uniform(1.0, 6.0)

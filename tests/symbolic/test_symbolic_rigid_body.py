@@ -17,6 +17,14 @@ def _spd(rng):
     return M @ M.T + 3 * np.eye(3)
 
 
+def _random_inertia(rng):
+    """A rigid body's inertia: J = R diag(b + c, a + c, a + b) R^T from second moments a, b, c of the
+    mass (so J satisfies the triangle inequality J_i <= J_j + J_k), in a random frame R."""
+    a, b, c = rng.uniform(0.5, 3.0, size=3)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return Q @ np.diag([b + c, a + c, a + b]) @ Q.T
+
+
 def _state(rng):
     q = rng.normal(size=4)
     return np.concatenate((q / np.linalg.norm(q), rng.normal(size=3)))
@@ -29,7 +37,7 @@ def _fd(fun, x, h=1e-6):
 @pytest.mark.parametrize("seed", range(6))
 def test_rigid_body_jacobians_match_finite_differences(seed):
     rng = np.random.default_rng(seed)
-    J = _spd(rng)
+    J = _random_inertia(rng)
     Ji = np.linalg.inv(J)
     x, tau = _state(rng), rng.normal(size=3)
     rhs = lambda x_, u_: _rigid_body_rhs(J, Ji, x_, u_)
@@ -49,7 +57,7 @@ def test_rigid_body_jacobians_match_finite_differences(seed):
 @pytest.mark.parametrize("seed", range(3))
 def test_orbit_relative_model_matches_2_85(seed):
     rng = np.random.default_rng(40 + seed)
-    J = _spd(rng)
+    J = _random_inertia(rng)
     body = RigidBody(J)
     w_io, wdot_io = 1e-3 * rng.normal(size=3), 1e-6 * rng.normal(size=3)
     x, tau = _state(rng), rng.normal(size=3)
@@ -94,7 +102,7 @@ def test_rigid_body_linearization_is_5_24(sign):
 @pytest.mark.parametrize("sign", [1, -1])
 def test_pd_plus_closed_loop_linearization(sign):
     rng = np.random.default_rng(3)
-    J = _spd(rng)
+    J = _random_inertia(rng)
     kp, kd = 1.3, 2.1
     p = np.zeros(10)
     p[0], p[1], p[9] = kp, kd, np.inf

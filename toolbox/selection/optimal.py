@@ -95,7 +95,7 @@ from enum import Enum
 
 import numpy as np
 
-from ..validate import finite_float, inertia as _inertia, positive
+from ..validate import finite_float, inertia as _inertia, positive, spd3
 from ..attitude.quaternion import to_angle_axis
 from ..errors import ToolboxInputError
 from ._common import error_state
@@ -179,7 +179,7 @@ def _weights(Q, R):
         if not np.allclose(Qa, Qa.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(Qa).max())):
             raise ToolboxInputError("Q", "must be symmetric")
         Qt = Qa
-    Rm = np.eye(3) if R is None else _inertia(R, "R")  # same checks: 3 values or 3x3, SPD
+    Rm = np.eye(3) if R is None else spd3(R, "R")  # 3 values or 3x3, SPD (a weight: no triangle inequality)
     return Qt, Rm
 
 
