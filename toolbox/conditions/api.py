@@ -227,19 +227,8 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
     from ..scenario import scenario_from_dict
 
     sc = scenario_from_dict(scenario_dict, source="check")  # the file is valid for simulate (all sections)
-    ctrl = scenario_dict.get("controller")
-    if not isinstance(ctrl, dict):
-        raise ToolboxInputError("controller", "missing [controller] table")
-    law = ctrl.get("law", "pd+")
-    schema = law_schema(law)
-    theorem = ctrl.get("theorem", schema.theorem)
-    if theorem is None:
-        raise ToolboxInputError("controller.law", f"law {law!r} has no stability theorem to check; laws with one: "
-                                                  f"{list(LAW_THEOREM)}")
-    try:
-        theorem = _theorem(theorem)
-    except ToolboxInputError as e:
-        raise ToolboxInputError("controller.theorem", e.problem) from None
+    law, _, theorem = scenario_theorem(scenario_dict)
+    ctrl = scenario_dict["controller"]
     gains = gains_from_table(law, ctrl)
     bounds = bounds_from_dict(bd, (scenario_dict.get("spacecraft") or {}).get("inertia"))
     try:
@@ -250,6 +239,27 @@ def check_from_scenario(scenario_dict: dict, tight: bool = False) -> Verdict:
                                                           f"{e.problem}") from None
         raise
     return with_coverage_and_advice(v, theorem, gains, bounds, sc)
+
+
+def scenario_theorem(scenario_dict: dict) -> tuple:
+    """(law, its LawSchema, theorem id) of an attitude scenario: ``[controller] theorem`` or the law's own.
+
+    Raises ToolboxInputError naming ``controller``, ``controller.law`` (no theorem) or
+    ``controller.theorem`` (unknown).
+    """
+    ctrl = scenario_dict.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ToolboxInputError("controller", "missing [controller] table")
+    law = ctrl.get("law", "pd+")
+    schema = law_schema(law)
+    theorem = ctrl.get("theorem", schema.theorem)
+    if theorem is None:
+        raise ToolboxInputError("controller.law", f"law {law!r} has no stability theorem to check; laws with one: "
+                                                  f"{list(LAW_THEOREM)}")
+    try:
+        return law, schema, _theorem(theorem)
+    except ToolboxInputError as e:
+        raise ToolboxInputError("controller.theorem", e.problem) from None
 
 
 def with_coverage_and_advice(v: Verdict, theorem, gains, bounds: Bounds, sc=None) -> Verdict:

@@ -231,10 +231,9 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
     ``grid`` and ``runs`` override ``[tune] grid`` and ``runs``; ``progress``: a progress bar
     (default: on a terminal).
     """
-    from ..conditions.api import check as closed_form_check, certify
+    from ..conditions.api import check as closed_form_check, certify, scenario_theorem
     from ..conditions.params import bounds_from_dict
-    from ..conditions.theorems import theorem_id
-    from ..control.schema import gains_from_table, law_schema
+    from ..control.schema import gains_from_table
     from ..scenario import scenario_from_dict
 
     t0 = time.perf_counter()
@@ -243,15 +242,7 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
     kind = scenario.get("kind", "attitude")
     if kind != "attitude":
         raise ToolboxInputError("kind", f"toolbox tune tunes attitude scenarios; got kind {kind!r}")
-    ctrl = scenario.get("controller")
-    if not isinstance(ctrl, dict):
-        raise ToolboxInputError("controller", "missing [controller] table")
-    law = ctrl.get("law", "pd+")
-    schema = law_schema(law)
-    theorem = ctrl.get("theorem", schema.theorem)
-    if theorem is None:
-        raise ToolboxInputError("controller.law", f"law {law!r} has no stability theorem, so nothing to certify")
-    theorem = theorem_id(theorem)
+    law, schema, theorem = scenario_theorem(scenario)
     spec = tune_section(scenario, schema.gain_keys)
     if grid is not None:
         spec = replace(spec, grid=int(grid))
