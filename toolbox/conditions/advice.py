@@ -142,7 +142,7 @@ def advise(check: Callable, gains, verdict, *, gains_to_move=None) -> list:
             else:
                 try:
                     cache[key] = check(g)
-                except ValueError:
+                except (ValueError, ArithmeticError):  # outside the gain's domain, or the closed form overflows
                     cache[key] = None
         return cache[key]
 

@@ -272,8 +272,11 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
             s = _at_gains(sc, g)
         except (ToolboxInputError, ValueError):
             continue  # outside a gain's own domain (e.g. sigma >= 1)
+        try:
+            v = closed_form_check(theorem, g, bounds)
+        except ArithmeticError:  # the closed form overflows at this extreme of the box: not certified
+            continue
         scenarios[i], gains[i] = s, g
-        v = closed_form_check(theorem, g, bounds)
         verdicts[i] = v
         feasible[i] = v.feasible
         if v.feasible:
