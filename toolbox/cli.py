@@ -324,7 +324,8 @@ def tune(file, grid, runs, out_dir, as_json):
         click.echo(f"no certified gains in the box: {res.message}")
         return 1
     objs = list(res.spec.objectives)
-    cols = list(res.names) + objs + [m for m in ("peak_torque_axis", "settling_time") if m not in objs] + ["certified"]
+    cols = list(res.names) + objs + [m for m in ("peak_torque_axis", "peak_force_axis", "settling_time")
+                                     if m in res.metrics and m not in objs] + ["certified"]
     rows = [[f"{r['gains'][k]:.4g}" for k in res.names] + [f"{r[m]:.4g}" for m in cols[len(res.names):-1]]
             + [r["certified"]] for r in res.pareto]
     click.echo(format_table(cols, rows))

@@ -27,14 +27,14 @@ KIND_SECTIONS: dict[str, frozenset] = {
                            "campaign", "bounds", "orbit", "perturbations", "translational", "tune"}),
     "relative-orbit": frozenset({"orbit", "follower", "leader", "perturbations", "controller", "simulation"}),
     "synchronization": frozenset({"controller", "leader", "follower", "reference", "relative_reference",
-                                  "disturbance", "noise", "simulation", "bounds"}),
+                                  "disturbance", "noise", "simulation", "bounds", "tune"}),
     "formation": frozenset({"mode", "leader", "follower", "simulation", "bounds", "orbit", "controller",
                             "disturbance", "perturbations", "noise", "reference", "relative_reference",
-                            "disturbance_torque"}),
+                            "disturbance_torque", "tune"}),
     "pointing": frozenset({"reference", "orbit", "spacecraft", "leader", "follower", "controller", "noise",
                            "simulation"}),
     "reconfiguration": frozenset({"orbit", "avoidance", "formation", "controller", "followers", "obstacles", "noise",
-                                  "perturbations", "simulation", "supervisor"}),
+                                  "perturbations", "simulation", "supervisor", "tune"}),
 }
 _ARRAYS_OF_TABLES = {"followers", "obstacles"}
 _STRING_KEYS = {"mode"}  # formation: a top-level string, not a section

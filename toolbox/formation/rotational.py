@@ -376,6 +376,20 @@ class FormationAttitudeRun:
         return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
                 np.array([o[2] for o in out]), np.array([o[3] for o in out]))
 
+    def metrics(self, settle_deg: float = 1.0) -> dict:
+        """The design metrics (:mod:`toolbox.sim.metrics`) on the recorded samples: ``peak_torque``,
+        ``peak_torque_axis`` of the follower's torque (6.13), ``settling_time`` of its relative attitude
+        error (the q~_f of Theorem 6.3) to ``settle_deg``, and the leader's ``peak_torque_leader``."""
+        from ..sim.metrics import attitude_metrics
+
+        taus = [self.system.torques(t, x) for t, x in zip(self.t, self.x)]
+        tl = np.array([a for a, _ in taus]).reshape(-1, 3)
+        tf = np.array([b for _, b in taus]).reshape(-1, 3)
+        qtf = self.errors()[2]
+        out = attitude_metrics(self.t, qtf[:, 0], tf, settle_deg)
+        out["peak_torque_leader"] = float(np.max(np.linalg.norm(tl, axis=1)))
+        return out
+
     def summary(self) -> dict:
         x = self.x[-1]
         qtl, e_lw, qtf, e_fw = _errors(float(self.t[-1]), x, self.system.ref, self.system.rref)

@@ -190,7 +190,7 @@ def _disturbance(section, t):
 
 
 def _sim(t, default_T, default_dt):
-    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol", "max_steps", "settle_m"})
+    t = _check("simulation", t, {"t_final", "solver", "dt", "rtol", "atol", "max_steps", "settle_m", "settle_deg"})
     solver = t.get("solver", "auto")
     if solver not in ("auto", "DOP853", "RK45", "RK4"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")
@@ -235,7 +235,7 @@ def _pair_common(raw, F):
 
 
 #: sections other commands read: [bounds] (toolbox check) is validated by the checker
-_OTHER_SECTIONS = {"bounds"}
+_OTHER_SECTIONS = {"bounds", "tune"}
 
 
 def check_pair_sections(raw: dict) -> dict:
@@ -346,7 +346,7 @@ def synchronization_run(raw: dict, samples: int | None = None):
     tr = simulate_sync(loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
                        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
                        T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
-    out = {"kind": "synchronization", "law": law, **tr.summary()}
+    out = {"kind": "synchronization", "law": law, **tr.summary(), **tr.metrics(_settle_deg(raw))}
     return tr, out
 
 
@@ -472,7 +472,14 @@ def _rotation(raw, samples=None):
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
         h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
         **(_sampling(T, dt, samples) or {"record_every": 10 if noise is not None or solver == "RK4" else 1}))
-    return run.summary(), run
+    return {**run.summary(), **run.metrics(_settle_deg(raw))}, run
+
+
+def _settle_deg(raw) -> float:
+    """``[simulation] settle_deg`` (default 1 degree): the attitude settling threshold of the metrics."""
+    from ..sim.metrics import DEFAULT_SETTLE_DEG, settle_deg_value
+
+    return settle_deg_value((raw.get("simulation") or {}).get("settle_deg", DEFAULT_SETTLE_DEG))
 
 
 def simulate_formation(raw: dict) -> dict:

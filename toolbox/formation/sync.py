@@ -478,6 +478,19 @@ class SyncTrajectory:
         x = self.x[-1]
         return {"J_q": float(x[22]), "J_p": float(x[23]), "J_p_leader": float(x[24]), "J_w": float(x[25])}
 
+    def metrics(self, settle_deg: float = 1.0) -> dict:
+        """The design metrics (:mod:`toolbox.sim.metrics`) on the recorded samples: ``peak_torque``,
+        ``peak_torque_axis`` of the follower's torque, ``settling_time`` of the synchronization error
+        q_e of (6.1) to ``settle_deg`` (what Theorems 6.1-6.2 drive to zero), and the leader's
+        ``peak_torque_leader``."""
+        from ..sim.metrics import attitude_metrics
+
+        tl, tf = self.torques()
+        qe, _ = self.sync_error()
+        out = attitude_metrics(self.t, qe[:, 0], tf, settle_deg)
+        out["peak_torque_leader"] = float(np.max(np.linalg.norm(tl, axis=1)))
+        return out
+
     def summary(self) -> dict:
         qe, we = self.sync_error()
         out = {"equations": self.loop.equations, "follower_mode": self.loop.follower_mode.value,

@@ -322,6 +322,20 @@ class ReconfigurationResult:
                 out[(self.labels[a], self.labels[b])] = float(np.linalg.norm(X[:, a] - X[:, b], axis=1).min())
         return out
 
+    def metrics(self, settle_m: float = 0.1) -> dict:
+        """The design metrics of the formation (:mod:`toolbox.sim.metrics`): ``peak_force`` and
+        ``peak_force_axis`` [N] over every follower, and ``settling_time`` [s]: the first time after
+        which every follower stays within ``settle_m`` of its slot ``rho_desired`` (the error
+        ``final_position_error`` reports at the end)."""
+        from ..sim.metrics import settle_m_value, settling_time
+
+        settle_m = settle_m_value(settle_m, "settle_m")
+        slots = np.array([m.rho_desired for m in self.case.members], dtype=float)
+        outside = np.any(np.linalg.norm(self.rho - slots[None], axis=2) > settle_m, axis=1)
+        F = self.force.reshape(-1, 3)
+        return {"peak_force": float(np.max(np.linalg.norm(F, axis=1))), "peak_force_axis": float(np.max(np.abs(F))),
+                "settling_time": settling_time(self.t, outside), "settle_m": settle_m}
+
     def summary(self) -> dict:
         c = self.case
         return {

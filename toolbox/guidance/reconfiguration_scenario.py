@@ -27,13 +27,13 @@ __all__ = ["case_from_dict", "simulate_scenario", "auto_k_o"]
 
 
 _TOP = {"kind", "name", "description", "orbit", "avoidance", "formation", "controller", "followers",
-        "obstacles", "noise", "perturbations", "simulation", "supervisor"}
+        "obstacles", "noise", "perturbations", "simulation", "supervisor", "tune"}
 _AVOID = {"task", "d", "k_o", "lambda_o", "delta"}
 _FORM = {"task", "Lambda_r"}
 _CTRL = {"K_p", "K_d", "gamma", "saturation", "f_max", "anti_windup"}
 _FOLLOWER = {"rho", "rho_desired", "rho_dot", "mass", "malfunction_time"}
 _NOISE = {"sigma_p", "sigma_v", "seed"}
-_SIM = {"t_final", "dt", "max_steps"}
+_SIM = {"t_final", "dt", "max_steps", "settle_m"}
 _SUP = {"priority", "schedule"}
 
 
@@ -210,8 +210,13 @@ def simulate_scenario(raw: dict) -> dict:
     ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``).
     With ``k_o = "auto"`` the summary has ``k_o_auto`` (:func:`auto_k_o`) and ``keeps_d``: whether
     (8.7) kept d in this run (the bound is about braking; the simulation is the check)."""
+    from ..sim.metrics import DEFAULT_SETTLE_M, settle_m_value
+
     case = case_from_dict(raw)
-    out = simulate_reconfiguration(case).summary()
+    settle_m = settle_m_value((raw.get("simulation") or {}).get("settle_m", DEFAULT_SETTLE_M), "simulation.settle_m")
+    res = simulate_reconfiguration(case)
+    out = res.summary()
+    out.update(res.metrics(settle_m))
     if (raw.get("avoidance") or {}).get("k_o") == "auto":
         out["k_o_auto"] = auto_k_o(case.members, case.d, case.f_max, case.gains.Lambda_r, case.dt, len(case.obstacles))
         out["keeps_d"] = bool(out["min_distance"] >= case.d)

@@ -15,7 +15,9 @@ from .style import finish
 __all__ = ["plot_feasibility_map", "plot_pareto_front"]
 
 _UNITS = {"J_p": "J_p [N^2 m^2 s]", "J_q": "J_q [s]", "J_w": "J_w [rad^2/s]", "peak_torque": "peak |tau| [N m]",
-          "peak_torque_axis": "peak |tau_i| [N m]", "settling_time": "settling time [s]"}
+          "peak_torque_axis": "peak |tau_i| [N m]", "settling_time": "settling time [s]", "J_pos": "J_pos [m^2 s]",
+          "J_vel": "J_vel [m^2/s]", "J_pow": "J_pow [N^2 s]", "peak_force": "peak |f| [N]",
+          "peak_force_axis": "peak |f_i| [N]", "min_distance": "min distance [m]"}
 
 
 def _plane(result):
@@ -77,8 +79,9 @@ def plot_feasibility_map(result, path=None):
             fin = Z[np.isfinite(Z)]
             if not len(fin):
                 continue
-            # never settling (inf) or not evaluated (nan): beyond every limit
-            Z = np.where(np.isfinite(Z), Z, max(float(fin.max()), lim) * 10.0)
+            # never settling (inf) or not evaluated (nan): beyond every limit (below a lower limit)
+            beyond = min(float(fin.min()), lim) * 0.1 if k in result.spec.lower else max(float(fin.max()), lim) * 10.0
+            Z = np.where(np.isfinite(Z), Z, beyond)
             cs = ax.contour(xa, xb, Z, levels=[lim], colors="#d94801", linewidths=1.5)
             ax.clabel(cs, fmt={lim: f"{k} = {lim:g}"}, fontsize=8)
         ax.set_xscale("log")
@@ -109,7 +112,7 @@ def plot_pareto_front(result, path=None):
 
     objs = list(result.spec.objectives)
     o1 = objs[0]
-    o2 = objs[1] if len(objs) > 1 else ("peak_torque" if o1 != "peak_torque" else "J_p")
+    o2 = objs[1] if len(objs) > 1 else next(m for m in result.metrics if m != o1)
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
     c = result.candidates
     ax.plot(result.metrics[o1][c], result.metrics[o2][c], ".", color="0.7", label="candidates")

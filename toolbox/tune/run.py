@@ -78,7 +78,8 @@ class TuneResult:
     def to_json_dict(self) -> dict:
         return {"theorem": self.theorem, "law": self.law, "vary": {k: list(v) for k, v in self.spec.vary.items()},
                 "grid": self.spec.grid, "objectives": list(self.spec.objectives),
-                "constraints": dict(self.spec.constraints), "certify": self.spec.certify,
+                "constraints": dict(self.spec.constraints), "lower_limits": sorted(self.spec.lower),
+                "certify": self.spec.certify,
                 "evaluated": int(self.evaluated), "points": int(len(self.points)),
                 "feasible_points": int(np.sum(self.feasible & self.covered)),
                 "candidates": int(np.sum(self.candidates)), "runs_per_point": int(self.runs),
@@ -226,7 +227,11 @@ def _at_gains(sc, g):
 
 
 def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Optional[int] = None) -> TuneResult:
-    """Tune the ``[controller]`` gains of an attitude scenario dict with a ``[tune]`` section (module docstring).
+    """Tune the gains of a scenario dict with a ``[tune]`` section (module docstring).
+
+    Attitude scenarios vary their ``[controller]`` gains; synchronization, formation and
+    reconfiguration scenarios vary ``"section.key"`` gains and score one run of the scenario per
+    point (:mod:`toolbox.tune.kinds`).
 
     ``grid`` and ``runs`` override ``[tune] grid`` and ``runs``; ``progress``: a progress bar
     (default: on a terminal).
@@ -241,7 +246,7 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
         raise ToolboxInputError("scenario", "must be a table")
     kind = scenario.get("kind", "attitude")
     if kind != "attitude":
-        raise ToolboxInputError("kind", f"toolbox tune tunes attitude scenarios; got kind {kind!r}")
+        return _tune_kind(scenario, progress, grid, runs, t0)
     law, schema, theorem = scenario_theorem(scenario)
     spec = tune_section(scenario, schema.gain_keys)
     if grid is not None:
@@ -298,72 +303,164 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
     metrics = {m: np.full(n, np.nan) for m in METRICS}
     for m in METRICS:
         metrics[m][idx] = agg[m]
-    meets = np.ones(n, bool)
-    for k, lim in spec.constraints.items():
-        meets &= np.nan_to_num(metrics[k], nan=math.inf) <= lim
-    meets[[i for i in range(n) if i not in set(idx)]] = False
+    meets = _meets(spec, metrics, idx, n)
     # 3. the Pareto front, with saturation coverage and (optionally) the tight certificates
     limit = float(sc.loop.controller.torque_limit if sc.hybrid is None else sc.hybrid[0].torque_limit)
     saturated = np.zeros(n, bool)
+    recheck = None
     if math.isfinite(limit):
         # necessary for the torque coverage: the runs themselves never reach the limit (the states
         # they pass through lie in the set the bound is taken over)
         saturated = np.nan_to_num(metrics["peak_torque_axis"], nan=math.inf) >= limit * (1.0 - 1e-12)
-    cand = list(np.flatnonzero(feasible & covered & meets & ~saturated))
-    dropped = {}
-    front = []
-    message = ""
-    while cand:
-        F = np.array([[metrics[o][i] for o in spec.objectives] for i in cand])
-        fr = [cand[k] for k in pareto_mask(F)]
-        bad = []
-        if math.isfinite(limit):
-            for i in fr:
-                if i not in dropped:
-                    cov = _coverage_of_runs(verdicts[i], gains[i], bounds, scenarios[i], q0, w0, torque=True,
-                                            worst=worst)
-                    if not cov.covers:
-                        dropped[i] = cov
-                        bad.append(i)
-        if not bad:
-            front = fr
-            break
-        cand = [i for i in cand if i not in set(bad)]
-    if not front:
-        if not np.any(feasible):
-            message = f"no gain point in the box satisfies the conditions of Theorem {theorem}"
-        elif not np.any(feasible & covered):
-            message = "the conditions hold somewhere in the box, but nowhere do they cover the scenario's initial states"
-        elif not np.any(feasible & covered & meets):
-            message = "no certified gain point in the box meets the constraints " + \
-                      ", ".join(f"{k} <= {v:g}" for k, v in spec.constraints.items())
-        elif not np.any(feasible & covered & meets & ~saturated):
-            message = f"every certified point that meets the constraints saturates (reaches torque_limit = {limit:g}) " \
-                      "in the simulated runs"
-        else:
-            message = "every certified point that meets the constraints lets saturation act (torque bound above " \
-                      f"torque_limit = {limit:g})"
-    front.sort(key=lambda i: tuple(metrics[o][i] for o in spec.objectives))
-    pareto = []
-    for i in front:
-        row = {"gains": {k: float(pts[i][j]) for j, k in enumerate(names)}}
-        row.update({m: float(metrics[m][i]) for m in METRICS})
-        row["certified"] = "closed-form"
-        row["delta"] = verdicts[i].delta
-        if spec.certify == "tight":
-            tv = certify(theorem, gains[i], bounds)
-            ok = bool((tv.conservatism or {}).get("tight_feasible", tv.feasible))
-            row["certified"] = "closed-form+tight" if ok else "closed-form"
-            row["tight"] = ok
-            row["certificates"] = [c.name for c in tv.certificates if c.certified]
-        pareto.append(row)
+
+        def recheck(i):
+            return _coverage_of_runs(verdicts[i], gains[i], bounds, scenarios[i], q0, w0, torque=True, worst=worst).covers
+
+    def tight(i):
+        tv = certify(theorem, gains[i], bounds)
+        return bool((tv.conservatism or {}).get("tight_feasible", tv.feasible)), tv
+
+    pareto, message = _front(spec, names, pts, metrics, feasible, covered, meets, saturated, verdicts, theorem,
+                             limit, recheck, tight)
     wall = time.perf_counter() - t0
     prov = {"solver": {"method": "RK4", "dt": sc.dt, "t_final": sc.t_final,
                        "engine": "batched kernels, per-run gains" if batched else "single-run simulator"},
             "initial_states": states_desc, "settle_deg": sc.settle_deg, "versions": _versions(),
             "coverage": "closed-form region + torque bound (IPOPT, seed 0) on the front" if math.isfinite(limit)
             else "closed-form region"}
-    if not pareto and not message:
-        message = "no point qualifies"
     return TuneResult(theorem, law, spec, names, axes, pts, metrics, feasible, covered, meets, len(idx), pareto,
                       wall, len(q0), message, prov)
+
+
+def _meets(spec: TuneSpec, metrics: dict, idx, n: int) -> np.ndarray:
+    """Where the constraints hold (False at the points that were not run)."""
+    meets = np.ones(n, bool)
+    for k in spec.constraints:
+        meets &= spec.meets(k, metrics[k])
+    ran = np.zeros(n, bool)
+    ran[list(idx)] = True
+    return meets & ran
+
+
+def _front(spec, names, pts, metrics, feasible, covered, meets, saturated, verdicts, theorem, limit, recheck, tight):
+    """(pareto rows, message): the Pareto front of the candidates, each front point re-checked by
+    ``recheck(i)`` (the torque coverage; None: no re-check) until the front holds only points that
+    pass, then certified by ``tight(i)`` -> (ok, verdict) with ``certify = "tight"``."""
+    cand = list(np.flatnonzero(feasible & covered & meets & ~saturated))
+    dropped = set()
+    front = []
+    while cand:
+        F = np.array([[metrics[o][i] for o in spec.objectives] for i in cand])
+        fr = [cand[k] for k in pareto_mask(F)]
+        bad = [i for i in fr if recheck is not None and i not in dropped and not recheck(i)]
+        if not bad:
+            front = fr
+            break
+        dropped.update(bad)
+        cand = [i for i in cand if i not in dropped]
+    message = ""
+    if not front:
+        if not np.any(feasible):
+            message = f"no gain point in the box satisfies the conditions of Theorem {theorem}"
+        elif not np.any(feasible & covered):
+            message = "the conditions hold somewhere in the box, but nowhere do they cover the scenario's initial states"
+        elif not np.any(feasible & covered & meets):
+            message = "no certified gain point in the box meets the constraints " + spec.constraint_text()
+        elif not np.any(feasible & covered & meets & ~saturated):
+            message = f"every certified point that meets the constraints saturates (reaches torque_limit = {limit:g}) " \
+                      "in the simulated runs"
+        elif dropped:
+            message = "every certified point that meets the constraints lets saturation act (torque bound above " \
+                      f"torque_limit = {limit:g})"
+        else:
+            message = "no point qualifies"
+    front.sort(key=lambda i: tuple(metrics[o][i] for o in spec.objectives))
+    pareto = []
+    for i in front:
+        row = {"gains": {k: float(pts[i][j]) for j, k in enumerate(names)}}
+        row.update({m: float(v[i]) for m, v in metrics.items()})
+        row["certified"] = "closed-form"
+        row["delta"] = verdicts[i].delta
+        if spec.certify == "tight":
+            ok, tv = tight(i)
+            row["certified"] = "closed-form+tight" if ok else "closed-form"
+            row["tight"] = ok
+            row["certificates"] = [c.name for c in tv.certificates if c.certified]
+        pareto.append(row)
+    return pareto, message
+
+
+def _tune_kind(scenario: dict, progress, grid, runs, t0) -> TuneResult:
+    """:func:`tune` for the synchronization, formation and reconfiguration kinds
+    (:mod:`toolbox.tune.kinds`): the kind's ``check`` at every point, one run of the scenario at
+    each point whose theorem holds and covers it."""
+    from ..conditions.api import check_from_scenario
+    from ..errors import SimulationError
+    from ..scenario import simulate_any
+    from ..sections import check_structure
+    from .kinds import kind_tuning, with_gains
+
+    if runs is not None:
+        raise ToolboxInputError("runs", f"kind {scenario.get('kind')!r} has no [campaign] draws; tune runs its "
+                                        "scenario once per gain point")
+    kt = kind_tuning(scenario)  # first: a kind without gains to tune says so, not that [tune] is unknown to it
+    check_structure(scenario, "tune")
+    spec = tune_section(scenario, kt.gain_keys, objectives=tuple(kt.metrics), constraints=tuple(kt.metrics),
+                        default_objectives=kt.default_objectives, lower=kt.lower, runs_allowed=False)
+    if grid is not None:
+        spec = replace(spec, grid=int(grid))
+    base = copy.deepcopy(scenario)
+    base.pop("tune", None)
+    first = check_from_scenario(base)  # the file as given: its own errors name their fields
+    theorem = first.theorem
+    names, axes, pts = grid_points(spec)
+    n = len(pts)
+    dicts, verdicts = [None] * n, [None] * n
+    feasible = np.zeros(n, bool)
+    covered = np.zeros(n, bool)
+    bar = _progress(progress, n, "conditions")
+    for i, x in enumerate(pts):
+        d = with_gains(base, names, x)
+        try:
+            v = check_from_scenario(d)
+        except (ToolboxInputError, ArithmeticError):
+            v = None  # outside a gain's own domain, or the closed form overflows there: not certified
+        if v is not None:
+            dicts[i], verdicts[i] = d, v
+            feasible[i] = v.feasible
+            covered[i] = v.covers_scenario is not False
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    idx = [i for i in range(n) if feasible[i] and covered[i]]
+    metrics = {m: np.full(n, np.nan) for m in kt.metrics}
+    failed = 0
+    bar = _progress(progress, len(idx), "simulations")
+    for i in idx:
+        try:
+            vals = kt.values(simulate_any(dicts[i], "tune"))
+        except SimulationError:
+            failed += 1  # the run diverged: no metrics, so no constraint holds there
+            vals = {}
+        for m, v in vals.items():
+            metrics[m][i] = v
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    meets = _meets(spec, metrics, idx, n)
+
+    def tight(i):
+        tv = check_from_scenario(dicts[i], tight=True)
+        return bool((tv.conservatism or {}).get("tight_feasible", tv.feasible)), tv
+
+    pareto, message = _front(spec, names, pts, metrics, feasible, covered, meets, np.zeros(n, bool), verdicts,
+                             theorem, float("inf"), None, tight)
+    sim = base.get("simulation") or {}
+    prov = {"solver": {"method": sim.get("solver", "auto"), "dt": sim.get("dt"), "t_final": sim.get("t_final"),
+                       "engine": "single-run simulator of the kind"},
+            "initial_states": {"source": "the scenario", "runs": 1}, "part": kt.part, "versions": _versions(),
+            "coverage": "the theorem's verdict on the scenario (check)", "diverged_runs": failed}
+    return TuneResult(theorem, kt.part, spec, names, axes, pts, metrics, feasible, covered, meets, len(idx), pareto,
+                      time.perf_counter() - t0, 1, message, prov)

@@ -31,7 +31,8 @@ __all__ = ["TuneSpec", "tune_section", "OBJECTIVES", "CONSTRAINTS", "TUNE_KEYS"]
 OBJECTIVES = ("J_p", "J_q", "J_w", "peak_torque", "peak_torque_axis", "settling_time")
 #: upper limits a gain point must respect
 CONSTRAINTS = ("peak_torque", "peak_torque_axis", "settling_time", "J_p", "J_q")
-TUNE_KEYS = frozenset({"vary", "grid", "objectives", "certify", "runs", *CONSTRAINTS})
+_OWN_KEYS = frozenset({"vary", "grid", "objectives", "certify", "runs"})
+TUNE_KEYS = frozenset({*_OWN_KEYS, *CONSTRAINTS})
 CERTIFY = ("closed-form", "tight")
 #: largest number of gain points of one tune (grid ** len(vary))
 MAX_POINTS = 250_000
@@ -47,6 +48,18 @@ class TuneSpec:
     constraints: dict = field(default_factory=dict)
     certify: str = "closed-form"
     runs: Optional[int] = None
+    lower: frozenset = frozenset()  # constraints that are lower limits (the others are upper limits)
+
+    def meets(self, name: str, value) -> "np.ndarray":
+        """Where ``value`` (array; nan: not evaluated) satisfies the constraint ``name``."""
+        import numpy as np
+
+        v = np.asarray(value, dtype=float)
+        lim = self.constraints[name]
+        return np.nan_to_num(v, nan=-math.inf) >= lim if name in self.lower else np.nan_to_num(v, nan=math.inf) <= lim
+
+    def constraint_text(self) -> str:
+        return ", ".join(f"{k} {'>=' if k in self.lower else '<='} {v:g}" for k, v in self.constraints.items())
 
     @property
     def n_points(self) -> int:
@@ -61,19 +74,29 @@ def _int(v, where, lo):
     return v
 
 
-def tune_section(d: dict, gain_keys) -> TuneSpec:
-    """The ``[tune]`` table of a scenario dict, validated against the law's ``gain_keys``."""
+def tune_section(d: dict, gain_keys, *, objectives=OBJECTIVES, constraints=CONSTRAINTS,
+                 default_objectives=("J_p", "settling_time"), lower=(), runs_allowed: bool = True) -> TuneSpec:
+    """The ``[tune]`` table of a scenario dict, validated against the law's ``gain_keys``.
+
+    ``objectives`` and ``constraints`` are the metric names the scenario's kind reports
+    (default: the attitude metrics); the constraints are upper limits except those in ``lower``
+    (lower limits, e.g. the reconfiguration's ``min_distance``).  ``runs_allowed = False``: the
+    kind has no ``[campaign]`` draws, so ``runs`` is an error.
+    """
     t = d.get("tune")
+    example = next(iter(sorted(gain_keys)), "kp")
     if t is None:
-        raise ToolboxInputError("tune", "tune needs a [tune] section, e.g. vary = { kp = [0.1, 10.0], kd = [0.1, 10.0] }")
+        raise ToolboxInputError("tune", f"tune needs a [tune] section, e.g. vary = {{ {_toml_key(example)} = [0.1, 10.0] }}")
     if not isinstance(t, dict):
         raise ToolboxInputError("tune", f"must be a table, got {type(t).__name__}")
+    keys = _OWN_KEYS | set(constraints) if runs_allowed else (_OWN_KEYS - {"runs"}) | set(constraints)
     for k in t:
-        if k not in TUNE_KEYS:
-            raise ToolboxInputError(f"tune.{k}", f"unknown key; expected one of {sorted(TUNE_KEYS)}")
+        if k not in keys:
+            hint = "; runs applies to [campaign] draws, which this kind has not" if k == "runs" else ""
+            raise ToolboxInputError(f"tune.{k}", f"unknown key; expected one of {sorted(keys)}{hint}")
     vary_d = t.get("vary")
     if not isinstance(vary_d, dict) or not vary_d:
-        raise ToolboxInputError("tune.vary", "must be a table of gain ranges, e.g. { kp = [0.1, 10.0] }")
+        raise ToolboxInputError("tune.vary", f"must be a table of gain ranges, e.g. {{ {_toml_key(example)} = [0.1, 10.0] }}")
     vary = {}
     for k, r in vary_d.items():
         where = f"tune.vary.{k}"
@@ -89,16 +112,16 @@ def tune_section(d: dict, gain_keys) -> TuneSpec:
     if grid ** len(vary) > MAX_POINTS:
         raise ToolboxInputError("tune.grid", f"{grid}^{len(vary)} = {grid ** len(vary)} gain points is more than "
                                              f"{MAX_POINTS}; lower grid or vary fewer gains")
-    obj = t.get("objectives", ["J_p", "settling_time"])
+    obj = t.get("objectives", list(default_objectives))
     if isinstance(obj, str) or not isinstance(obj, (list, tuple)) or not obj:
-        raise ToolboxInputError("tune.objectives", f"must be a non-empty list of {list(OBJECTIVES)}")
+        raise ToolboxInputError("tune.objectives", f"must be a non-empty list of {list(objectives)}")
     for i, o in enumerate(obj):
-        if o not in OBJECTIVES:
-            raise ToolboxInputError(f"tune.objectives[{i}]", f"unknown objective {o!r}; expected one of {list(OBJECTIVES)}")
+        if not isinstance(o, str) or o not in objectives:
+            raise ToolboxInputError(f"tune.objectives[{i}]", f"unknown objective {o!r}; expected one of {list(objectives)}")
     if len(set(obj)) != len(obj):
         raise ToolboxInputError("tune.objectives", "lists an objective twice")
     cons = {}
-    for k in CONSTRAINTS:
+    for k in constraints:
         if k in t:
             v = finite_float(t[k], f"tune.{k}")
             if not v > 0:
@@ -110,7 +133,11 @@ def tune_section(d: dict, gain_keys) -> TuneSpec:
     runs = t.get("runs")
     if runs is not None:
         runs = _int(runs, "tune.runs", 1)
-    return TuneSpec(vary, grid, tuple(obj), cons, cert, runs)
+    return TuneSpec(vary, grid, tuple(obj), cons, cert, runs, frozenset(k for k in lower if k in cons))
+
+
+def _toml_key(k: str) -> str:
+    return f'"{k}"' if "." in k else k
 
 
 def pareto_mask(F) -> list:
