@@ -38,7 +38,7 @@ NO_KERNEL = {
     **{n: "kind" for n in ("formation_6dof", "formation_rotation", "formation_translation", "pointing_nadir",
                            "pointing_target", "reconfiguration_dynamic", "reconfiguration_static",
                            "relative_orbit_follower_body", "relative_orbit_leader_orbit",
-                           "relative_orbit_true_anomaly", "synchronization")},
+                           "relative_orbit_true_anomaly", "synchronization", "tune_synchronization")},
 }
 
 LAWS = ["pd+", "sliding", "pd+exp", "pd+nonlinear", "output-feedback", "output-feedback-exp", "hybrid-pd+",
