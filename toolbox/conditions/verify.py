@@ -15,13 +15,13 @@ along the trajectory what the proof promises:
 
 Per theorem (state ``x``, Lyapunov function, jump amount):
 
-=========  ==============================================  =========================================
+=========  ===============================================  =========================================
 theorem    simulated law, x                                 Lyapunov function checked
-=========  ==============================================  =========================================
+=========  ===============================================  =========================================
 3.5        sliding (3.17), [e_q; s]                         V (B.31)
 3.9, C3.1  PD+ family, [e_q; e_w]                           Y = V + lambda W (B.83)/(B.101)
 3.10       nonlinear-gain PD+, [e_q; e_w]                   Y (B.101)
-3.11       output-feedback-exp (3.27)-(3.29),              V + lambda W of (B.125) (exponential
+3.11       output-feedback-exp (3.27)-(3.29),               V + lambda W of (B.125) (exponential
            [e_q; e_w; e_eq; e_ew]                           potentials), lambda of :func:`check`
 C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2 = k3 = 0
 3.12       as 3.11 on the restricted domain R               (B.159); runs start in R (eta, eta_e >=
@@ -31,11 +31,11 @@ C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2
                                                             conditions of Theorem 3.9); jumps: V,
                                                             ``V(G) - V <= -2 sigma k_p`` (B.177)
 4.2        hybrid sliding (4.19), [e_hq; s_h]               V (B.191); jumps ``<= -2 sigma`` (B.199)
-4.3        hybrid controller-observer (4.29)-(4.38),       V + lambda W (B.204), lambda of
+4.3        hybrid controller-observer (4.29)-(4.38),        V + lambda W (B.204), lambda of
            [e_hq; e_w; e_eq; e_ew]                          :func:`check` (also used in D1 (4.32));
                                                             h jumps ``<= -2 sigma k_p`` (B.231),
                                                             observer resets ``< 0`` (B.230)
-6.3        hybrid leader (4.15)-(4.17), follower           flows: V_l (B.191) outside delta_l, V_f
+6.3        hybrid leader (4.15)-(4.17), follower            flows: V_l (B.191) outside delta_l, V_f
            (6.13)-(6.15) (rotational.py),                  pointwise (B.272) with the sampled
            x1 = [e_fhq; s_fh], x2 = [e_lhq; s_lh]           interconnection, which must stay below
                                                             (B.269); jumps ``<= -2 sigma`` (B.199),
@@ -46,7 +46,7 @@ C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2
            [e_lq; e_lw; e_fq; e_fw]                         growth bound (B.248) ``|g(x) x2| <= zeta |x2|``
                                                             at every sample (counted as flow violations);
                                                             UGAS: enters/stays/ends in ``ball``
-6.2        leader sliding (3.17), follower (6.7),          leader V_l (B.31) for ``|x2| > delta_l``;
+6.2        leader sliding (3.17), follower (6.7),           leader V_l (B.31) for ``|x2| > delta_l``;
            x1 = [e_fq; s_f], x2 = [e_lq; s_l]               follower V_f for ``|x1| > (beta_d +
                                                             zeta_V |x2|)/q_fm``; (B.254) ``V_f + c V_l``
                                                             outside :func:`chapter6.b254_ball`; x1 in
@@ -63,7 +63,7 @@ C3.2       output-feedback (3.30)-(3.32), same x            (B.125) with k1 = k2
                                                             samples, ``jump_violations`` = failures);
                                                             ``solution_check_failures`` = runs with a
                                                             distance below ``d - dt max|p_dot_d|``
-=========  ==============================================  =========================================
+=========  ===============================================  =========================================
 
 Theorems 6.1/6.2 sample both bodies like Chapter 3 (``eta~ >= eta_min``, fixed sign +1, rates
 ``<= Delta/2 sqrt(j_m/j_M)``), q'_d = identity (the errors (6.1)-(6.2)), independent random

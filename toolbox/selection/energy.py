@@ -22,7 +22,7 @@ rule *is* the shortest-path rule sgn(eta) (ties at eta = 0 go to the sign of
 eta_dot, then to +1).  It cannot see the initial rate.
 
 Variant ``"turning_point"``: kinetic energy projected on the eta_dot direction
------------------------------------------------------------------------------
+------------------------------------------------------------------------------
 Reduce the motion to the eigen-axis rotation that changes eta.  With
 ``theta = 2 acos(eta~) in [0, 2 pi]`` and axis ``k = eps/|eps|``, the kinematics
 (2.82) give ``eta_dot = -1/2 sin(theta/2) theta_dot`` with ``theta_dot = k^T w``;

@@ -27,7 +27,7 @@ the rotated error ``e = -eps`` it is the same system, which is how the thesis
 treats both directions with one model.)
 
 Reading of the initial attitude error (``error_reading``)
---------------------------------------------------------
+---------------------------------------------------------
 With ``theta = 2 acos(eta~) in [0, 2 pi]`` and the unit axis ``k`` of q~:
 
 * ``"angle"`` (literal reading of "rotate by theta for the positive equilibrium
@@ -41,7 +41,7 @@ With ``theta = 2 acos(eta~) in [0, 2 pi]`` and the unit axis ``k`` of q~:
   reduces to the sign of eta.
 
 The terminal-cost LQ problem (5.25)-(5.31), closed form
-------------------------------------------------------
+-------------------------------------------------------
 Cost ``J = 1/2 e_f^T Q~ e_f + 1/2 int tau^T R tau dt`` (5.25), ``Q~`` the eps
 block of Q (the eta row/column is dropped, as in (5.27), since eta is lost in the
 linearization).  For a general linear system ``z_dot = A z + B u`` and terminal
@@ -75,7 +75,7 @@ Decision (summary after (5.34)): if ``w0 = 0`` choose by the sign of eta
 ``|e_f|``; an exact tie falls back to the sign of eta.
 
 Closed-loop variant (``model="pd_plus"``)
-----------------------------------------
+-----------------------------------------
 The rule is applied to PD+ (3.14), ``tau = -kp T_e^T e_q - kd w`` with
 ``T_e^T e_q+- = +-eps/2``.  Linearizing the closed loop at either equilibrium
 (in the rotated error e) gives ``e_dot = w/2``, ``J w_dot = -kp/2 e - kd w``,
