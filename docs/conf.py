@@ -2,7 +2,8 @@
 
 The API pages are generated here, at build time, from the same public lists the docstring test
 (``tests/docs/test_docstrings.py``) checks: ``toolbox.__all__``, each subpackage's ``__all__`` or,
-for a subpackage without one, its modules' ``__all__``.  The examples page is generated from
+for a subpackage without one, its modules' ``__all__``; every other public module is listed with
+its docstring, so that each module is a target of ``:mod:``.  The examples page is generated from
 ``examples/``.  Generated pages go to ``docs/_generated/`` (not committed).
 """
 
@@ -32,36 +33,51 @@ autodoc_member_order = "bysource"
 autodoc_typehints = "none"
 myst_heading_anchors = 3
 html_theme = "alabaster"
-suppress_warnings = ["myst.header", "myst.xref_missing"]
 
 GEN = Path(__file__).resolve().parent / "_generated"
 
 
-def _public(pkg: str):
+def _modules(pkg: str):
+    """The package's modules: not the private ones (``_name``), not the subpackages (they have
+    their own pages), and not a module whose name the package gives to a public object
+    (``toolbox.conditions.verify`` is the function)."""
     mod = importlib.import_module(pkg)
-    if hasattr(mod, "__all__"):
-        return [(pkg, list(mod.__all__))]
     out = []
-    for info in pkgutil.iter_modules(mod.__path__, pkg + "."):
-        m = importlib.import_module(info.name)
-        if getattr(m, "__all__", None):
-            out.append((info.name, list(m.__all__)))
+    for info in pkgutil.iter_modules(getattr(mod, "__path__", ()), pkg + "."):
+        short = info.name.rsplit(".", 1)[1]
+        if info.ispkg or short.startswith("_"):
+            continue
+        sub = importlib.import_module(info.name)
+        if getattr(mod, short, sub) is sub:
+            out.append(info.name)
     return out
 
 
+def _entries(where: str, names) -> list[str]:
+    m = importlib.import_module(where)
+    lines = [f".. currentmodule:: {where}", ""]
+    for name in names:
+        obj = getattr(m, name)
+        if inspect.isclass(obj):
+            lines += [f".. autoclass:: {name}", "   :members:", ""]
+        elif callable(obj):
+            lines += [f".. autofunction:: {name}", ""]
+    return lines
+
+
 def _api_page(pkg: str) -> str:
+    """The package's page: its public names (the package's ``__all__``, or else its modules'
+    ``__all__``, each under its module) and every other module's docstring, so that each module
+    is a target of ``:mod:`` (a relative ``:mod:`.name``` in a docstring resolves to the module
+    of that package, not to a module of the same name elsewhere)."""
+    mod = importlib.import_module(pkg)
     lines = [pkg, "=" * len(pkg), "", f".. automodule:: {pkg}", "   :no-members:", ""]
-    for where, names in _public(pkg):
-        m = importlib.import_module(where)
-        if where != pkg:
-            lines += [where, "-" * len(where), "", f".. automodule:: {where}", "   :no-members:", ""]
-        lines += [f".. currentmodule:: {where}", ""]
-        for name in names:
-            obj = getattr(m, name)
-            if inspect.isclass(obj):
-                lines += [f".. autoclass:: {name}", "   :members:", ""]
-            elif callable(obj):
-                lines += [f".. autofunction:: {name}", ""]
+    if hasattr(mod, "__all__"):
+        lines += _entries(pkg, mod.__all__)
+    for where in _modules(pkg):
+        lines += [where, "-" * len(where), "", f".. automodule:: {where}", "   :no-members:", ""]
+        names = [] if hasattr(mod, "__all__") else getattr(importlib.import_module(where), "__all__", [])
+        lines += _entries(where, names) if names else []
     return "\n".join(lines) + "\n"
 
 
