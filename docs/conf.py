@@ -4,13 +4,22 @@ The API pages are generated here, at build time, from the same public lists the 
 (``tests/docs/test_docstrings.py``) checks: ``toolbox.__all__``, each subpackage's ``__all__`` or,
 for a subpackage without one, its modules' ``__all__``; every other public module is listed with
 its docstring, so that each module is a target of ``:mod:``.  The examples page is generated from
-``examples/``.  Generated pages go to ``docs/_generated/`` (not committed).
+``examples/``.  The notebooks of ``notebooks/`` are copied next to them and rendered by myst-nb
+(markdown, code and whatever outputs the file stores).  Generated pages go to
+``docs/_generated/`` (not committed).
+
+The notebooks are not executed: the files store no outputs, so their pages show the markdown
+and the code.  ``TOOLBOX_DOCS_EXECUTE=1 make docs`` executes each of them in a fresh kernel and
+shows the printed results and figures (8.4 minutes for the nine on 2 cores shared with other
+work); the results are cached in ``docs/_build/.jupyter_cache``, and a notebook is executed
+again only when its code changes.
 """
 
 from __future__ import annotations
 
 import importlib
 import inspect
+import os
 import pkgutil
 import re
 import sys
@@ -24,14 +33,17 @@ import toolbox  # noqa: E402
 project = "spacecraft-formation-toolbox"
 author = "the toolbox's authors"
 release = toolbox.__version__
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx.ext.viewcode", "numpydoc", "myst_parser"]
-source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx.ext.viewcode", "numpydoc", "myst_nb"]
 exclude_patterns = ["_build"]
 numpydoc_show_class_members = False
 numpydoc_validation_checks = set()
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"
 myst_heading_anchors = 3
+myst_enable_extensions = ["dollarmath"]  # the notebooks write math as $...$, as Jupyter does
+nb_execution_mode = "cache" if os.environ.get("TOOLBOX_DOCS_EXECUTE") == "1" else "off"
+nb_execution_timeout = 600  # per cell, as in tests/test_notebooks.py
+nb_execution_raise_on_error = True
 html_theme = "alabaster"
 
 GEN = Path(__file__).resolve().parent / "_generated"
@@ -81,19 +93,33 @@ def _api_page(pkg: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _write(path: Path, data: bytes) -> None:
+    """Write only what changed, so that an unchanged page is not read again."""
+    if not path.exists() or path.read_bytes() != data:
+        path.write_bytes(data)
+
+
 def _generate() -> None:
     GEN.mkdir(exist_ok=True)
     pkgs = ["toolbox"] + [f"toolbox.{i.name}" for i in pkgutil.iter_modules(toolbox.__path__) if i.ispkg]
     toc = ["API reference", "=============", "", "Every public function and class, from its numpydoc docstring.", "",
            ".. toctree::", "   :maxdepth: 1", ""]
     for pkg in pkgs:
-        (GEN / f"api_{pkg}.rst").write_text(_api_page(pkg))
+        _write(GEN / f"api_{pkg}.rst", _api_page(pkg).encode())
         toc.append(f"   api_{pkg}")
-    (GEN / "api.rst").write_text("\n".join(toc) + "\n")
+    _write(GEN / "api.rst", ("\n".join(toc) + "\n").encode())
     ex = ["Example scenarios", "=================", "", "```{include} ../../examples/README.md", ":start-line: 2", "```", ""]
     for path in sorted((ROOT / "examples").glob("*.toml")):
         ex += [f"## `{path.name}`", "", f"```{{literalinclude}} ../../examples/{path.name}", ":language: toml", "```", ""]
-    (GEN / "examples.md").write_text("\n".join(ex))
+    _write(GEN / "examples.md", "\n".join(ex).encode())
+    nbs = GEN / "notebooks"
+    nbs.mkdir(exist_ok=True)
+    sources = {path.name: path for path in (ROOT / "notebooks").glob("*.ipynb")}
+    for old in nbs.glob("*.ipynb"):
+        if old.name not in sources:
+            old.unlink()
+    for name, path in sources.items():
+        _write(nbs / name, path.read_bytes())
 
 
 _generate()
