@@ -35,12 +35,10 @@ $(VENV)/.notebooks: $(STAMP)
 notebooks: $(VENV)/.notebooks
 	$(BIN)/jupyter lab notebooks/
 
-$(VENV)/.docs: $(STAMP)
-	$(BIN)/python -m pip install -e '.[docs]'
-	touch $@
-
-docs: $(VENV)/.docs
-	$(BIN)/python -m sphinx -b html -q docs docs/_build/html
+# warnings are errors, as in tests/docs/test_sphinx_build.py (Sphinx, numpydoc and myst-nb are in the test extra);
+# TOOLBOX_DOCS_EXECUTE=1 make docs executes the notebooks for their outputs (see docs/conf.py)
+docs: $(STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
 	@echo "docs: docs/_build/html/index.html"
 
 clean:

@@ -6,7 +6,7 @@ subpackage without one, of its modules (the API reference of the docs site is bu
 same lists).  A numpydoc section is a known header
 (``Parameters``, ``Returns``, ...) underlined with dashes of the same length; the entries of the
 parameter-like sections are ``name : type`` lines (or a bare ``name``) at the section's indent,
-with their descriptions indented below.  The Sphinx build itself is in ``make docs``.
+with their descriptions indented below.  The Sphinx build itself is ``test_sphinx_build.py``.
 """
 
 from __future__ import annotations
