@@ -186,7 +186,6 @@ class Scenario:
 
             spec, state = self.hybrid
             opts.pop("sign", None)
-            opts.pop("max_steps", None)  # checked in the scenario's budget (toolbox.budget)
             return simulate_hybrid_attitude(self.loop.body, spec, self.q0, self.w0, self.t_final,
                                             reference=self.loop.reference, noise=self.loop.noise,
                                             disturbance=self.loop.disturbance, **state, **opts)

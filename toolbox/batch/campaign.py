@@ -75,7 +75,7 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
         loop = spec.loop(v)
         sign = v.sign if v.sign is not None else None
         r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads,
-                           run_index=np.arange(start, stop), settle_deg=spec.settle_deg)
+                           run_index=np.arange(start, stop), settle_deg=spec.settle_deg, max_steps=spec.max_steps)
         out[v.name] = {"J_p": r.J_p, "J_q": r.J_q, "J_w": r.J_w, "sign": r.sign.astype(np.int8),
                        "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1),
                        **{m: getattr(r, m) for m in METRICS}}
@@ -418,7 +418,7 @@ def run_campaign(
         idx = list(spec.record)
         q0, w0 = (st["q0"], st["w0"]) if st is not None else (res.q0, res.w0)
         r = simulate_batch(spec.loop(v), q0[idx], w0[idx], spec.t_final, dt=spec.dt,
-                           sign=v.sign, record=range(len(idx)))
+                           sign=v.sign, record=range(len(idx)), max_steps=spec.max_steps)
         res.trajectories = {idx[k]: tr for k, tr in r.trajectories.items()}
     if spec.accuracy_sample:
         res.accuracy = accuracy_check(res, sample=spec.accuracy_sample)
@@ -564,7 +564,7 @@ def run_translational_campaign(spec, *, runs: Optional[int] = None, seed: Option
         for a in range(0, spec.runs, chunk_size):
             b = min(a + chunk_size, spec.runs)
             parts.append(batch_translational(g, st["rho0"][a:b], st["rho_dot0"][a:b], t_final=ts.t_final, dt=ts.dt,
-                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f))
+                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f, max_steps=ts.max_steps))
         res = {k: np.concatenate([p[k] for p in parts]) for k in TRANS_FUNCTIONALS + ("final_error",)}
         res["summary"] = {k: _translational_stats(res[k]) for k in TRANS_FUNCTIONALS}
         out[name] = res

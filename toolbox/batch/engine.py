@@ -44,6 +44,7 @@ import numba
 import numpy as np
 
 from ..attitude.dynamics import RigidBody
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..control.hybrid import HybridLaw, HybridLawSpec
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.disturbance import Disturbance
@@ -133,11 +134,20 @@ class BatchRun:
         return np.linalg.norm(self.q_f[:, 1:4], axis=1)
 
 
-def _steps(t_final: float, dt: float) -> int:
+def _steps(t_final: float, dt: float, max_steps, n_runs: int, n_record: int, record_every: int,
+           n_samples: int) -> int:
+    """Steps of each run, after the budget (:func:`toolbox.budget.check_run`): t_final / dt within
+    ``max_steps`` per run and the batch's memory (work arrays, given noise, recorded runs) within the cap."""
     if not (np.isfinite(dt) and dt > 0):
         raise ToolboxInputError("simulation.dt", f"must be > 0, got {dt}")
     if not (np.isfinite(t_final) and t_final > 0):
         raise ToolboxInputError("simulation.t_final", f"must be > 0, got {t_final}")
+    # per run: the state blocks (packed, out, copies), gains, keys and given noise; per recorded step:
+    # the block of records, q_d, and each recorded run's x and tau
+    fixed = 8.0 * n_runs * (3 * NS + 2 * NP + 4 + 7 * n_samples)
+    step = 8.0 * (NREC * BLOCK + 5 + 17 * n_record) / record_every if n_record else 0.0
+    check_run(t_final, dt, max_steps, what="each run", step_bytes=step, fixed_bytes=fixed,
+              memory_hint=f"{n_runs} runs, {n_record} recorded; reduce t_final, record fewer runs or raise record_every")
     n = int(round(t_final / dt))
     if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
         raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
@@ -257,6 +267,7 @@ def simulate_batch(
     run_index=None,
     gains=None,
     settle_deg: float = 1.0,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> BatchRun:
     """Integrate N closed loops from q0 (N, 4), w0 (N, 3) over [0, t_final] with RK4 at dt.
 
@@ -274,6 +285,10 @@ def simulate_batch(
     ``loop.controller.packed()[1]`` (of ``loop.packed()[1]`` for a HybridLoop; column 9
     is the per-axis torque limit), or None for the loop's shared ones.
     ``settle_deg``: the principal-angle threshold of ``settling_time`` (degrees).
+    ``max_steps``: each run's t_final / dt past it, or the batch's memory (initial states, given noise,
+    recorded trajectories) past :data:`toolbox.budget.MEMORY_CAP_BYTES`, is refused before anything is
+    allocated (:func:`toolbox.budget.check_run`; the limit is per run, as a campaign's
+    ``[simulation] max_steps``).
     """
     if not isinstance(loop, (ClosedLoop, HybridLoop)):
         raise ToolboxInputError("loop", "must be a ClosedLoop or a HybridLoop")
@@ -287,8 +302,19 @@ def simulate_batch(
         raise ToolboxInputError("q0", "initial states must be finite")
     if len(q0) and np.max(np.abs(np.linalg.norm(q0, axis=1) - 1.0)) > 1e-6:
         raise ToolboxInputError("q0", "must be unit quaternions (|q| = 1 to 1e-6)")
-    n_steps = _steps(float(t_final), float(dt))
     n = len(q0)
+    try:
+        record = sorted(set(int(r) for r in record))
+    except (TypeError, ValueError):
+        raise ToolboxInputError("record", "must be run indices (integers)") from None
+    if record:
+        if record[0] < 0 or record[-1] >= n:
+            raise ToolboxInputError("record", f"run indices must lie in [0, {n})")
+        if int(record_every) != record_every or record_every < 1:
+            raise ToolboxInputError("record_every", "must be a positive integer")
+    n_samples = np.shape(noise_samples)[1] if noise_samples is not None and np.ndim(noise_samples) == 3 else 0
+    n_steps = _steps(float(t_final), float(dt), max_steps, n, len(record), int(record_every) if record else 1,
+                     n_samples)
     if gains is not None:
         gains = _check_gains(gains, n)
     try:
@@ -352,12 +378,7 @@ def simulate_batch(
             bad = int(np.flatnonzero(~np.all(np.isfinite(out_X), axis=1))[0])
             raise SimulationError(f"RK4 produced a non-finite state (run {bad}); reduce dt")
     trajectories = {}
-    record = sorted(set(int(r) for r in record))
     if record:
-        if record[0] < 0 or record[-1] >= n:
-            raise ToolboxInputError("record", f"run indices must lie in [0, {n})")
-        if int(record_every) != record_every or record_every < 1:
-            raise ToolboxInputError("record_every", "must be a positive integer")
         run_block, _ = kernels_for(loop, record=True, noise=mode, gains=gains)
         idx = np.array(record)
         for k0 in range(0, len(idx), BLOCK):

@@ -70,6 +70,7 @@ from typing import Optional
 
 from ..validate import positive
 from ..attitude.dynamics import RigidBody
+from ..budget import DEFAULT_MAX_STEPS, check_steps, step_limit
 from ..control.hybrid import HybridLawSpec
 from ..control.law import Controller
 from ..control.schema import LAWS, batched_laws, controller_from_dict, hybrid_state_from_dict, law_schema
@@ -143,6 +144,7 @@ class CampaignSpec:
     q_initial: Optional[tuple] = None  # [initial].q for q = "initial"
     q_sd_deg: tuple = (0.0, 0.0)
     w_initial: Optional[tuple] = None  # [initial].w for w = "initial"
+    max_steps: int = DEFAULT_MAX_STEPS  # [simulation] max_steps: steps of each run (toolbox.budget)
     source: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
@@ -160,6 +162,8 @@ class CampaignSpec:
             raise ToolboxInputError("campaign.q", "q / w = 'initial' need the [initial] state (q_initial / w_initial)")
         if self.solver != "rk4":
             raise ToolboxInputError("simulation.solver", f"campaigns run the batched RK4 kernels; got {self.solver!r}")
+        # each run's steps within [simulation] max_steps, before the whole-number check rounds them
+        check_steps(self.t_final, self.dt, step_limit(self.max_steps, "simulation.max_steps"), what="each run")
         n = int(round(self.t_final / self.dt))
         if abs(n * self.dt - self.t_final) > 1e-9 * max(1.0, self.t_final):
             raise ToolboxInputError("simulation.dt", f"t_final = {self.t_final} is not a whole number of steps dt = {self.dt}")
@@ -215,6 +219,7 @@ class CampaignSpec:
             accuracy_sample=camp["accuracy_sample"], noise=noise, disturbance=sc.loop.disturbance, w=camp["w"],
             q_initial=tuple(sc.q0) if camp["q"] == "initial" else None, q_sd_deg=camp["q_sd_deg"],
             w_initial=tuple(sc.w0) if camp["w"] == "initial" else None, source=d, settle_deg=sc.settle_deg,
+            max_steps=sc.max_steps,
         )
 
     @classmethod

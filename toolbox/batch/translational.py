@@ -33,7 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-from ..budget import check_steps, max_steps
+from ..budget import DEFAULT_MAX_STEPS, check_steps, max_steps
 from ..validate import positive, vector
 from ..errors import ToolboxInputError
 
@@ -53,6 +53,7 @@ class TranslationalSpec:
     dt: float = 0.5
     rho_d: tuple = (10.0, 20.0, -30.0)
     m_f: float = 100.0
+    max_steps: int = DEFAULT_MAX_STEPS  # [translational] max_steps: steps of each run (toolbox.budget)
 
     def describe(self) -> dict:
         return {"t_final": self.t_final, "dt": self.dt, "rho_d": list(self.rho_d), "m_f": self.m_f,
@@ -101,7 +102,8 @@ def translational_from_dict(d: dict) -> TranslationalSpec:
         raise ToolboxInputError("translational.laws", f"law names must be unique, got {names}")
     t_final = positive(d.get("t_final", 1000.0), "translational.t_final")
     dt = positive(d.get("dt", 0.5), "translational.dt")
-    check_steps(t_final, dt, max_steps(d, "translational"), section="translational", what="each run")
+    limit = max_steps(d, "translational")
+    check_steps(t_final, dt, limit, section="translational", what="each run")
     rho_d = tuple(float(v) for v in vector(d.get("rho_d", (10.0, 20.0, -30.0)), "translational.rho_d", 3))
     m_f = positive(d.get("m_f", 100.0), "translational.m_f")
-    return TranslationalSpec(laws=tuple(laws), t_final=t_final, dt=dt, rho_d=rho_d, m_f=m_f)
+    return TranslationalSpec(laws=tuple(laws), t_final=t_final, dt=dt, rho_d=rho_d, m_f=m_f, max_steps=limit)

@@ -72,6 +72,7 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
+from ..budget import DEFAULT_MAX_STEPS
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import (
@@ -93,7 +94,8 @@ from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
-from .sync import FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, held_pair_noise, integrate_pair
+from .sync import (FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, held_pair_noise, integrate_pair,
+                   pair_budget)
 
 __all__ = [
     "LeaderFeedback",
@@ -397,12 +399,14 @@ class OutputFeedbackSyncTrajectory:
 def simulate_output_feedback_sync(loop: OutputFeedbackSyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *,
                                   q_le0=None, z_l0=None, q_fe0=None, z_f0=None, solver: str = "auto",
                                   dt: float = 0.01, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
-                                  record_every: int = 10) -> OutputFeedbackSyncTrajectory:
+                                  record_every: int = 10,
+                                  max_steps: int = DEFAULT_MAX_STEPS) -> OutputFeedbackSyncTrajectory:
     """Simulate an :class:`OutputFeedbackSyncLoop` from the true states and the observers' initial states.
 
     ``q_le0``/``q_fe0``: initial attitude estimates (default the true q(t0)); ``z_l0``/``z_f0``:
     initial z (default 0, so the initial rate estimates are 0 and the observer errors are -omega(t0)).
     ``solver``: ``"auto"`` (RK4 at ``dt`` with noise, else DOP853), ``"RK45"``, ``"DOP853"``, ``"RK4"``.
+    ``max_steps``: the budget of :func:`toolbox.formation.sync.pair_budget`, checked before anything is computed.
     Raises SimulationError on failure or a non-finite state.
     """
     if not isinstance(loop, OutputFeedbackSyncLoop):
@@ -412,6 +416,7 @@ def simulate_output_feedback_sync(loop: OutputFeedbackSyncLoop, q_l0, w_l0, q_f0
     wl0 = vector(w_l0, "leader.w", 3)
     wf0 = vector(w_f0, "follower.w", 3)
     T = positive(t_final, "t_final")
+    pair_budget(loop, T, dt, solver, record_every, NX_OF, max_steps, "output-feedback synchronization run")
     q_d0 = loop.reference.q_d0
     qr0 = loop.relative_reference.q_d0
     sl = _sign(loop.leader_sign, "leader.equilibrium", _qmul(_qconj(q_d0), ql0)[0])

@@ -53,6 +53,7 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import (
@@ -394,13 +395,16 @@ class FormationAttitudeRun:
                 "final_relative_rate_error": float(np.linalg.norm(e_fw))}
 
 
-def _run_rk4(system, x0, T, dt, noise, record_every, jmax, zeno):
+def _run_rk4(system, x0, T, dt, noise, record_every, jmax, zeno, max_steps=DEFAULT_MAX_STEPS):
     dt = positive(dt, "dt")
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+        raise ToolboxInputError("record_every", f"must be a positive integer, got {record_every!r}")
+    # a recorded sample (t, j, x) per record_every steps; the two bodies' noise (or its zeros) per step
+    check_run(T, dt, max_steps, what="rotational formation run", step_bytes=8.0 * (NXR + 2) / record_every + 112.0,
+              memory_hint="reduce t_final, raise dt or raise record_every")
     n = int(round(T / dt))
     if n < 1 or abs(n * dt - T) > 1e-9 * max(1.0, T):
         raise ToolboxInputError("simulation.dt", f"t_final = {T} is not a whole number of steps dt = {dt}")
-    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
-        raise ToolboxInputError("record_every", f"must be a positive integer, got {record_every!r}")
     if noise is not None:
         a = noise.samples(n + 1)
         b = dataclasses.replace(noise, seed=noise.seed + 1).samples(n + 1)
@@ -425,7 +429,8 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
                                 h_l0=None, h_f0=None, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
                                 check: bool = True, noise: Optional[MeasurementNoise] = None, solver: str = "auto",
                                 dt: float = 0.01, record_every: int = 1, jmax: int = 50000,
-                                zeno: Optional[ZenoGuard] = None) -> FormationAttitudeRun:
+                                zeno: Optional[ZenoGuard] = None,
+                                max_steps: int = DEFAULT_MAX_STEPS) -> FormationAttitudeRun:
     """Simulate the cascade from the leader's inertial state and the follower's *relative* state.
 
     ``q_rel0 = q_l^* (x) q_f`` and ``w_rel0 = omega_f - R^fb_lb omega_l`` at t0 (Section 6.5.2 gives
@@ -441,13 +446,18 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
     :mod:`toolbox.sim.hybrid`; ``record_every`` decimates flow samples (jumps always recorded).
     The initial h uses the noise-free eta~(t0).  ``jmax``: jspan limit (on the RK4 path also the jump
     record capacity); ``zeno``: :class:`toolbox.sim.hybrid.ZenoGuard` (default 100 jumps within 1e-6 s;
-    on the RK4 path ``zeno.jumps`` jumps at one sample time).
+    on the RK4 path ``zeno.jumps`` jumps at one sample time).  ``max_steps``: a run of more than
+    ``t_final / dt`` steps (RK45 estimated at ``dt``, as in a scenario file), or one whose record would
+    pass the memory cap, is refused before anything is allocated (:func:`toolbox.budget.check_run`).
     """
     ql0 = unit_quaternion(q_l0, "leader.q")
     qr0 = unit_quaternion(q_rel0, "follower.q")
     wl0 = vector(w_l0, "leader.w", 3)
     wr0 = vector(w_rel0, "follower.w", 3)
     T = positive(t_final, "t_final")
+    # the budget before any compiled helper runs (the RK4 path checks its record size again)
+    rk4 = solver == "RK4" or (solver == "auto" and noise is not None)
+    check_run(T, positive(dt, "dt"), max_steps, what="rotational formation run", adaptive=not rk4)
     qf0 = _qmul(ql0, qr0)
     R = _rotation_matrix(qr0).T
     wf0 = wr0 + R @ wl0
@@ -481,10 +491,10 @@ def simulate_formation_attitude(system: FormationAttitudeSystem, q_l0, w_l0, q_r
     if not isinstance(zeno, ZenoGuard):
         raise ToolboxInputError("zeno", "must be a ZenoGuard")
     if solver == "RK4":
-        sol, system = _run_rk4(system, x0, T, dt, noise, record_every, int(jmax), zeno)
+        sol, system = _run_rk4(system, x0, T, dt, noise, record_every, int(jmax), zeno, max_steps)
     else:
         sol = simulate_hybrid(system, x0, (0.0, T), (0, int(jmax)), solver="RK45", rtol=rtol, atol=atol,
-                              t_eval=np.linspace(0.0, T, int(n_samples)), zeno=zeno)
+                              t_eval=np.linspace(0.0, T, int(n_samples)), zeno=zeno, dt=dt, max_steps=max_steps)
     if check:
         check_solution(system, sol, jump_tol=1e-12, raise_on_fail=True)
     return FormationAttitudeRun(system, sol)

@@ -198,6 +198,13 @@ def _sim(t, default_T, default_dt):
             _num("simulation", t, "rtol", 1e-9), _num("simulation", t, "atol", 1e-9))
 
 
+def _max_steps(raw) -> int:
+    """``[simulation] max_steps``: the step limit the simulators are given (:mod:`toolbox.budget`)."""
+    from ..budget import max_steps
+
+    return max_steps(raw.get("simulation"))
+
+
 def _top(raw, allowed_sections, kind):
     if not isinstance(raw, dict):
         raise ToolboxInputError("scenario", "must be a TOML table")
@@ -345,7 +352,7 @@ def synchronization_run(raw: dict, samples: int | None = None):
         raise ToolboxInputError("simulation.solver", f"measurement noise needs the fixed-step RK4 solver, got {solver}")
     tr = simulate_sync(loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
                        _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-                       T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
+                       T, solver=solver, dt=dt, rtol=rtol, atol=atol, max_steps=_max_steps(raw), **sampling)
     out = {"kind": "synchronization", "law": law, **tr.summary()}
     return tr, out
 
@@ -384,7 +391,7 @@ def _output_feedback_sync(raw, c, law, L, F, samples):
     tr = simulate_output_feedback_sync(
         loop, _quat("leader", L), _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3),
-        T, solver=solver, dt=dt, rtol=rtol, atol=atol, **sampling)
+        T, solver=solver, dt=dt, rtol=rtol, atol=atol, max_steps=_max_steps(raw), **sampling)
     return tr, {"kind": "synchronization", "law": law, **tr.summary()}
 
 
@@ -419,6 +426,7 @@ def _translation(raw, samples=None):
         noise=_bool("noise", nz, "enabled", False), seed=seed))
     T, solver, dt, rtol, atol = _sim(raw.get("simulation", {}), 3000.0, 0.1)
     tr = simulate_translational(case, gains, T, solver=solver, dt=dt, rtol=min(rtol, 1e-10), atol=min(atol, 1e-10),
+                                max_steps=_max_steps(raw),
                                 **_sampling(T, dt, samples))
     out = {"law": gains.law.value, **tr.summary()}
     from ..sim.metrics import DEFAULT_SETTLE_M, settle_m_value
@@ -471,7 +479,7 @@ def _rotation(raw, samples=None):
         _relabel("leader", vector, L.get("w", (0.0, 0.0, 0.0)), "leader.w", 3),
         _quat("follower", F), _relabel("follower", vector, F.get("w", (0.0, 0.0, 0.0)), "follower.w", 3), T,
         h_l0=h0("leader", L), h_f0=h0("follower", F), rtol=rtol, atol=atol, noise=noise, solver=solver, dt=dt,
-        **(_sampling(T, dt, samples) or {"record_every": 10 if noise is not None or solver == "RK4" else 1}))
+        max_steps=_max_steps(raw), **(_sampling(T, dt, samples) or {"record_every": 10 if noise is not None or solver == "RK4" else 1}))
     return run.summary(), run
 
 

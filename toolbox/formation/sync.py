@@ -61,6 +61,7 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import (
@@ -490,11 +491,12 @@ class SyncTrajectory:
 
 def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, solver: str = "auto",
                   dt: float = 0.01, rtol: float = 1e-9, atol: float = 1e-9, n_samples: int = 2001,
-                  record_every: int = 10) -> SyncTrajectory:
+                  record_every: int = 10, max_steps: int = DEFAULT_MAX_STEPS) -> SyncTrajectory:
     """Simulate a :class:`SyncLoop` from the leader and follower states.
 
     ``solver``: ``"auto"`` (RK4 at ``dt`` with noise, else DOP853), ``"RK45"``, ``"DOP853"`` or
-    ``"RK4"`` (compiled, ``record_every`` steps per sample).  Raises SimulationError on failure.
+    ``"RK4"`` (compiled, ``record_every`` steps per sample).  ``max_steps``: the budget of
+    :func:`pair_budget`, checked before anything is computed.  Raises SimulationError on failure.
     """
     if not isinstance(loop, SyncLoop):
         raise ToolboxInputError("loop", "must be a SyncLoop")
@@ -503,6 +505,7 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     wl0 = vector(w_l0, "leader.w", 3)
     wf0 = vector(w_f0, "follower.w", 3)
     T = positive(t_final, "t_final")
+    pair_budget(loop, T, dt, solver, record_every, NX_SYNC, max_steps, "synchronization run")
     q_d0 = loop.reference.q_d0
     qr0 = loop.relative_reference.q_d0
     sl = _sign(loop.leader_sign, "leader.equilibrium", _qmul(_qconj(q_d0), ql0)[0])
@@ -514,13 +517,28 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     return SyncTrajectory(loop, t, X, sl, sf)
 
 
+def pair_budget(loop, T, dt, solver, record_every, nx, max_steps, who) -> None:
+    """The budget of a leader-follower run, before anything is computed (:func:`toolbox.budget.check_run`):
+    ``T / dt`` steps past ``max_steps`` (the adaptive solvers estimated at ``dt``, as in a scenario file)
+    or, on the RK4 path, its record (``nx`` states every ``record_every`` steps) and both bodies' noise
+    past the memory cap are refused."""
+    dt = positive(dt, "dt")
+    if solver == "RK4" or (solver == "auto" and loop.noise is not None):
+        rec = max(1, int(record_every))
+        check_run(T, dt, max_steps, what=who, step_bytes=8.0 * (nx + 1) / rec + (112.0 if loop.noise else 0.0),
+                  memory_hint="reduce t_final, raise dt or raise record_every")
+    else:
+        check_run(T, dt, max_steps, what=who, adaptive=True)
+
+
 def integrate_pair(loop, x0, args, T, rk4, rhs, *, solver, dt, rtol, atol, n_samples, record_every, who):
     """Solver dispatch shared by the leader-follower simulators: (t, X, solver name).
 
     ``solver="auto"`` is RK4 at ``dt`` with noise, else DOP853.  With noise, the
     leader's samples come from ``loop.noise`` and the follower's from the same
     model seeded ``seed + 1``, each held over a step.  ``rk4(x0, dt, n, rec, *args,
-    noise)`` and ``rhs(t, x, *args, n_l, n_f)`` are the compiled kernels.
+    noise)`` and ``rhs(t, x, *args, n_l, n_f)`` are the compiled kernels.  The callers
+    check the run's budget first (:func:`pair_budget`).
     """
     if solver == "auto":
         solver = "RK4" if loop.noise is not None else "DOP853"

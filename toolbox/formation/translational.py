@@ -54,6 +54,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..validate import nonnegative, positive, vector
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.guard import solve_finite
@@ -251,11 +252,15 @@ def _unsaturated(gains) -> None:
 
 def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t_final: float, *,
                            solver: str = "auto", dt: float = 0.1, rtol: float = 1e-10, atol: float = 1e-10,
-                           n_samples: int = 2001, record_every: int = 10) -> TranslationalTrajectory:
+                           n_samples: int = 2001, record_every: int = 10,
+                           max_steps: int = DEFAULT_MAX_STEPS) -> TranslationalTrajectory:
     """Simulate (2.62) in closed loop with one of the Chapter 6 laws.
 
     ``solver``: ``"auto"`` (RK4 with noise, else DOP853), ``"DOP853"``/``"RK45"`` (adaptive; orbital
     perturbations allowed) or ``"RK4"`` (compiled fixed step ``dt``, noise held over each step).
+    ``max_steps``: a run of more than ``t_final / dt`` steps (the adaptive solvers estimated at ``dt``,
+    as in a scenario file), or one whose record and noise would pass the memory cap, is refused before
+    anything is allocated (:func:`toolbox.budget.check_run`).
     Raises SimulationError if the integrator fails or the follower reaches the Earth.
     """
     if not isinstance(case, TranslationalCase):
@@ -271,10 +276,14 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
         solver = "RK4" if case.noise else "DOP853"
     if case.noise and solver != "RK4":
         raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    dt = positive(dt, "simulation.dt")
     if solver == "RK4":
         if not case.perturbations.is_empty:
             raise ToolboxInputError("perturbations", "orbital perturbations need an adaptive solver (DOP853/RK45)")
-        dt = positive(dt, "simulation.dt")
+        # a recorded sample (t, x) per record_every steps, 12 noise numbers per step
+        check_run(T, dt, max_steps, what="translational formation run",
+                  step_bytes=8.0 * (NXT + 1) / max(1, int(record_every)) + (96.0 if case.noise else 0.0),
+                  memory_hint="reduce t_final, raise dt or raise record_every")
         n = int(round(T / dt))
         if case.noise:
             rng = np.random.default_rng(case.seed)
@@ -289,6 +298,7 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
         return TranslationalTrajectory(case, gains, t, X, _forces_along(case, gains, t, X, P, a, e, M0))
     if solver not in ("DOP853", "RK45"):
         raise ToolboxInputError("simulation.solver", f"unknown solver {solver!r}; expected auto, DOP853, RK45, RK4")
+    check_run(T, dt, max_steps, what="translational formation run", adaptive=True)
     z3, z12 = np.zeros(3), np.zeros(12)
     pert = case.perturbations
     sc = Spacecraft(mass=case.m_f)
@@ -323,21 +333,24 @@ def simulate_translational(case: TranslationalCase, gains: TranslationalGains, t
 
 def batch_translational(gains: TranslationalGains, rho0s, rho_dot0s, *, t_final: float = 1000.0, dt: float = 0.5,
                         orbit: Optional[OrbitalElements] = None, rho_d=(10.0, 20.0, -30.0), m_f: float = 100.0,
-                        rtol: float = 1e-8, atol: float = 1e-8) -> dict:
+                        rtol: float = 1e-8, atol: float = 1e-8, max_steps: int = DEFAULT_MAX_STEPS) -> dict:
     """Compiled, parallel RK4 over many initial relative states (no disturbance, no noise), e.g. Table 6.4.
 
     Each run uses RK4 with step doubling (maximum step ``dt``, local tolerances ``rtol``/``atol``
     on the Richardson estimate), so that the stiff tail of the exponential gains (large initial
     |s|) is refined rather than diverging.  Returns arrays J_pos, J_vel, J_pow (one per run), the
     final position-error norms, the accepted steps per run and ``refined_runs`` (runs that needed
-    steps below ``dt``).
+    steps below ``dt``).  ``max_steps``: each run's ``t_final / dt`` steps past it are refused before
+    any run starts (the limit is per run, as ``[translational] max_steps``; :func:`toolbox.budget.check_run`).
     """
     _unsaturated(gains)
     el = orbit if orbit is not None else default_orbit()
     X0 = np.zeros((len(rho0s), NXT))
     X0[:, 0:3] = np.asarray(rho0s, dtype=float)
     X0[:, 3:6] = np.asarray(rho_dot0s, dtype=float)
-    n = int(round(positive(t_final, "t_final") / positive(dt, "dt")))
+    T, h = positive(t_final, "t_final"), positive(dt, "dt")
+    check_run(T, h, max_steps, what="each run", fixed_bytes=8.0 * len(X0) * (2 * NXT + 1))
+    n = int(round(T / h))
     pd = vector(rho_d, "rho_d", 3)
     out, steps = translational_batch_rk4(X0, dt, n, gains.packed(), positive(m_f, "m_f"), el.mu, el.a, el.e, el.mean_anomaly, pd,
                             np.zeros(12), positive(rtol, "rtol"), positive(atol, "atol"))

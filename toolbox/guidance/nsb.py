@@ -74,6 +74,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..validate import finite_float, nonnegative, positive
 from ..errors import ToolboxInputError
 from .nsb_escape import dynamic_sphere_unsafe_band, escape_bound, safe_k_o
@@ -525,18 +526,23 @@ class KinematicResult:
 
 
 def simulate_kinematic(tasks: dict, P0, t_final: float, dt: float = 0.01,
-                       supervisor: Optional[Supervisor] = None, obstacles_p=()) -> KinematicResult:
+                       supervisor: Optional[Supervisor] = None, obstacles_p=(),
+                       max_steps: int = DEFAULT_MAX_STEPS) -> KinematicResult:
     """Integrate ``p' = pdot_d(p)`` with the CLIK step (8.12) (forward Euler at ``dt``).
 
     The followers are assumed to track their references exactly (p = p_d), the
     assumption under which (8.31)-(8.33) and (8.46)-(8.49) are stated; the velocities fed to
-    the dynamic spheres are the previous step's commands.
+    the dynamic spheres are the previous step's commands.  ``t_final / dt`` steps past
+    ``max_steps``, or positions and task errors past the memory cap, are refused before the
+    first step (:func:`toolbox.budget.check_run`).
     """
     sup = supervisor or Supervisor(((0.0, tuple(tasks)),))
     T = positive(t_final, "t_final")
     h = positive(dt, "dt")
-    N = int(round(T / h))
     P = _positions(P0, "P0").copy()
+    # per step: the positions, and each task's error and activity (Python lists of arrays)
+    check_run(T, h, max_steps, what="the kinematic run", step_bytes=8.0 * P.size * (1 + len(tasks)) + 150.0 * len(tasks))
+    N = int(round(T / h))
     V = np.zeros_like(P)
     Ps = np.empty((N + 1,) + P.shape)
     st = {k: [] for k in tasks}

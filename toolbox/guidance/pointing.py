@@ -127,6 +127,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS, check_run, max_steps as _max_steps
 from ..validate import finite_float, positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..attitude.quaternion import from_rotation_matrix
@@ -346,6 +347,7 @@ def simulate_pointing(
     record_every: Optional[int] = None,
     max_step: float = 0.5,
     jmax: int = 10000,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> PointingTrajectory:
     """Simulate ``case`` over [0, t_final].
 
@@ -360,6 +362,10 @@ def simulate_pointing(
     the compiled :func:`._pointing_kernel.pointing_hybrid_rk4` (jumps at step starts, on the
     measured state).  Both return ``traj.hybrid`` (t, j, x) for :func:`check_solution`; samples
     are the ``sample`` grid plus every event point and every pre/post-jump pair.
+
+    ``max_steps``: a run of more than ``t_final / dt`` steps (the adaptive solvers estimated at ``dt``,
+    as in a scenario file), or one whose record would pass the memory cap, is refused before anything
+    is allocated (default 10 million, the ``[simulation] max_steps`` default; :func:`toolbox.budget.check_run`).
     """
     if not isinstance(case, PointingCase):
         raise ToolboxInputError("case", "must be a PointingCase")
@@ -371,15 +377,24 @@ def simulate_pointing(
         solver = "RK4" if case.noise is not None else "DOP853"
     if case.noise is not None and solver != "RK4":
         raise ToolboxInputError("simulation.solver", "measurement noise needs the fixed-step RK4 solver")
+    dt = positive(dt, "simulation.dt")
+    rec = record_every if record_every is not None else max(1, int(round(sample / dt)))
+    if solver == "RK4":
+        # a recorded sample (t, j, x, aux) every rec steps; a noise sample per step
+        row = 8.0 * (K.NX + K.NAUX + 2) / max(1, int(rec)) + (8.0 * K.NNOISE if case.noise is not None else 0.0)
+        check_run(t_final, dt, max_steps, what="the pointing run", step_bytes=row, t_name="simulation.t_final",
+                  dt_name="simulation.dt", memory_hint="reduce simulation.t_final or raise simulation.sample")
+    else:  # the hybrid engine records every solver step
+        row = (8.0 * (K.NX + 2) + 150.0) if case.hybrid else 0.0
+        check_run(t_final, dt, max_steps, what="the pointing run", adaptive=True, t_name="simulation.t_final",
+                  dt_name="simulation.dt", step_bytes=row)
     x0 = initial_state(case)
     fp, ip, (pl, cl), (pf, cf) = _pack(case)
     J, J_inv = case.body.J_B, case.body.J_inv
     if solver == "RK4":
-        dt = positive(dt, "simulation.dt")
         n = int(round(t_final / dt))
         if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("simulation.dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
-        rec = record_every if record_every is not None else max(1, int(round(sample / dt)))
         noise = case.noise.samples(n + 1) if case.noise is not None else np.zeros((0, K.NNOISE))
         info = {"solver": "RK4", "dt": dt, "steps": n, "noise_seed": None if case.noise is None else case.noise.seed}
         if case.hybrid:
@@ -408,7 +423,8 @@ def simulate_pointing(
         # segment between two events contains no t_eval point (solve_ivp then returns y as an empty list),
         # so the engine records every solver step and the trajectory is thinned to the sample grid
         # plus every pre/post-jump pair; ``traj.hybrid`` keeps the full solution for check_solution.
-        sol = simulate_hybrid(system, x0, (0.0, t_final), (0, int(jmax)), solver=solver, rtol=rtol, atol=rtol)
+        sol = simulate_hybrid(system, x0, (0.0, t_final), (0, int(jmax)), solver=solver, rtol=rtol, atol=rtol, dt=dt,
+                              max_steps=max_steps)
         if sol.termination not in (Termination.TSPAN, Termination.JSPAN):
             raise SimulationError(f"hybrid run ended early: {sol.termination.value}: {sol.message}")
         keep = _thin(sol.t, sol.j, sample)
@@ -583,6 +599,7 @@ def case_from_dict(raw: dict) -> tuple[PointingCase, dict]:
         "dt": positive(sim.get("dt", 0.01), "simulation.dt"),
         "rtol": positive(sim.get("rtol", 1e-11), "simulation.rtol"),
         "sample": positive(sim.get("sample", 10.0), "simulation.sample"),
+        "max_steps": _max_steps(sim),
     }
     if "max_step" in sim:
         opts["max_step"] = positive(sim["max_step"], "simulation.max_step")

@@ -58,6 +58,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS, check_run, step_limit
 from ..validate import nonnegative, positive, vector
 from ..errors import SimulationError, ToolboxInputError
 from ..orbit.kepler import OrbitalElements, elements_from_altitudes, orbit_rate, orbit_rate_dot, true_from_mean_anomaly
@@ -167,6 +168,8 @@ class ReconfigurationCase:
     its CLIK reference (8.12) advances with the measured velocity instead of ``pdot_d``, so
     ``p_d`` cannot run away from the vehicle and the proportional term ``-K_p rho_tilde``
     cannot pull it toward an obstacle (the failure mode Section 8.4.3 describes).
+    ``max_steps``: the step limit of :func:`simulate_reconfiguration` (``[simulation] max_steps``,
+    default 10 million; :mod:`toolbox.budget`).
 
     Remark 8.1 is enforced: distinct slots, no slot within ``d`` of another member's slot,
     of the leader or of an obstacle (a slot inside a sphere can never be reached).
@@ -190,6 +193,7 @@ class ReconfigurationCase:
     priority: tuple = ("avoidance", "formation")
     priority_schedule: tuple = ()
     anti_windup: bool = False
+    max_steps: int = DEFAULT_MAX_STEPS
 
     def __post_init__(self):
         if not isinstance(self.anti_windup, bool):
@@ -210,6 +214,7 @@ class ReconfigurationCase:
         object.__setattr__(self, "f_max", positive(self.f_max, "controller.f_max"))
         object.__setattr__(self, "t_final", positive(self.t_final, "simulation.t_final"))
         object.__setattr__(self, "dt", positive(self.dt, "simulation.dt"))
+        object.__setattr__(self, "max_steps", step_limit(self.max_steps, "simulation.max_steps"))
         if not isinstance(self.gains, ReconfigurationGains):
             raise ToolboxInputError("controller", "must be ReconfigurationGains")
         if not isinstance(self.orbit, OrbitalElements):
@@ -376,9 +381,16 @@ def _leader_grid(orbit: OrbitalElements, dt: float, N: int, pert: PerturbationMo
 
 
 def simulate_reconfiguration(case: ReconfigurationCase) -> ReconfigurationResult:
-    """Simulate the closed loop of Chapter 8 (see the module docstring)."""
+    """Simulate the closed loop of Chapter 8 (see the module docstring).
+
+    A run of more than ``case.t_final / case.dt`` steps past ``case.max_steps``, or whose per-step
+    arrays would pass the memory cap, is refused before anything is allocated (:func:`toolbox.budget.check_run`).
+    """
     if not isinstance(case, ReconfigurationCase):
         raise ToolboxInputError("case", "must be a ReconfigurationCase")
+    # per step: each follower's 27 recorded numbers and noise, the minimum distance, t, the leader grid (2 points)
+    check_run(case.t_final, case.dt, case.max_steps, what="the reconfiguration run",
+              step_bytes=8.0 * (27 * case.n + 2) + 96.0, t_name="simulation.t_final", dt_name="simulation.dt")
     n, dt = case.n, case.dt
     N = int(round(case.t_final / dt))
     g = case.gains

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from ..budget import max_steps
 from ..errors import ToolboxInputError
 from ..validate import nonnegative, positive, vector
 from .nsb import AvoidanceMode, RigidMode, parse_enum
@@ -201,7 +202,8 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
         members=tuple(members), avoidance=mode, d=d, k_o=k_o, rigid=rigid, gains=gains, orbit=orbit,
         t_final=sim.get("t_final", 200.0), dt=sim.get("dt", 0.01), saturation=sat, f_max=f_max,
         noise=noise, seed=seed, obstacles=tuple(obstacles), perturbations=pert,
-        priority=priority, priority_schedule=tuple(schedule), anti_windup=ct.get("anti_windup", False))
+        priority=priority, priority_schedule=tuple(schedule), anti_windup=ct.get("anti_windup", False),
+        max_steps=max_steps(sim))
 
 
 def simulate_scenario(raw: dict) -> dict:

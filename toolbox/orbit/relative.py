@@ -24,6 +24,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..budget import ADAPTIVE_S_PER_STEP, DEFAULT_MAX_STEPS, RELATIVE_ORBIT_RUN, check_run
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.quaternion import qmul, rotation_matrix
 from ..errors import SimulationError, ToolboxInputError
@@ -352,6 +353,7 @@ def simulate_relative(
     rtol: float = 1e-11,
     atol: Optional[np.ndarray] = None,
     method: str = "DOP853",
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> RelativeTrajectory:
     r"""Integrate a relative translational model together with the leader orbit.
 
@@ -373,6 +375,10 @@ def simulate_relative(
         Desired relative state for the error functionals; None means the origin.
     body_attitude : LeaderOrbitAligned | ConstantRateAttitude | None
         Follower body attitude for the body-frame model (default: aligned with F^l).
+    max_steps : int
+        A run estimated at more than ``max_steps`` adaptive steps (one per
+        :data:`toolbox.budget.ADAPTIVE_S_PER_STEP` = 10 s, as a relative-orbit scenario file)
+        is refused before it starts (:func:`toolbox.budget.check_run`).
 
     Notes
     -----
@@ -386,6 +392,8 @@ def simulate_relative(
     if not isinstance(case, RelativeOrbitCase):
         raise ToolboxInputError("case", "must be a RelativeOrbitCase")
     T = positive(duration, "duration")
+    check_run(T, ADAPTIVE_S_PER_STEP, max_steps, what=RELATIVE_ORBIT_RUN, t_name="duration",
+              hint="reduce duration or raise max_steps")
     model = _parse_model(model)
     if control is not None and not callable(control):
         raise ToolboxInputError("control", "must be callable f(t, rho_L, rho_dot_L) -> force [N] in F^l")

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS
 from ..validate import positive, vector
 from ..errors import ToolboxInputError
 from .kepler import elements_from_altitudes, elements_to_state, propagate_kepler
@@ -108,7 +109,7 @@ _SURFACE = (Perturbation.DRAG, Perturbation.SRP)
 
 
 def attitude_disturbance(orbit, perturbations: PerturbationModel, J_B, spacecraft: Spacecraft,
-                         r_c_B=(0.1, 0.0, 0.0), t_final: float = 6000.0):
+                         r_c_B=(0.1, 0.0, 0.0), t_final: float = 6000.0, max_steps: int = DEFAULT_MAX_STEPS):
     """A callable ``tau_d(t, q_IB, omega_IB_B)`` of (2.121)-(2.123) for the attitude simulator.
 
     * The centre of mass flies ``orbit``, propagated once over [0, t_final] with
@@ -123,7 +124,12 @@ def attitude_disturbance(orbit, perturbations: PerturbationModel, J_B, spacecraf
       (about 1 N on 100 kg at 600 km) at r_c = 0.1 m would give a 0.1 N m
       torque, which is incompatible with the thesis's Table 3.3 (its J_q grows
       by only 0.29 over a whole orbit).
+
+    The perturbed propagation is an adaptive orbit run: estimated at one step per
+    :data:`toolbox.budget.ADAPTIVE_S_PER_STEP` (10 s), more than ``max_steps`` is refused
+    before it starts (:func:`toolbox.budget.check_run`).
     """
+    from ..budget import ADAPTIVE_S_PER_STEP, check_run
     from ..sim.guard import solve_finite
 
     from .constants import MU_EARTH
@@ -138,12 +144,16 @@ def attitude_disturbance(orbit, perturbations: PerturbationModel, J_B, spacecraf
                 return np.array([r for r, _ in rv]).T, np.array([v for _, v in rv]).T
             return elements_to_state(propagate_kepler(orbit, float(t)))
     else:
+        T = positive(t_final, "t_final")
+        check_run(T, ADAPTIVE_S_PER_STEP, max_steps, what=f"the perturbed orbit propagation (estimated at one step "
+                  f"per {ADAPTIVE_S_PER_STEP:g} s)", hint="reduce t_final or raise max_steps")
+
         def f(t, x):
             r, v = x[:3], x[3:]
             a = -MU_EARTH * r / np.linalg.norm(r) ** 3 + perturbations.acceleration(t, r, v, spacecraft)
             return np.concatenate((v, a))
 
-        sol = solve_finite("orbit propagation", f, (0.0, t_final), np.concatenate((r0, v0)), method="DOP853", rtol=1e-10, atol=1e-6,
+        sol = solve_finite("orbit propagation", f, (0.0, T), np.concatenate((r0, v0)), method="DOP853", rtol=1e-10, atol=1e-6,
                         dense_output=True)
         if not sol.success:  # pragma: no cover
             from ..errors import SimulationError
@@ -219,7 +229,10 @@ def attitude_disturbance_from_dict(raw: dict, J_B, mass: float, t_final: float):
     model, extra = perturbations_from_dict(raw["perturbations"], {"cm_offset"})
     r_c = _relabel("perturbations", vector, extra.get("cm_offset", [0.1, 0.0, 0.0]), "cm_offset", 3)
     craft = _craft("spacecraft", {"mass": mass})  # C_d = S = 1, as Section 2.8.2
-    return attitude_disturbance(orbit_from_dict(raw.get("orbit")), model, J_B, craft, r_c, t_final)
+    from ..budget import max_steps
+
+    return attitude_disturbance(orbit_from_dict(raw.get("orbit")), model, J_B, craft, r_c, t_final,
+                                max_steps(raw.get("simulation")))
 
 
 # --------------------------------------------------------------------------
@@ -249,6 +262,7 @@ def relative_orbit_run(raw: dict, n_samples: int = 201):
     tuple
         ``(RelativeTrajectory, summary)``, the summary being what ``toolbox simulate --json`` prints.
     """
+    from ..budget import max_steps
     from .relative import RelativeOrbitCase, simulate_relative
 
     for k in raw:
@@ -296,7 +310,7 @@ def relative_orbit_run(raw: dict, n_samples: int = 201):
     case = RelativeOrbitCase(orbit, tuple(rho0), tuple(rho_dot0), leader, follower,
                              pert if perturb_leader else PerturbationModel(), pert)
     traj = simulate_relative(case, t_final, model=model, control=control, reference=reference, n_samples=n_samples,
-                             rtol=rtol)
+                             rtol=rtol, max_steps=max_steps(sim))
     out = {
         "kind": "relative-orbit",
         "model": model,

@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS
 from ..validate import finite_float, inertia as _inertia, nonnegative, positive
 from ..errors import ToolboxInputError
 from .energy import EnergyVariant
@@ -193,13 +194,15 @@ def energy_choices(q, w, inertia=(4.35, 4.33, 3.664), kp: float = 1.0, *,
     return _sign(np.where(a < b, True, np.where(b < a, False, tie)))
 
 
-def rollout_choices(q, w, loop=None, *, t_final: float = 30.0, dt: float = 0.01, threads=None):
+def rollout_choices(q, w, loop=None, *, t_final: float = 30.0, dt: float = 0.01, threads=None,
+                    max_steps: int = DEFAULT_MAX_STEPS):
     """Batched RK4 rollouts toward both equilibria; returns (choice, P_plus, P_minus).
 
     ``loop``: a :class:`~toolbox.sim.simulate.ClosedLoop` (default PD+ kp = 1,
     kd = 2 on the Section 2.8.1 body); ``q`` is the attitude q_IB(0).  The
     choice is the cheaper rollout by J_p = int tau^T tau dt, +1 on a tie (as
-    :func:`~toolbox.selection.rollout_rule`).
+    :func:`~toolbox.selection.rollout_rule`).  ``max_steps``: each rollout's t_final / dt past it
+    is refused before either batch runs (:func:`toolbox.batch.simulate_batch`).
     """
     from ..batch import simulate_batch
     from ..control.gains import PDPlusGains
@@ -210,6 +213,6 @@ def rollout_choices(q, w, loop=None, *, t_final: float = 30.0, dt: float = 0.01,
     if loop is None:
         loop = ClosedLoop(controller=Controller("pd+", PDPlusGains(1.0, 2.0)))
     t_final = positive(t_final, "t_final")
-    P_plus = simulate_batch(loop, q, w, t_final, dt=dt, sign=1, threads=threads).J_p
-    P_minus = simulate_batch(loop, q, w, t_final, dt=dt, sign=-1, threads=threads).J_p
+    P_plus = simulate_batch(loop, q, w, t_final, dt=dt, sign=1, threads=threads, max_steps=max_steps).J_p
+    P_minus = simulate_batch(loop, q, w, t_final, dt=dt, sign=-1, threads=threads, max_steps=max_steps).J_p
     return _sign(P_plus <= P_minus), P_plus, P_minus

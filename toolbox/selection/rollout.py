@@ -18,6 +18,7 @@ import numpy as np
 
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
+from ..budget import DEFAULT_MAX_STEPS, check_run, step_limit
 from ..control.equilibrium import SELECTORS
 from ..control.gains import PDPlusGains, SlidingGains
 from ..errors import ToolboxInputError
@@ -38,12 +39,16 @@ def _pd_equivalent(gains) -> tuple[float, float]:
     return gains.kp, gains.kd
 
 
-def rollout_rule(q0, w0, loop=None, *, t_final: float = 30.0, **sim_options) -> SelectionResult:
+def rollout_rule(q0, w0, loop=None, *, t_final: float = 30.0, max_steps: int = DEFAULT_MAX_STEPS,
+                 **sim_options) -> SelectionResult:
     """Simulate ``loop`` (default: PD+ kp = 1, kd = 2 on the Section 2.8.1 body) toward both equilibria.
 
     The evidence holds ``P_plus`` and ``P_minus`` (J_p of each rollout); the
     choice is the cheaper one (+1 on a tie).  ``q0`` is the attitude q_IB(0);
-    the loop's reference defines the error.
+    the loop's reference defines the error.  ``sim_options`` go to
+    :func:`toolbox.sim.simulate.simulate`; each rollout of more than ``t_final / dt``
+    steps (``dt`` of ``sim_options``, default 0.01 s; the adaptive solver is estimated at it)
+    past ``max_steps`` is refused before either runs (:func:`toolbox.budget.check_run`).
     """
     from ..control.law import Controller
     from ..sim.simulate import ClosedLoop, simulate
@@ -53,13 +58,14 @@ def rollout_rule(q0, w0, loop=None, *, t_final: float = 30.0, **sim_options) -> 
     if loop.noise is not None:
         loop = dataclasses.replace(loop, noise=None)  # a rollout is a deterministic prediction
     t_final = positive(t_final, "t_final")
-    P = {s: simulate(loop, q0, w0, t_final, sign=s, **sim_options).J_p for s in (1, -1)}
+    check_run(t_final, positive(sim_options.get("dt", 0.01), "dt"), max_steps, what="each rollout")
+    P = {s: simulate(loop, q0, w0, t_final, sign=s, max_steps=max_steps, **sim_options).J_p for s in (1, -1)}
     choice = 1 if P[1] <= P[-1] else -1
     return SelectionResult(choice, "rollout", {"P_plus": P[1], "P_minus": P[-1], "t_final": t_final})
 
 
 def select_equilibrium(q0, w0, spacecraft: RigidBody | None = None, gains=None, method: str = "shortest", *,
-                       t_final: float = 30.0, **options) -> SelectionResult:
+                       t_final: float = 30.0, max_steps: int = DEFAULT_MAX_STEPS, **options) -> SelectionResult:
     """Choose the equilibrium (+1 or -1) for regulation to the identity from (q0, w0).
 
     Parameters
@@ -72,6 +78,8 @@ def select_equilibrium(q0, w0, spacecraft: RigidBody | None = None, gains=None, 
         the gains belong to.
     method : ``shortest`` (sgn eta, Section 3.1), ``statistical`` (5.13)-(5.17),
         ``optimal`` (5.20)-(5.34), ``energy`` (Section 9.2.1) or ``rollout``.
+    max_steps : the step limit of each rollout (``rollout``: :func:`rollout_rule`); a rollout of
+        ``t_final / dt`` steps past it is refused before it runs.
     options : passed to the rule (for example ``error_reading="eps"`` for optimal).
     """
     from ..control.law import Controller
@@ -84,6 +92,7 @@ def select_equilibrium(q0, w0, spacecraft: RigidBody | None = None, gains=None, 
     gains = gains if gains is not None else PDPlusGains(1.0, 2.0)
     if method not in METHODS:
         raise ToolboxInputError("method", f"unknown method {method!r}; expected one of {list(METHODS)}")
+    max_steps = step_limit(max_steps, "max_steps")
     kp, kd = _pd_equivalent(gains)
     if method == "shortest":
         if options:
@@ -102,7 +111,7 @@ def select_equilibrium(q0, w0, spacecraft: RigidBody | None = None, gains=None, 
     if not isinstance(gains, (SlidingGains, PDPlusGains)):
         law = {"ExpGains": Law.PD_EXP, "NonlinearGains": Law.PD_NONLINEAR}[type(gains).__name__]
     loop = ClosedLoop(body, Controller(law, gains))
-    return rollout_rule(q0, w0, loop, t_final=t_final, **options)
+    return rollout_rule(q0, w0, loop, t_final=t_final, max_steps=max_steps, **options)
 
 
 # -- scenario-file selectors: selector(q_err0, e_w0, context) -> sign -------------------------
@@ -110,12 +119,13 @@ def _context_rule(method):
     def selector(q_err0, e_w0, context):
         loop = context.get("loop")
         t_final = context.get("t_final", 30.0)
+        max_steps = context.get("max_steps", DEFAULT_MAX_STEPS)  # the run's own step limit
         if method == "rollout" and loop is not None:
             # simulate the scenario's own loop (its reference, law and gains)
-            return rollout_rule(context["q0"], context["w0"], loop, t_final=t_final).choice
+            return rollout_rule(context["q0"], context["w0"], loop, t_final=t_final, max_steps=max_steps).choice
         body = loop.body if loop is not None else None
         gains = loop.controller.gains if loop is not None else None
-        return select_equilibrium(q_err0, e_w0, body, gains, method, t_final=t_final).choice
+        return select_equilibrium(q_err0, e_w0, body, gains, method, t_final=t_final, max_steps=max_steps).choice
 
     return selector
 

@@ -85,6 +85,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..validate import finite_float, positive
 from ..errors import SimulationError, ToolboxInputError
 from .guard import NonFiniteDerivative, solve_finite
@@ -341,6 +342,7 @@ def simulate_hybrid(
     t_eval=None,
     dt: float = 0.01,
     zeno: Optional[ZenoGuard] = None,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> HybridSolution:
     """Simulate ``system`` from x0 over tspan = (t0, tf), jspan = (j0, jmax).
 
@@ -348,7 +350,9 @@ def simulate_hybrid(
     default rtol = atol = 1e-9 as the thesis's ODE45) or ``"RK4"`` (fixed step ``dt``;
     jumps checked at every step start).  ``t_eval``: output times for the adaptive
     solvers (event points and segment ends are always added).  ``zeno``: a
-    :class:`ZenoGuard` (default 100 jumps within 1e-6 s).
+    :class:`ZenoGuard` (default 100 jumps within 1e-6 s).  ``max_steps``: a flow of
+    more than (tf - t0) / dt steps (the adaptive solvers estimated at ``dt``), or one whose
+    record would pass the memory cap, is refused before it starts (:func:`toolbox.budget.check_run`).
     """
     if not isinstance(system, HybridSystem):
         raise ToolboxInputError("system", "must be a HybridSystem")
@@ -363,9 +367,14 @@ def simulate_hybrid(
     if not np.all(np.isfinite(x)):
         raise ToolboxInputError("x0", "must be finite (NaN/inf found)")
     if solver == "RK4":
-        return _simulate_fixed(system, x, t0, tf, j0, jmax, prio, positive(dt, "dt"), zeno)
+        dt = positive(dt, "dt")
+        check_run(tf - t0, dt, max_steps, t_name="tspan", step_bytes=8.0 * (len(x) + 2))
+        return _simulate_fixed(system, x, t0, tf, j0, jmax, prio, dt, zeno)
     if solver not in ("RK45", "DOP853", "LSODA", "Radau", "BDF"):
         raise ToolboxInputError("solver", f"unknown solver {solver!r}")
+    # every solver step is recorded: a state array and its (t, j) in Python lists
+    check_run(tf - t0, positive(dt, "dt"), max_steps, t_name="tspan", adaptive=True,
+              step_bytes=8.0 * (len(x) + 2) + 150.0)
 
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..validate import positive, unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..errors import ToolboxInputError
 from ..control import hybrid as _hc
 from ..control.hybrid_kernels import NXH, hybrid_jump, hybrid_jump_distance, hybrid_rhs, hybrid_rhs_tau, hybrid_rk4
@@ -249,6 +250,7 @@ def simulate_hybrid_attitude(
     record_every: int = 1,
     jmax: int = 10**6,
     zeno: Optional[ZenoGuard] = None,
+    max_steps: int = DEFAULT_MAX_STEPS,
 ) -> HybridTrajectory:
     """Simulate a spacecraft under a Chapter 4 hybrid law (or a Section 3.4 output-feedback law).
 
@@ -270,6 +272,9 @@ def simulate_hybrid_attitude(
     dt : RK4 step (0.01 s, the thesis's ODE4).  record_every : RK4 decimation (jumps
         are always recorded).  max_step : adaptive step cap [s].
     jmax : jspan limit.  zeno : :class:`ZenoGuard`.
+    max_steps : a run of more than ``t_final / dt`` steps (the adaptive solvers estimated at ``dt``, as
+        in a scenario file), or one whose record would pass the memory cap, is refused before anything
+        is allocated (default 10 million, the ``[simulation] max_steps`` default; :func:`toolbox.budget.check_run`).
     """
     if not isinstance(body, RigidBody):
         raise ToolboxInputError("body", "must be a RigidBody")
@@ -294,8 +299,11 @@ def simulate_hybrid_attitude(
     zeno = zeno if zeno is not None else ZenoGuard()
     law = law_spec.law.value
     t_start = _time.perf_counter()
+    dt = positive(dt, "dt")
     if solver == "RK4":
-        dt = positive(dt, "dt")
+        # a recorded sample: t, j, x, tau; noise samples of 7 per step
+        row = 8.0 * (NXH + 5) / record_every + (56.0 if noise is not None else 0.0)
+        check_run(t_final, dt, max_steps, step_bytes=row, memory_hint="reduce t_final, raise dt or raise record_every")
         n = int(round(t_final / dt))
         if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
@@ -317,10 +325,12 @@ def simulate_hybrid_attitude(
         info = {"wall_s": _time.perf_counter() - t_start}
         return HybridTrajectory(solution=sol, tau=TAU, jump_kinds=kinds, law=law, system=system, info=info)
 
+    # before the initial state (compiled helpers): the engine checks again with its own record estimate
+    check_run(t_final, dt, max_steps, adaptive=True)
     x0 = _initial_state(law_spec, body, reference, q0, w0, h0, q_e0, z0, None)
     system = AttitudeHybridSystem(body, law_spec, reference, disturbance, None, max_step=max_step)
     sol = simulate_hybrid(system, x0, (0.0, t_final), (0, jmax), solver=solver, rtol=rtol, atol=atol,
-                          t_eval=t_eval, zeno=zeno)
+                          t_eval=t_eval, zeno=zeno, dt=dt, max_steps=max_steps)
     tau = np.array([system.torque(tt, xx) for tt, xx in zip(sol.t, sol.x)]) if len(sol.t) else np.zeros((0, 3))
     kinds = tuple(system.jump_kind(sol.t[i - 1], sol.x[i - 1]) for i in sol.jump_index)
     info = {"wall_s": _time.perf_counter() - t_start}

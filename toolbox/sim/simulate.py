@@ -36,7 +36,7 @@ from ..core.laws import lyapunov as _lyapunov
 from ..control.equilibrium import fixed_sign, resolve_sign as _resolve_sign, select_sign
 from ..control.law import Controller
 from ..errors import SimulationError, ToolboxInputError
-from ..budget import DEFAULT_MAX_STEPS, check_steps
+from ..budget import DEFAULT_MAX_STEPS, check_run
 from .guard import solve_finite
 from .engine import NX, attitude_rk4 as _rk4_run, rhs as _rhs, rhs_tau as _rhs_tau
 from .integrate import python_rk4_run
@@ -100,8 +100,10 @@ class ClosedLoop:
         x0[7:11] = self.reference.q_d0
         return x0
 
-    def choose_sign(self, q0, w0, noise_sample=None, t_final: float = 30.0) -> int:
-        """Equilibrium sign from the (measured, if noisy) initial error state."""
+    def choose_sign(self, q0, w0, noise_sample=None, t_final: float = 30.0,
+                    max_steps: int = DEFAULT_MAX_STEPS) -> int:
+        """Equilibrium sign from the (measured, if noisy) initial error state (``t_final`` and
+        ``max_steps``: the horizon and step limit of a selector's rollouts, ``equilibrium = "rollout"``)."""
         q0 = np.asarray(q0, float)
         w0 = np.asarray(w0, float)
         if noise_sample is not None:
@@ -111,7 +113,7 @@ class ClosedLoop:
         q_err = _qmul(_qconj(self.reference.q_d0), q0)
         w_d, _ = self.reference.rate(0.0)
         e_w = w0 - _rotation_matrix(q_err).T @ w_d
-        context = {"loop": self, "q0": q0, "w0": w0, "t_final": t_final}
+        context = {"loop": self, "q0": q0, "w0": w0, "t_final": t_final, "max_steps": max_steps}
         return select_sign(self.controller.equilibrium, q_err, e_w, context)
 
     def lyapunov(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -219,8 +221,10 @@ def simulate(
     t_eval : optional output times (adaptive solvers); default: the solver's own steps.
     record_every : RK4 records every n-th step (memory for long runs).
     sign : force the equilibrium sign, bypassing the controller's selector.
-    max_steps : RK4 runs of more than ``t_final / dt`` steps are refused before anything is allocated
-        (default 10 million, the ``[simulation] max_steps`` default).
+    max_steps : runs of more than ``t_final / dt`` steps are refused before anything is allocated
+        (default 10 million, the ``[simulation] max_steps`` default); an adaptive run is estimated at
+        ``dt`` too, as in a scenario file, and a run whose recorded samples would pass the memory cap
+        is refused naming ``t_final`` (:func:`toolbox.budget.check_run`).
     """
     if not isinstance(loop, ClosedLoop):
         raise ToolboxInputError("loop", "must be a ClosedLoop")
@@ -236,14 +240,17 @@ def simulate(
     if record_every < 1 or int(record_every) != record_every:
         raise ToolboxInputError("record_every", f"must be a positive integer, got {record_every!r}")
 
+    dt = positive(dt, "dt")
+    row = 8.0 * (1 + NX + 3)  # a recorded sample: t, x, tau
     if solver is Solver.RK4:
-        dt = positive(dt, "dt")
-        check_steps(t_final, dt, max_steps, field="max_steps", hint="reduce t_final, raise dt or raise max_steps")
+        check_run(t_final, dt, max_steps, step_bytes=row / record_every + (56.0 if loop.noise is not None else 0.0),
+                  memory_hint="reduce t_final, raise dt or raise record_every")
         n = int(round(t_final / dt))
         if abs(n * dt - t_final) > 1e-9 * max(1.0, t_final):
             raise ToolboxInputError("dt", f"t_final = {t_final} is not a whole number of steps dt = {dt}")
         noise = loop.noise.samples(n) if loop.noise is not None else np.zeros((0, 7))
-        s = sign if sign is not None else loop.choose_sign(q0, w0, noise[0] if len(noise) else None, t_final)
+        s = sign if sign is not None else loop.choose_sign(q0, w0, noise[0] if len(noise) else None, t_final,
+                                                           max_steps)
         args = loop.kernel_args(s)
         extra = loop.disturbance.torque if loop.disturbance is not None else None
         if extra is None:
@@ -260,9 +267,11 @@ def simulate(
         return Trajectory(t=T, x=X, tau=TAU, sign=s, solver=info, reference=loop.reference)
 
 
+    check_run(t_final, dt, max_steps, adaptive=True, step_bytes=row if t_eval is None else 0.0,
+              memory_hint="reduce t_final or pass t_eval (the output times)")
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
-    s = sign if sign is not None else loop.choose_sign(q0, w0, None, t_final)
+    s = sign if sign is not None else loop.choose_sign(q0, w0, None, t_final, max_steps)
     args = loop.kernel_args(s)
     J, J_inv, law, p, c, sf, ref, dist, known = args
     z4, z3 = np.zeros(4), np.zeros(3)

@@ -149,7 +149,7 @@ def _evaluate_batched(sc, scenarios, idx, q0, w0, progress):
         b = min(a + per_call, len(idx))
         G = np.repeat(P[a:b], n_runs, axis=0)
         r = simulate_batch(loop, np.tile(q0, (b - a, 1)), np.tile(w0, (b - a, 1)), sc.t_final, dt=sc.dt,
-                           sign=np.tile(sign, b - a), gains=G, settle_deg=sc.settle_deg,
+                           sign=np.tile(sign, b - a), gains=G, settle_deg=sc.settle_deg, max_steps=sc.max_steps,
                            run_index=np.tile(np.arange(n_runs), b - a))
         for m in METRICS:
             out[m][a:b] = np.asarray(getattr(r, m), dtype=float).reshape(b - a, n_runs)
