@@ -1,5 +1,5 @@
-"""Ctrl-C stops a campaign within about a second with nothing at --out; a writer killed mid-save leaves
-the previous file intact; --out names exactly the file written."""
+"""Ctrl-C stops a campaign within two seconds with nothing at --out; a writer killed mid-save leaves the
+previous file intact; --out names exactly the file written."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -28,28 +29,104 @@ w = "normal"
 """
 
 
+INTERRUPTED = "error: interrupted; nothing was written"
+COMPILING = "campaign: compiling kernels"  # the phase lines of TOOLBOX_PROGRESS=1 start so
+RUNNING = "campaign: running"
+PHASES = ["campaign: compiling kernels (or loading them from the Numba cache)", "campaign: running 5000000 runs in chunks"]
+#: seconds from SIGINT to the command's exit
+STOP_S = 2.0
+
+
+class _Command:
+    """``toolbox campaign FILE --out OUT`` in a subprocess, its stderr read line by line by a thread
+    (``TOOLBOX_PROGRESS=1``: one line as each phase starts)."""
+
+    def __init__(self, scen, out, env=None):
+        self.lines, self._lock = [], threading.Lock()
+        self.proc = subprocess.Popen([sys.executable, "-m", "toolbox.cli", "campaign", str(scen), "--out", str(out)],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                     env={**os.environ, "TOOLBOX_PROGRESS": "1", **(env or {})})
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        for line in self.proc.stderr:
+            with self._lock:
+                self.lines.append(line.rstrip("\n"))
+
+    def stderr(self) -> list:
+        with self._lock:
+            return list(self.lines)
+
+    def wait_for(self, prefix: str, deadline_s: float) -> float:
+        """Block until a stderr line starts with ``prefix``; returns the seconds waited."""
+        t = time.monotonic()
+        while not any(line.startswith(prefix) for line in self.stderr()):
+            assert self.proc.poll() is None, f"exited {self.proc.returncode} before {prefix!r}: {self.stderr()}"
+            assert time.monotonic() - t < deadline_s, f"no {prefix!r} within {deadline_s} s: {self.stderr()}"
+            time.sleep(0.05)
+        return time.monotonic() - t
+
+    def interrupt(self) -> float:
+        """SIGINT, then the seconds until the process exits (measured from the signal; the wait is retried
+        once, so a slow stop is measured rather than killed)."""
+        t0 = time.monotonic()
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.wait(timeout=STOP_S)
+        except subprocess.TimeoutExpired:
+            self.proc.wait(timeout=60)
+        elapsed = time.monotonic() - t0
+        self._reader.join(10)
+        return elapsed
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def _assert_stopped(cmd, elapsed, out, tmp_path, phases):
+    err = cmd.stderr()
+    assert elapsed < STOP_S, f"took {elapsed:.2f} s to stop after SIGINT"
+    assert cmd.proc.returncode == 130, err
+    assert err[:-1] == phases, err  # the phases it reached
+    assert err[-1] == INTERRUPTED, err  # the one error line: no traceback, no "Exception ignored"
+    assert not any("Traceback" in line or "Exception ignored" in line for line in err), err
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name != "long.toml"] == []  # no temporary file left either
+
+
 def test_sigint_stops_a_campaign_within_two_seconds(tmp_path):
+    """Once the chunks run (the warm-up of a warm cache takes seconds on a loaded host), SIGINT stops it."""
     scen = tmp_path / "long.toml"
     scen.write_text(LONG)
     out = tmp_path / "c.npz"
-    proc = subprocess.Popen([sys.executable, "-m", "toolbox.cli", "campaign", str(scen), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    cmd = _Command(scen, out)
     try:
-        # past the warm-up (the JIT compile or cache load takes seconds on a loaded host), into the chunks
-        time.sleep(30.0)
-        assert proc.poll() is None, proc.communicate()
-        t0 = time.monotonic()
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-        elapsed = time.monotonic() - t0
+        cmd.wait_for(RUNNING, 120.0)
+        time.sleep(0.5)  # inside the chunks
+        assert cmd.proc.poll() is None, cmd.stderr()
+        elapsed = cmd.interrupt()
     finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert elapsed < 2.0, f"took {elapsed:.2f} s to stop"
-    assert proc.returncode == 130, err
-    assert err.splitlines() == ["error: interrupted; nothing was written"], err
-    assert not out.exists()
-    assert [p for p in tmp_path.iterdir() if p.name != "long.toml"] == []  # no temporary file left either
+        cmd.kill()
+    _assert_stopped(cmd, elapsed, out, tmp_path, PHASES)
+
+
+def test_the_phase_lines_are_one_line_each_and_only_on_request(capfd, monkeypatch):
+    from toolbox.batch import run_campaign
+
+    d = {"controller": {"law": "pd+"}, "simulation": {"t_final": 0.5, "solver": "RK4"},
+         "campaign": {"runs": 8, "q": "uniform", "w": "normal"}}
+    monkeypatch.delenv("TOOLBOX_PROGRESS", raising=False)
+    run_campaign(d)
+    assert capfd.readouterr().err == ""  # not a terminal, no variable: silent, as before
+    monkeypatch.setenv("TOOLBOX_PROGRESS", "1")
+    run_campaign(d)
+    assert capfd.readouterr().err.splitlines() == [
+        "campaign: compiling kernels (or loading them from the Numba cache)", "campaign: running 8 runs in chunks"]
+    run_campaign(d, progress=False)  # --json turns progress off
+    assert capfd.readouterr().err == ""
 
 
 def test_writer_killed_mid_save_leaves_the_previous_file(tmp_path, monkeypatch):

@@ -19,12 +19,18 @@ for any worker count, chunk size, retry, and local versus cluster execution:
 Timing: ``startup_s`` is the cluster start plus the JIT compile/cache load
 (a one-step warm-up of every kernel, on every Dask worker); ``runs_per_s`` is
 ``runs / (wall_s - startup_s)``.
+
+Progress: a tqdm bar on a terminal; with the environment variable ``TOOLBOX_PROGRESS=1``
+also one line on stderr as each phase starts (``campaign: compiling kernels ...`` before
+the warm-up, ``campaign: running N runs in chunks`` before the first chunk), on any stderr,
+for logs and for tools that wait for a phase.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -311,6 +317,16 @@ class CampaignResult:
 # ---------------------------------------------------------------------------
 # runner
 # ---------------------------------------------------------------------------
+#: environment variable: "1" prints one stderr line as each campaign phase starts
+PROGRESS_ENV = "TOOLBOX_PROGRESS"
+
+
+def _phase(progress, message: str) -> None:
+    """One line ``campaign: <message>`` on stderr when ``TOOLBOX_PROGRESS=1`` (and progress is not off)."""
+    if progress is not False and os.environ.get(PROGRESS_ENV, "").strip() not in ("", "0"):
+        print(f"campaign: {message}", file=sys.stderr, flush=True)
+
+
 def _progress_bar(progress, total):
     use = progress if progress is not None else sys.stderr.isatty()
     if not use:
@@ -340,8 +356,8 @@ def run_campaign(
     ``chunk_size``: runs per execution chunk (default: time-sized in-process, about
     four chunks per Dask worker); it never changes the results.  Without it, in-process chunks are
     sized to about :data:`CHUNK_SECONDS` of wall time each, so Ctrl-C (KeyboardInterrupt) stops a
-    campaign within about that time.  ``progress``:
-    tqdm bar (default only when stderr is a TTY).
+    campaign within about that time.  ``progress``: tqdm bar (default only when stderr is a TTY);
+    ``TOOLBOX_PROGRESS=1`` adds one stderr line per phase (:func:`_phase`).
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
@@ -378,14 +394,18 @@ def run_campaign(
         if distributed:
             # every worker compiles / loads its kernels now; a worker lost here is
             # simply replaced (its tasks are rescheduled), so errors are not fatal
+            _phase(progress, "compiling kernels on the workers (or loading them from the Numba cache)")
             client.run(_warmup, spec, on_error="return")
             startup = time.perf_counter() - t0
+            _phase(progress, f"running {spec.runs} runs in {len(chunks)} chunks")
             bar = _progress_bar(progress, spec.runs)
             results = _run_dask(client, spec, chunks, bar)
             execution = {"mode": "dask", "scheduler": client.scheduler.address, "workers": n_workers}
         else:
+            _phase(progress, "compiling kernels (or loading them from the Numba cache)")
             startup = time.perf_counter() - t0 + _warmup(spec)
             interrupt.check()
+            _phase(progress, f"running {spec.runs} runs in chunks")
             bar = _progress_bar(progress, spec.runs)
             if chunks is None:  # time-sized chunks: Ctrl-C stops the campaign within about CHUNK_SECONDS
                 results = _run_timed(spec, workers, bar)
