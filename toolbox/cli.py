@@ -58,6 +58,10 @@ class _OneLineGroup(click.Group):
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
         except (_Interrupted, KeyboardInterrupt, click.Abort):
+            if args is None:  # the command's own process: exit without the interpreter's final collection,
+                import gc  # which over the compiled kernels took 0.3-0.4 s of the stop (0.04 s frozen)
+
+                gc.freeze()
             _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
         except click.UsageError as exc:
             _fail(exc.format_message(), EXIT_USAGE)

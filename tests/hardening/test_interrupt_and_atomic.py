@@ -1,5 +1,5 @@
-"""Ctrl-C stops a campaign within two seconds with nothing at --out; a writer killed mid-save leaves the
-previous file intact; --out names exactly the file written."""
+"""Ctrl-C stops a campaign within two seconds with nothing at --out, in its chunks and in the one-off JIT
+compilation; a writer killed mid-save leaves the previous file intact; --out names exactly the file written."""
 
 from __future__ import annotations
 
@@ -111,6 +111,67 @@ def test_sigint_stops_a_campaign_within_two_seconds(tmp_path):
     finally:
         cmd.kill()
     _assert_stopped(cmd, elapsed, out, tmp_path, PHASES)
+
+
+def test_sigint_during_the_jit_compilation_stops_the_campaign(tmp_path, tmp_path_factory):
+    """A cold Numba cache (an empty NUMBA_CACHE_DIR) compiles the kernels for many seconds; SIGINT in the middle
+    of it stops the command as promptly, with the same one line and nothing written."""
+    scen = tmp_path / "long.toml"
+    scen.write_text(LONG)
+    out = tmp_path / "c.npz"
+    cache = tmp_path_factory.mktemp("numba-cache")
+    cmd = _Command(scen, out, env={"NUMBA_CACHE_DIR": str(cache)})
+    try:
+        cmd.wait_for(COMPILING, 120.0)
+        time.sleep(2.0)  # into the compilation (it takes 10-30 s here)
+        assert cmd.proc.poll() is None and not any(line.startswith(RUNNING) for line in cmd.stderr()), cmd.stderr()
+        elapsed = cmd.interrupt()
+    finally:
+        cmd.kill()
+    _assert_stopped(cmd, elapsed, out, tmp_path, PHASES[:1])
+
+
+def test_a_ctrl_c_dropped_inside_a_ctypes_callback_is_remembered_and_not_printed(capfd):
+    """The JIT compiler's callbacks drop a KeyboardInterrupt (printing "Exception ignored"); the campaign's
+    handler remembers it, its unraisable hook keeps it off stderr, and check() raises it."""
+    import ctypes
+
+    from toolbox.batch.campaign import _Interrupt
+
+    it = _Interrupt()
+    callback = ctypes.CFUNCTYPE(None)(lambda: it.handler(signal.SIGINT, None))
+    previous = sys.unraisablehook  # pytest's own; Python's default prints to stderr
+    try:
+        sys.unraisablehook = sys.__unraisablehook__
+        callback()  # without the campaign's hook: what a user would see
+        assert "Exception ignored" in capfd.readouterr().err and it.seen
+        it.seen = False
+        it.previous_hook, sys.unraisablehook = sys.__unraisablehook__, it.unraisable
+        callback()
+    finally:
+        sys.unraisablehook = previous
+    assert capfd.readouterr().err == "" and it.seen
+    with pytest.raises(KeyboardInterrupt):
+        it.check()
+
+
+def test_a_failure_after_a_dropped_ctrl_c_is_the_ctrl_c(monkeypatch):
+    """Numba's cache save fails (RuntimeError) when the interrupted callback never stored its object code:
+    the campaign reports the Ctrl-C, not the failure it caused."""
+    from toolbox.batch import campaign as C
+
+    def warmup(spec):
+        try:
+            C._INTERRUPT.handler(signal.SIGINT, None)  # the Ctrl-C, raised inside a callback and dropped
+        except KeyboardInterrupt:
+            pass
+        raise RuntimeError("no compiled object yet")
+
+    monkeypatch.setattr(C, "_warmup", warmup)
+    d = {"controller": {"law": "pd+"}, "simulation": {"t_final": 0.5, "solver": "RK4"},
+         "campaign": {"runs": 8, "q": "uniform", "w": "normal"}}
+    with pytest.raises(KeyboardInterrupt):
+        C.run_campaign(d, progress=False)
 
 
 def test_the_phase_lines_are_one_line_each_and_only_on_request(capfd, monkeypatch):

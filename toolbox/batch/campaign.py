@@ -95,14 +95,19 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
 
 
 def _warmup(spec: CampaignSpec) -> float:
-    """Compile (or load from cache) every kernel the campaign needs; returns seconds."""
+    """Compile (or load from cache) every kernel the campaign needs; returns seconds.
+
+    After each kernel the Ctrl-C flag is checked (:class:`_Interrupt`): a Ctrl-C that the JIT
+    compiler dropped stops the campaign before the next kernel compiles, not after all of them."""
     t = time.perf_counter()
     q = np.array([[1.0, 0.0, 0.0, 0.0]])
     w = np.zeros((1, 3))
     for v in spec.variants:
         simulate_batch(spec.loop(v), q, w, spec.dt, dt=spec.dt, sign=1)
+        _INTERRUPT.check()
     if spec.record:
         simulate_batch(spec.loop(spec.variants[0]), q, w, spec.dt, dt=spec.dt, sign=1, record=[0])
+        _INTERRUPT.check()
     return time.perf_counter() - t
 
 
@@ -112,11 +117,14 @@ def _chunks(runs: int, chunk_size: int):
 
 class _Interrupt:
     """SIGINT during a campaign: raise KeyboardInterrupt as Python does, and remember it, because a
-    KeyboardInterrupt raised inside a ctypes callback (the JIT compiler's) is printed and dropped.
-    :meth:`check` re-raises it between chunks."""
+    KeyboardInterrupt raised inside a ctypes callback (the JIT compiler's: LLVM calls Numba's object
+    cache hooks while it emits machine code) is printed as "Exception ignored ..." and dropped.
+    :meth:`check` re-raises it between kernels of the warm-up and between chunks; while installed,
+    :meth:`unraisable` keeps the dropped one off stderr (the command prints one line for it)."""
 
     def __init__(self):
         self.seen = False
+        self.previous = self.previous_hook = None
 
     def handler(self, signum, frame):
         self.seen = True
@@ -126,15 +134,23 @@ class _Interrupt:
         if self.seen:
             raise KeyboardInterrupt
 
+    def unraisable(self, info):
+        """``sys.unraisablehook``: a KeyboardInterrupt of :meth:`handler` is remembered, not printed."""
+        if self.seen and info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+            return
+        (self.previous_hook or sys.__unraisablehook__)(info)
+
     def install(self):
-        """Take over SIGINT (main thread, default handler only); :meth:`restore` gives it back."""
+        """Take over SIGINT (main thread, default handler only) and the unraisable hook;
+        :meth:`restore` gives both back."""
         import signal
         import threading
 
-        self.seen, self.previous = False, None
+        self.seen, self.previous, self.previous_hook = False, None, None
         if threading.current_thread() is threading.main_thread() and \
                 signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self.previous = signal.signal(signal.SIGINT, self.handler)
+            self.previous_hook, sys.unraisablehook = sys.unraisablehook, self.unraisable
         return self
 
     def restore(self):
@@ -143,6 +159,8 @@ class _Interrupt:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
             self.previous = None
+        if self.previous_hook is not None:
+            sys.unraisablehook, self.previous_hook = self.previous_hook, None
 
 
 _INTERRUPT = _Interrupt()
@@ -356,8 +374,9 @@ def run_campaign(
     ``chunk_size``: runs per execution chunk (default: time-sized in-process, about
     four chunks per Dask worker); it never changes the results.  Without it, in-process chunks are
     sized to about :data:`CHUNK_SECONDS` of wall time each, so Ctrl-C (KeyboardInterrupt) stops a
-    campaign within about that time.  ``progress``: tqdm bar (default only when stderr is a TTY);
-    ``TOOLBOX_PROGRESS=1`` adds one stderr line per phase (:func:`_phase`).
+    campaign within about that time; during the one-off JIT compilation it stops it at the next
+    return to Python (see :class:`_Interrupt`).  ``progress``: tqdm bar (default only when stderr
+    is a TTY); ``TOOLBOX_PROGRESS=1`` adds one stderr line per phase (:func:`_phase`).
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
@@ -419,6 +438,10 @@ def run_campaign(
             import numba
 
             execution = {"mode": "in-process", "threads": workers or numba.get_num_threads()}
+    except Exception:
+        if interrupt.seen:  # a failure after a Ctrl-C that the compiler dropped is that Ctrl-C: e.g. Numba's
+            raise KeyboardInterrupt from None  # cache save misses the object code the interrupted hook never stored
+        raise
     finally:
         interrupt.restore()
         if bar is not None:
