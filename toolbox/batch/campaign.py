@@ -19,12 +19,18 @@ for any worker count, chunk size, retry, and local versus cluster execution:
 Timing: ``startup_s`` is the cluster start plus the JIT compile/cache load
 (a one-step warm-up of every kernel, on every Dask worker); ``runs_per_s`` is
 ``runs / (wall_s - startup_s)``.
+
+Progress: a tqdm bar on a terminal; with the environment variable ``TOOLBOX_PROGRESS=1``
+also one line on stderr as each phase starts (``campaign: compiling kernels ...`` before
+the warm-up, ``campaign: running N runs in chunks`` before the first chunk), on any stderr,
+for logs and for tools that wait for a phase.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -75,7 +81,7 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
         loop = spec.loop(v)
         sign = v.sign if v.sign is not None else None
         r = simulate_batch(loop, st["q0"], st["w0"], spec.t_final, dt=spec.dt, sign=sign, threads=threads,
-                           run_index=np.arange(start, stop), settle_deg=spec.settle_deg)
+                           run_index=np.arange(start, stop), settle_deg=spec.settle_deg, max_steps=spec.max_steps)
         out[v.name] = {"J_p": r.J_p, "J_q": r.J_q, "J_w": r.J_w, "sign": r.sign.astype(np.int8),
                        "eps_f": r.eps_f, "w_f": np.linalg.norm(r.w_f, axis=1),
                        **{m: getattr(r, m) for m in METRICS}}
@@ -89,14 +95,19 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
 
 
 def _warmup(spec: CampaignSpec) -> float:
-    """Compile (or load from cache) every kernel the campaign needs; returns seconds."""
+    """Compile (or load from cache) every kernel the campaign needs; returns seconds.
+
+    After each kernel the Ctrl-C flag is checked (:class:`_Interrupt`): a Ctrl-C that the JIT
+    compiler dropped stops the campaign before the next kernel compiles, not after all of them."""
     t = time.perf_counter()
     q = np.array([[1.0, 0.0, 0.0, 0.0]])
     w = np.zeros((1, 3))
     for v in spec.variants:
         simulate_batch(spec.loop(v), q, w, spec.dt, dt=spec.dt, sign=1)
+        _INTERRUPT.check()
     if spec.record:
         simulate_batch(spec.loop(spec.variants[0]), q, w, spec.dt, dt=spec.dt, sign=1, record=[0])
+        _INTERRUPT.check()
     return time.perf_counter() - t
 
 
@@ -106,11 +117,14 @@ def _chunks(runs: int, chunk_size: int):
 
 class _Interrupt:
     """SIGINT during a campaign: raise KeyboardInterrupt as Python does, and remember it, because a
-    KeyboardInterrupt raised inside a ctypes callback (the JIT compiler's) is printed and dropped.
-    :meth:`check` re-raises it between chunks."""
+    KeyboardInterrupt raised inside a ctypes callback (the JIT compiler's: LLVM calls Numba's object
+    cache hooks while it emits machine code) is printed as "Exception ignored ..." and dropped.
+    :meth:`check` re-raises it between kernels of the warm-up and between chunks; while installed,
+    :meth:`unraisable` keeps the dropped one off stderr (the command prints one line for it)."""
 
     def __init__(self):
         self.seen = False
+        self.previous = self.previous_hook = None
 
     def handler(self, signum, frame):
         self.seen = True
@@ -120,15 +134,23 @@ class _Interrupt:
         if self.seen:
             raise KeyboardInterrupt
 
+    def unraisable(self, info):
+        """``sys.unraisablehook``: a KeyboardInterrupt of :meth:`handler` is remembered, not printed."""
+        if self.seen and info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+            return
+        (self.previous_hook or sys.__unraisablehook__)(info)
+
     def install(self):
-        """Take over SIGINT (main thread, default handler only); :meth:`restore` gives it back."""
+        """Take over SIGINT (main thread, default handler only) and the unraisable hook;
+        :meth:`restore` gives both back."""
         import signal
         import threading
 
-        self.seen, self.previous = False, None
+        self.seen, self.previous, self.previous_hook = False, None, None
         if threading.current_thread() is threading.main_thread() and \
                 signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self.previous = signal.signal(signal.SIGINT, self.handler)
+            self.previous_hook, sys.unraisablehook = sys.unraisablehook, self.unraisable
         return self
 
     def restore(self):
@@ -137,6 +159,8 @@ class _Interrupt:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
             self.previous = None
+        if self.previous_hook is not None:
+            sys.unraisablehook, self.previous_hook = self.previous_hook, None
 
 
 _INTERRUPT = _Interrupt()
@@ -311,6 +335,16 @@ class CampaignResult:
 # ---------------------------------------------------------------------------
 # runner
 # ---------------------------------------------------------------------------
+#: environment variable: "1" prints one stderr line as each campaign phase starts
+PROGRESS_ENV = "TOOLBOX_PROGRESS"
+
+
+def _phase(progress, message: str) -> None:
+    """One line ``campaign: <message>`` on stderr when ``TOOLBOX_PROGRESS=1`` (and progress is not off)."""
+    if progress is not False and os.environ.get(PROGRESS_ENV, "").strip() not in ("", "0"):
+        print(f"campaign: {message}", file=sys.stderr, flush=True)
+
+
 def _progress_bar(progress, total):
     use = progress if progress is not None else sys.stderr.isatty()
     if not use:
@@ -340,8 +374,9 @@ def run_campaign(
     ``chunk_size``: runs per execution chunk (default: time-sized in-process, about
     four chunks per Dask worker); it never changes the results.  Without it, in-process chunks are
     sized to about :data:`CHUNK_SECONDS` of wall time each, so Ctrl-C (KeyboardInterrupt) stops a
-    campaign within about that time.  ``progress``:
-    tqdm bar (default only when stderr is a TTY).
+    campaign within about that time; during the one-off JIT compilation it stops it at the next
+    return to Python (see :class:`_Interrupt`).  ``progress``: tqdm bar (default only when stderr
+    is a TTY); ``TOOLBOX_PROGRESS=1`` adds one stderr line per phase (:func:`_phase`).
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec).with_overrides(runs=runs, seed=seed)
@@ -378,14 +413,18 @@ def run_campaign(
         if distributed:
             # every worker compiles / loads its kernels now; a worker lost here is
             # simply replaced (its tasks are rescheduled), so errors are not fatal
+            _phase(progress, "compiling kernels on the workers (or loading them from the Numba cache)")
             client.run(_warmup, spec, on_error="return")
             startup = time.perf_counter() - t0
+            _phase(progress, f"running {spec.runs} runs in {len(chunks)} chunks")
             bar = _progress_bar(progress, spec.runs)
             results = _run_dask(client, spec, chunks, bar)
             execution = {"mode": "dask", "scheduler": client.scheduler.address, "workers": n_workers}
         else:
+            _phase(progress, "compiling kernels (or loading them from the Numba cache)")
             startup = time.perf_counter() - t0 + _warmup(spec)
             interrupt.check()
+            _phase(progress, f"running {spec.runs} runs in chunks")
             bar = _progress_bar(progress, spec.runs)
             if chunks is None:  # time-sized chunks: Ctrl-C stops the campaign within about CHUNK_SECONDS
                 results = _run_timed(spec, workers, bar)
@@ -399,6 +438,10 @@ def run_campaign(
             import numba
 
             execution = {"mode": "in-process", "threads": workers or numba.get_num_threads()}
+    except Exception:
+        if interrupt.seen:  # a failure after a Ctrl-C that the compiler dropped is that Ctrl-C: e.g. Numba's
+            raise KeyboardInterrupt from None  # cache save misses the object code the interrupted hook never stored
+        raise
     finally:
         interrupt.restore()
         if bar is not None:
@@ -418,7 +461,7 @@ def run_campaign(
         idx = list(spec.record)
         q0, w0 = (st["q0"], st["w0"]) if st is not None else (res.q0, res.w0)
         r = simulate_batch(spec.loop(v), q0[idx], w0[idx], spec.t_final, dt=spec.dt,
-                           sign=v.sign, record=range(len(idx)))
+                           sign=v.sign, record=range(len(idx)), max_steps=spec.max_steps)
         res.trajectories = {idx[k]: tr for k, tr in r.trajectories.items()}
     if spec.accuracy_sample:
         res.accuracy = accuracy_check(res, sample=spec.accuracy_sample)
@@ -564,7 +607,7 @@ def run_translational_campaign(spec, *, runs: Optional[int] = None, seed: Option
         for a in range(0, spec.runs, chunk_size):
             b = min(a + chunk_size, spec.runs)
             parts.append(batch_translational(g, st["rho0"][a:b], st["rho_dot0"][a:b], t_final=ts.t_final, dt=ts.dt,
-                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f))
+                                             orbit=orbit, rho_d=ts.rho_d, m_f=ts.m_f, max_steps=ts.max_steps))
         res = {k: np.concatenate([p[k] for p in parts]) for k in TRANS_FUNCTIONALS + ("final_error",)}
         res["summary"] = {k: _translational_stats(res[k]) for k in TRANS_FUNCTIONALS}
         out[name] = res
