@@ -54,9 +54,26 @@ SLOW_TESTS = (
 )
 
 
+#: Files whose tests are spread over both workers (each is long and compiles little of its own);
+#: every other file runs whole on one worker (below).
+SPREAD_FILES = ("tests/test_examples.py", "tests/test_notebooks.py", "tests/cli/test_cli.py")
+
+
 def pytest_collection_modifyitems(config, items):
+    """Mark the slow tests, and keep each test file on one ``make test`` worker.
+
+    The first call of a compiled kernel in a process compiles it (15-40 s for a batched
+    campaign kernel on a fresh clone; later processes load it from Numba's cache), so two
+    workers running tests of one file side by side compile the same kernels twice.  Each file
+    is therefore one ``xdist_group`` (``--dist loadgroup`` hands whole groups to a worker),
+    except :data:`SPREAD_FILES` and the tests that already name a group (the shared
+    reproduction studies).
+    """
     import pytest
 
     for item in items:
         if item.nodeid.startswith(SLOW_TESTS):
             item.add_marker(pytest.mark.slow)
+        path = item.nodeid.split("::", 1)[0]
+        if path not in SPREAD_FILES and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(f"file:{path}"))
