@@ -36,6 +36,13 @@ With the closure flag ``GAINS`` the law parameters are a block array ``P (10, B)
 (one packed row per run, the layout of ``Controller.packed()[1]``), loaded per
 lane inside the run loop; without it (the default) the shared tuple ``p`` is a
 loop constant, so the shared-gain kernel is the one it was (bit-identical).
+``GAINS_LAW`` takes rows 0-8 per run and the torque limit ``p[9]`` shared (what a
+gain study needs); ``GAINS_ALL`` takes the limit per run too.  A per-lane limit
+adds one more stream to the loop's memory dependences, and with it the saturated
+loop no longer vectorises (LLVM gives up its runtime alias checks): measured on
+AVX2, PD+ with a 0.5 N m limit, 16,384 runs, the per-lane limit ran at 0.32-0.45x
+the shared-gain rate and compiled to 146 ymm references against 1,075; with the
+limit shared, 1,056.
 
 The per-run sign array ``S`` (B,) is the fixed equilibrium sign s of the Chapter 3
 laws, or the hybrid variable h of the Chapter 4 laws (updated in place at jumps).
@@ -360,7 +367,7 @@ def _metrics(pk2, pkax, kout, k, f, cset):
 
 
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
-           sat: bool, hyb: int, noise: int, inertia: tuple, gains: bool = False):
+           sat: bool, hyb: int, noise: int, inertia: tuple, gains: int = 0):
     LAW = int(law)
     C = (int(codes[0]), int(codes[1]), int(codes[2]))
     TRACK = bool(track)
@@ -374,7 +381,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     JIC = np.array(inertia[9:], dtype=np.float64).reshape(3, 3)
     HYB = int(hyb)
     NOISE = int(noise)
-    GAINS = bool(gains)
+    GAINS = int(gains)
     # part of the closure, hence of Numba's cache key (the njit options are not)
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
@@ -460,7 +467,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         elif NOISE == NOISE_BOX:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                         pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                              P[9, i] if SAT else math.inf) if GAINS else pt
+                              (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
                         f = _closed_loop_rhs_s(
                             LAW, C, DIAG, pr, S[i], J, Jt, Jit,
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
@@ -484,7 +491,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     elif NOISE == NOISE_BOX:
                         n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                     pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                          P[9, i] if SAT else math.inf) if GAINS else pt
+                          (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
                     f = _closed_loop_rhs_s(
                         LAW, C, DIAG, pr, S[i], J, Jt, Jit,
                         X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
@@ -496,7 +503,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
             for i in range(B):
                 s = S[i]
                 pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                      P[9, i] if SAT else math.inf) if GAINS else pt
+                      (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
                 q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                 w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
                 if NOISE == NOISE_ARRAY:
@@ -592,19 +599,22 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
 
 
 _KERNELS: dict = {}
+#: per-run parameters: none (shared p), rows 0-8 per run with the shared limit p[9], all ten per run
+GAINS_NONE, GAINS_LAW, GAINS_ALL = 0, 1, 2
 
 
 def get_kernels(law: int, codes, *, track: bool, diag: bool, record: bool = False, block: int = BLOCK,
                 fastmath=FASTMATH, sat: bool = True, hyb: int = HYB_NONE, noise: int = NOISE_NONE,
-                J=None, J_inv=None, gains: bool = False):
+                J=None, J_inv=None, gains: int = GAINS_NONE):
     """(run_block, run_blocks) compiled for this configuration and inertia J, J^-1 (memoised);
-    ``gains``: per-run law parameters (a block array P) instead of the shared p."""
+    ``gains``: per-run law parameters (a block array P) instead of the shared p: ``GAINS_LAW``
+    (rows 0-8, the torque limit p[9] shared) or ``GAINS_ALL`` (module docstring)."""
     J = np.diag([4.35, 4.33, 3.664]) if J is None else np.asarray(J, dtype=float)
     J_inv = np.linalg.inv(J) if J_inv is None else np.asarray(J_inv, dtype=float)
     inertia = tuple(float(v) for v in np.concatenate((J.ravel(), J_inv.ravel())))
     fm = fastmath if isinstance(fastmath, bool) else frozenset(fastmath)
     key = (int(law), tuple(int(c) for c in codes), bool(track), bool(diag), bool(record), int(block), fm,
-           bool(sat), int(hyb), int(noise), inertia, bool(gains))
+           bool(sat), int(hyb), int(noise), inertia, int(gains))
     if key not in _KERNELS:
         _KERNELS[key] = _build(*key[:6], set(fm) if not isinstance(fm, bool) else fm, *key[7:])
     return _KERNELS[key]

@@ -53,7 +53,7 @@ from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
 from ._kernels import (
     BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, IPK2, IPKAX, ISETTLE, NOISE_ARRAY, NOISE_NONE,
-    NOISE_BOX, NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
+    GAINS_ALL, GAINS_LAW, GAINS_NONE, NOISE_BOX, NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
 )
 
 __all__ = ["BatchRun", "HybridLoop", "simulate_batch", "equilibrium_signs", "kernels_for"]
@@ -178,7 +178,16 @@ def kernels_for(loop, record: bool = False, noise: int = NOISE_NONE, gains=None)
     # the saturation is compiled in if any run has a finite per-axis limit p[9]
     sat = bool(np.isfinite(p[9])) if gains is None else bool(np.any(np.isfinite(gains[:, 9])))
     return get_kernels(law, tuple(c), track=track, diag=diag, record=record, sat=sat, hyb=hyb, noise=noise,
-                       J=J, J_inv=Ji, gains=gains is not None)
+                       J=J, J_inv=Ji, gains=_gains_mode(gains))
+
+
+def _gains_mode(gains) -> int:
+    """How the kernel takes per-run rows: GAINS_LAW when every run has the same torque limit
+    (column 9 shared, the loop stays vectorised), GAINS_ALL when the limits differ."""
+    if gains is None:
+        return GAINS_NONE
+    lim = gains[:, 9]
+    return GAINS_LAW if len(lim) == 0 or np.all(lim == lim[0]) else GAINS_ALL
 
 
 def _check_gains(gains, n):
@@ -326,6 +335,9 @@ def simulate_batch(
     cset = float(np.cos(np.radians(settle) / 2.0))
     s = equilibrium_signs(loop, q0, w0, sign)
     law, p, c, hyb, H, known = _packed(loop)
+    if _gains_mode(gains) == GAINS_LAW and n:
+        p = np.array(p, dtype=float)
+        p[9] = gains[0, 9]  # the runs' common torque limit, shared (rows 0-8 per run)
     # noise: given samples, the loop's stream, or none
     sq = sw = 0.0
     mode = NOISE_NONE
