@@ -321,7 +321,8 @@ def tune(file, grid, runs, out_dir, as_json):
         return 0 if res.pareto else 1
     from .report import format_table
 
-    click.echo(f"Theorem {res.theorem}, law {res.law}: {len(res.points)} gain points, {out['feasible_points']} "
+    who = f"law {res.law}" if res.kind == "attitude" else res.law
+    click.echo(f"Theorem {res.theorem}, {who}: {len(res.points)} gain points, {out['feasible_points']} "
                f"certified and covering the scenario, {out['candidates']} also within the constraints; "
                f"{res.evaluated} simulated x {res.runs} runs in {res.wall_s:.1f} s")
     if not res.pareto:

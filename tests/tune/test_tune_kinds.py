@@ -106,8 +106,6 @@ def test_kinds_without_gains_to_tune_are_refused():
 
 
 def test_tune_cli_on_a_synchronization_file(tmp_path):
-    import tomllib  # noqa: F401  (the file is written as TOML by hand below)
-
     f = tmp_path / "sync.toml"
     f.write_text(open(EX + "synchronization.toml").read().replace("t_final = 100.0", "t_final = 20.0")
                  + '\n[tune]\nvary = { "follower.kp" = [0.3, 3.0], "follower.kd" = [0.3, 3.0] }\ngrid = 2\n'
@@ -115,6 +113,27 @@ def test_tune_cli_on_a_synchronization_file(tmp_path):
     r = CliRunner().invoke(main, ["tune", str(f), "--json"])
     assert r.exit_code == 0, r.output
     out = json.loads(r.output)
-    assert out["theorem"] == "6.1" and out["points"] == 4 and out["best"]["gains"].keys() == {"follower.kp", "follower.kd"}
+    assert out["theorem"] == "6.1" and out["kind"] == "synchronization" and out["points"] == 4
+    assert out["best"]["gains"].keys() == {"follower.kp", "follower.kd"}
+    r = CliRunner().invoke(main, ["tune", str(f), "--out", str(tmp_path / "fig")])
+    assert r.exit_code == 0, r.output
+    assert r.output.startswith("Theorem 6.1, synchronization, pd+: 4 gain points")
+    for name in ("feasibility_map.png", "pareto_front.png", "tune.json"):
+        assert (tmp_path / "fig" / name).stat().st_size > 0
     r = CliRunner().invoke(main, ["simulate", str(f), "--json"])  # the same file runs through simulate
     assert r.exit_code == 0, r.output
+
+
+@pytest.mark.parametrize("example, bad", [
+    ("synchronization.toml", {"vary": {"follower.kp": [1.0, 0.5]}}),  # low above high
+    ("reconfiguration_static.toml", {"vary": {"controller.K_p": [0.1, 1.0]}, "objectives": ["J_p"]}),
+    ("formation_translation.toml", {"vary": {"controller.kp": [0.1, 1.0]}}),  # the law's key is K_p
+])
+def test_every_command_rejects_a_bad_tune_section(example, bad):
+    """simulate (and check, campaign, report: they read the file the same way) rejects the [tune]
+    mistakes tune would, naming the field."""
+    raw = parse_toml(EX + example)
+    raw["tune"] = bad
+    with pytest.raises(ToolboxInputError) as e:
+        simulate_any(raw)
+    assert e.value.field.startswith("tune.")

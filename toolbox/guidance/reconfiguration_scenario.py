@@ -130,6 +130,10 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
             raise ToolboxInputError(k, f"unknown section or key for kind = 'reconfiguration'; expected one of {sorted(_TOP)}")
     if raw.get("kind", "reconfiguration") != "reconfiguration":
         raise ToolboxInputError("kind", f"must be 'reconfiguration', got {raw.get('kind')!r}")
+    if "tune" in raw:  # read by toolbox tune; every command rejects the same mistakes in it
+        from ..tune.run import tune_spec_of
+
+        tune_spec_of({**raw, "kind": "reconfiguration"})
     orbit_t = raw.get("orbit") or {}
     if not isinstance(orbit_t, dict):
         raise ToolboxInputError("orbit", "must be a table")

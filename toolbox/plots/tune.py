@@ -100,7 +100,8 @@ def plot_feasibility_map(result, path=None):
                 ax.plot([], [], "o", mfc="none", mec="#d94801", ms=10, label="tight-certified")
             bg = result.best["gains"]
             ax.plot(bg[a], bg[b], "*", color="#ffd400", mec="k", ms=16, label="best")
-    ax.set_title(f"Theorem {result.theorem}, law {result.law}: certified region"
+    who = f"law {result.law}" if getattr(result, "kind", "attitude") == "attitude" else result.law
+    ax.set_title(f"Theorem {result.theorem}, {who}: certified region"
                  + ("" if result.pareto else " (no certified point)"))
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
     return finish(fig, path)

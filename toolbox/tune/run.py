@@ -66,6 +66,7 @@ class TuneResult:
     runs: int
     message: str = ""
     provenance: dict = field(default_factory=dict)
+    kind: str = "attitude"
 
     @property
     def candidates(self) -> np.ndarray:
@@ -76,7 +77,7 @@ class TuneResult:
         return self.pareto[0] if self.pareto else None
 
     def to_json_dict(self) -> dict:
-        return {"theorem": self.theorem, "law": self.law, "vary": {k: list(v) for k, v in self.spec.vary.items()},
+        return {"theorem": self.theorem, "kind": self.kind, "law": self.law, "vary": {k: list(v) for k, v in self.spec.vary.items()},
                 "grid": self.spec.grid, "objectives": list(self.spec.objectives),
                 "constraints": dict(self.spec.constraints), "lower_limits": sorted(self.spec.lower),
                 "certify": self.spec.certify,
@@ -248,7 +249,7 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
     if kind != "attitude":
         return _tune_kind(scenario, progress, grid, runs, t0)
     law, schema, theorem = scenario_theorem(scenario)
-    spec = tune_section(scenario, schema.gain_keys)
+    spec = tune_spec_of(scenario)
     if grid is not None:
         spec = replace(spec, grid=int(grid))
     if runs is not None:
@@ -332,6 +333,22 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
                       wall, len(q0), message, prov)
 
 
+def tune_spec_of(scenario: dict) -> TuneSpec:
+    """The validated ``[tune]`` section of a scenario of any kind: against the ``[controller]``
+    law's gains (attitude) or the kind's ``"section.key"`` gains and metrics
+    (:func:`toolbox.tune.kinds.kind_tuning`).  Every command validates it through
+    :func:`toolbox.scenario.validate_other_sections`."""
+    if scenario.get("kind", "attitude") == "attitude":
+        from ..conditions.api import scenario_theorem
+
+        return tune_section(scenario, scenario_theorem(scenario)[1].gain_keys)
+    from .kinds import kind_tuning
+
+    kt = kind_tuning(scenario)
+    return tune_section(scenario, kt.gain_keys, objectives=tuple(kt.metrics), constraints=tuple(kt.metrics),
+                        default_objectives=kt.default_objectives, lower=kt.lower, runs_allowed=False)
+
+
 def _meets(spec: TuneSpec, metrics: dict, idx, n: int) -> np.ndarray:
     """Where the constraints hold (False at the points that were not run)."""
     meets = np.ones(n, bool)
@@ -405,8 +422,7 @@ def _tune_kind(scenario: dict, progress, grid, runs, t0) -> TuneResult:
                                         "scenario once per gain point")
     kt = kind_tuning(scenario)  # first: a kind without gains to tune says so, not that [tune] is unknown to it
     check_structure(scenario, "tune")
-    spec = tune_section(scenario, kt.gain_keys, objectives=tuple(kt.metrics), constraints=tuple(kt.metrics),
-                        default_objectives=kt.default_objectives, lower=kt.lower, runs_allowed=False)
+    spec = tune_spec_of(scenario)
     if grid is not None:
         spec = replace(spec, grid=int(grid))
     base = copy.deepcopy(scenario)
@@ -463,4 +479,4 @@ def _tune_kind(scenario: dict, progress, grid, runs, t0) -> TuneResult:
             "initial_states": {"source": "the scenario", "runs": 1}, "part": kt.part, "versions": _versions(),
             "coverage": "the theorem's verdict on the scenario (check)", "diverged_runs": failed}
     return TuneResult(theorem, kt.part, spec, names, axes, pts, metrics, feasible, covered, meets, len(idx), pareto,
-                      time.perf_counter() - t0, 1, message, prov)
+                      time.perf_counter() - t0, 1, message, prov, kt.kind)
