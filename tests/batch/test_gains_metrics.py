@@ -61,8 +61,13 @@ def _assert_runs_equal(a, b, ia, ib):
         np.testing.assert_array_equal(a.h_f[ia], b.h_f[ib])
 
 
-@pytest.mark.parametrize("name", list(BUILD))
-@pytest.mark.parametrize("lim", [math.inf, 0.3])
+#: every law once, with and without the saturation compiled in; each case compiles two kernels on a
+#: fresh clone (15-40 s each), and the row plumbing is the same for every law
+SHARED_CASES = [("pd+", math.inf), ("pd+", 0.3), ("sliding", 0.3), ("pd+nonlinear", math.inf), ("hybrid-pd+", 0.3)]
+UNIFORM, MIXED, NONE = (0.3,) * 4, (0.2, math.inf, 0.5, 1.0), (math.inf,) * 4
+
+
+@pytest.mark.parametrize("name, lim", SHARED_CASES)
 def test_shared_rows_are_bit_identical(name, lim, states):
     """gains = the shared p on every row reproduces the shared-gain kernel bit for bit."""
     q0, w0 = states
@@ -72,11 +77,12 @@ def test_shared_rows_are_bit_identical(name, lim, states):
     _assert_runs_equal(per, ref, slice(None), slice(None))
 
 
-@pytest.mark.parametrize("name", list(BUILD))
-@pytest.mark.parametrize("limits", [(math.inf,) * 4, (0.2, math.inf, 0.5, 1.0)])
+@pytest.mark.parametrize("name, limits", [("pd+", NONE), ("pd+", UNIFORM), ("sliding", UNIFORM), ("pd+", MIXED),
+                                          ("hybrid-pd+", UNIFORM), ("hybrid-pd+", MIXED)])
 def test_distinct_rows_equal_single_gain_runs(name, limits, states):
-    """Run i with gain row i equals simulate_batch of that gain alone (saturation p[9] included,
-    runs with and without a limit mixed in one batch)."""
+    """Run i with gain row i equals simulate_batch of that gain alone (saturation p[9] included:
+    one limit shared by every run, the kernel's shared-limit path, and limits that differ per run,
+    with and without a limit mixed in one batch)."""
     q0, w0 = states
     scales = (0.5, 1.0, 2.0, 3.0)
     loops = [BUILD[name](g, lim) for g, lim in zip(scales, limits)]
@@ -89,7 +95,7 @@ def test_distinct_rows_equal_single_gain_runs(name, limits, states):
     # the gains matter: the rows with different gains give different results
     assert len(set(per.J_p[1:5])) == 4
     if limits[0] < math.inf:
-        assert per.peak_torque_axis[4] <= 0.2 + 1e-15  # run 4 has row 0: limit 0.2
+        assert per.peak_torque_axis[4] <= limits[0] + 1e-15  # run 4 has row 0 and its limit
 
 
 def test_recorded_trajectory_uses_the_run_gains(states):
