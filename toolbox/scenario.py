@@ -213,7 +213,7 @@ def validate_other_sections(d: dict) -> None:
     """Validate the sections other commands read, so every command rejects the same mistakes:
     ``[campaign]`` (:func:`toolbox.batch.campaign_section.campaign_section`), ``[bounds]``
     (:func:`toolbox.conditions.params.bounds_from_dict`) and ``[tune]``
-    (:func:`toolbox.tune.run.tune_spec_of`)."""
+    (:func:`toolbox.tune.section.tune_spec_of`)."""
     if "campaign" in d:
         from .batch.campaign_section import campaign_section
 
@@ -224,7 +224,7 @@ def validate_other_sections(d: dict) -> None:
         sc = d.get("spacecraft", {})
         bounds_from_dict(d["bounds"], sc.get("inertia") if isinstance(sc, dict) else None)
     if "tune" in d:
-        from .tune.run import tune_spec_of
+        from .tune.section import tune_spec_of
 
         tune_spec_of(d)
 

@@ -131,7 +131,7 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
     if raw.get("kind", "reconfiguration") != "reconfiguration":
         raise ToolboxInputError("kind", f"must be 'reconfiguration', got {raw.get('kind')!r}")
     if "tune" in raw:  # read by toolbox tune; every command rejects the same mistakes in it
-        from ..tune.run import tune_spec_of
+        from ..tune.section import tune_spec_of
 
         tune_spec_of({**raw, "kind": "reconfiguration"})
     orbit_t = raw.get("orbit") or {}

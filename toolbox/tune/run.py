@@ -38,7 +38,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import ToolboxInputError
-from .section import TuneSpec, pareto_mask, tune_section
+from .section import TuneSpec, pareto_mask, tune_section, tune_spec_of
 
 __all__ = ["TuneResult", "tune", "grid_points"]
 
@@ -331,22 +331,6 @@ def tune(scenario: dict, *, progress=None, grid: Optional[int] = None, runs: Opt
             else "closed-form region"}
     return TuneResult(theorem, law, spec, names, axes, pts, metrics, feasible, covered, meets, len(idx), pareto,
                       wall, len(q0), message, prov)
-
-
-def tune_spec_of(scenario: dict) -> TuneSpec:
-    """The validated ``[tune]`` section of a scenario of any kind: against the ``[controller]``
-    law's gains (attitude) or the kind's ``"section.key"`` gains and metrics
-    (:func:`toolbox.tune.kinds.kind_tuning`).  Every command validates it through
-    :func:`toolbox.scenario.validate_other_sections`."""
-    if scenario.get("kind", "attitude") == "attitude":
-        from ..conditions.api import scenario_theorem
-
-        return tune_section(scenario, scenario_theorem(scenario)[1].gain_keys)
-    from .kinds import kind_tuning
-
-    kt = kind_tuning(scenario)
-    return tune_section(scenario, kt.gain_keys, objectives=tuple(kt.metrics), constraints=tuple(kt.metrics),
-                        default_objectives=kt.default_objectives, lower=kt.lower, runs_allowed=False)
 
 
 def _meets(spec: TuneSpec, metrics: dict, idx, n: int) -> np.ndarray:

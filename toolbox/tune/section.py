@@ -25,7 +25,7 @@ from typing import Optional
 from ..errors import ToolboxInputError
 from ..validate import finite_float
 
-__all__ = ["TuneSpec", "tune_section", "OBJECTIVES", "CONSTRAINTS", "TUNE_KEYS"]
+__all__ = ["TuneSpec", "tune_section", "tune_spec_of", "OBJECTIVES", "CONSTRAINTS", "TUNE_KEYS"]
 
 #: what a gain point is scored on: means of the functionals (2.124), maxima of the metrics
 OBJECTIVES = ("J_p", "J_q", "J_w", "peak_torque", "peak_torque_axis", "settling_time")
@@ -134,6 +134,25 @@ def tune_section(d: dict, gain_keys, *, objectives=OBJECTIVES, constraints=CONST
     if runs is not None:
         runs = _int(runs, "tune.runs", 1)
     return TuneSpec(vary, grid, tuple(obj), cons, cert, runs, frozenset(k for k in lower if k in cons))
+
+
+def tune_spec_of(scenario: dict) -> TuneSpec:
+    """The validated ``[tune]`` section of a scenario of any kind: against the ``[controller]``
+    law's gains (attitude, :data:`toolbox.control.schema.LAWS`) or the kind's ``"section.key"``
+    gains and metrics (:func:`toolbox.tune.kinds.kind_tuning`).  Every command validates it
+    (:func:`toolbox.scenario.validate_other_sections`)."""
+    if scenario.get("kind", "attitude") == "attitude":
+        from ..control.schema import law_schema
+
+        ctrl = scenario.get("controller")
+        if not isinstance(ctrl, dict):
+            raise ToolboxInputError("controller", "missing [controller] table")
+        return tune_section(scenario, law_schema(ctrl.get("law", "pd+")).gain_keys)
+    from .kinds import kind_tuning
+
+    kt = kind_tuning(scenario)
+    return tune_section(scenario, kt.gain_keys, objectives=tuple(kt.metrics), constraints=tuple(kt.metrics),
+                        default_objectives=kt.default_objectives, lower=kt.lower, runs_allowed=False)
 
 
 def _toml_key(k: str) -> str:
