@@ -24,7 +24,7 @@ from .reconfiguration import (
     simulate_reconfiguration,
 )
 
-__all__ = ["case_from_dict", "simulate_scenario", "auto_k_o"]
+__all__ = ["case_from_dict", "simulate_scenario", "reconfiguration_run", "auto_k_o"]
 
 
 _TOP = {"kind", "name", "description", "orbit", "avoidance", "formation", "controller", "followers",
@@ -213,9 +213,16 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
 def simulate_scenario(raw: dict) -> dict:
     """``kind = "reconfiguration"``: validate (unknown keys raise ToolboxInputError naming the
     field), simulate, and return the JSON-able summary (``J_pow`` per follower [N^2 s],
-    ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``).
+    ``min_distance`` [m] over all pairs with the leader and obstacles, ``min_distance_pair``,
+    the design metrics of :meth:`~toolbox.guidance.reconfiguration.ReconfigurationResult.metrics`).
     With ``k_o = "auto"`` the summary has ``k_o_auto`` (:func:`auto_k_o`) and ``keeps_d``: whether
     (8.7) kept d in this run (the bound is about braking; the simulation is the check)."""
+    return reconfiguration_run(raw)[2]
+
+
+def reconfiguration_run(raw: dict):
+    """``(case, result, summary)`` of a reconfiguration scenario: what ``simulate`` prints
+    (:func:`simulate_scenario`) and ``report`` draws, from one run."""
     from ..sim.metrics import DEFAULT_SETTLE_M, settle_m_value
 
     case = case_from_dict(raw)
@@ -226,4 +233,4 @@ def simulate_scenario(raw: dict) -> dict:
     if (raw.get("avoidance") or {}).get("k_o") == "auto":
         out["k_o_auto"] = auto_k_o(case.members, case.d, case.f_max, case.gains.Lambda_r, case.dt, len(case.obstacles))
         out["keeps_d"] = bool(out["min_distance"] >= case.d)
-    return out
+    return case, res, out

@@ -158,13 +158,10 @@ def _pointing_report(raw: dict, source: str) -> Report:
 
 
 def _reconfiguration_report(raw: dict, source: str) -> Report:
-    from ..guidance.reconfiguration import simulate_reconfiguration
-    from ..guidance.reconfiguration_scenario import case_from_dict
+    from ..guidance.reconfiguration_scenario import reconfiguration_run
     from ..plots import plot_reconfiguration
 
-    case = case_from_dict(raw)
-    result = simulate_reconfiguration(case)
-    summary = result.summary()
+    case, result, summary = reconfiguration_run(raw)
     rep = Report(_Doc(f"Design report: {raw.get('name', source)}"))
     _header(rep, raw, source, "reconfiguration")
     _summary_section(rep, summary)

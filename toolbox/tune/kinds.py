@@ -3,19 +3,16 @@ r"""Tuning the Chapter 6 and Chapter 8 gains: which keys vary and what a run is 
 A ``synchronization``, ``formation`` or ``reconfiguration`` scenario keeps its gains in several
 sections, so ``[tune] vary`` names them as ``"section.key"``:
 
-========================  ====================================================  ======================
-scenario                  gains (``vary`` keys)                                 theorem
-========================  ====================================================  ======================
-synchronization, pd+      ``leader.kp``, ``leader.kd``, ``follower.kp``,        6.1
-                          ``follower.kd``
-synchronization, sliding  ``leader.kq/kw/gamma``, ``follower.kq/kw/gamma``      6.2
-formation, rotation       ``leader.kq/kw/gamma/sigma``, ``follower.*`` same     6.3
-formation, translation    ``controller.K_p``, ``controller.K_d``, and           6.4 (sliding),
-                          ``controller.gamma`` (sliding) or ``controller.k1,    6.5 (i2-exp)
-                          k2, k_i, k_xi`` (i2-exp)
-reconfiguration           ``controller.K_p/K_d/gamma``, ``formation.Lambda_r``,  8
-                          ``avoidance.lambda_o``, ``avoidance.k_o``
-========================  ====================================================  ======================
+* synchronization, ``pd+`` (Theorem 6.1): ``leader.kp``, ``leader.kd``, ``follower.kp``,
+  ``follower.kd``; ``sliding`` (Theorem 6.2): ``kq``, ``kw``, ``gamma`` of ``leader`` and
+  ``follower``;
+* formation, ``rotation`` (Theorem 6.3): ``kq``, ``kw``, ``gamma``, ``sigma`` of ``leader`` and
+  ``follower``;
+* formation, ``translation``: ``controller.K_p``, ``controller.K_d`` and ``controller.gamma``
+  (``sliding``, Theorem 6.4) or ``controller.k1``, ``k2``, ``k_i``, ``k_xi`` (``i2-exp``,
+  Theorem 6.5);
+* reconfiguration (Theorem 8): ``controller.K_p``, ``K_d``, ``gamma``, ``formation.Lambda_r``,
+  ``avoidance.lambda_o``, ``avoidance.k_o``.
 
 ``formation`` with ``mode = "6dof"`` tunes the part its theorem checks: the translational part
 (6.4/6.5), or the rotational part with ``[controller] theorem = "6.3"``.
