@@ -234,8 +234,24 @@ def test_a_step_of_1e_12_s_is_refused_within_a_second(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_the_estimate_is_exact(name):
+    """t_final / dt steps against a limit one step short: refused, with the exact step count."""
+    fn, has_dt = ENTRIES[name]
+    dt = 0.01 if has_dt else ADAPTIVE_S_PER_STEP
+    steps = 40
+    err, wall = _refused(fn, steps * dt, dt, steps - 1)
+    assert wall < 1.0, f"{name}: refused after {wall:.2f} s"
+    assert err.field == "max_steps" and f"= {steps} steps" in err.problem and f"limit of {steps - 1}" in err.problem
+
+
+#: entry points run at their limit: every one refuses through the same check_run, so these stand
+#: for the rest (running all of them compiles about a dozen kernels, ten minutes on a fresh clone)
+RUN_AT_LIMIT = ["simulate RK4", "simulate_translational RK4", "simulate_reconfiguration"]
+
+
+@pytest.mark.parametrize("name", RUN_AT_LIMIT)
 def test_the_limit_is_inclusive_and_does_not_change_the_result(name):
-    """Exactly t_final / dt steps run, one step fewer is refused, and the result is the default limit's."""
+    """Exactly t_final / dt steps run, and the result is the default limit's."""
     fn, has_dt = ENTRIES[name]
     dt = 0.01 if has_dt else ADAPTIVE_S_PER_STEP
     steps = 40
@@ -243,8 +259,6 @@ def test_the_limit_is_inclusive_and_does_not_change_the_result(name):
     at_limit = fn(T, dt, steps)
     assert np.array_equal(np.asarray(at_limit, float), np.asarray(fn(T, dt, DEFAULT_MAX_STEPS), float))
     assert np.all(np.isfinite(np.asarray(at_limit, float)))
-    err, _ = _refused(fn, T, dt, steps - 1)
-    assert err.field == "max_steps" and f"= {steps} steps" in err.problem and f"limit of {steps - 1}" in err.problem
 
 
 @pytest.mark.parametrize("bad", [0, -5, 2.5, "many", True])
