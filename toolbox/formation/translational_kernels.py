@@ -193,9 +193,14 @@ def translational_rk4(x0, dt, n, rec, P, m, mu, a, e, M0, p_d, dist, noise):
     return T, X
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rk4_step_into(t, x, h, P, m, mu, a, e, M0, p_d, dist, z12, k1, k2, k3, k4, xt, out, k1_ready):
-    """One classical RK4 step of size h from (t, x) into out (k1 = f(t, x) precomputed if k1_ready)."""
+    """One classical RK4 step of size h from (t, x) into out (k1 = f(t, x) precomputed if k1_ready).
+
+    A call, not inlined into :func:`translational_batch_rk4`: it takes three steps per step
+    doubling, and inlined (with its four inlined right-hand sides each) the batch kernel took
+    135 s to compile on a fresh clone; the arithmetic is the same (no fastmath), so the results
+    are bit-identical."""
     if not k1_ready:
         translational_rhs_into(t, x, P, m, mu, a, e, M0, p_d, dist, 0.0, 0.0, 0.0, z12, k1)
     for i in range(15):
