@@ -130,10 +130,9 @@ def case_from_dict(raw: dict) -> ReconfigurationCase:
             raise ToolboxInputError(k, f"unknown section or key for kind = 'reconfiguration'; expected one of {sorted(_TOP)}")
     if raw.get("kind", "reconfiguration") != "reconfiguration":
         raise ToolboxInputError("kind", f"must be 'reconfiguration', got {raw.get('kind')!r}")
-    if "tune" in raw:  # read by toolbox tune; every command rejects the same mistakes in it
-        from ..tune.section import tune_spec_of
+    from ..scenario import validate_other_sections
 
-        tune_spec_of({**raw, "kind": "reconfiguration"})
+    validate_other_sections({**raw, "kind": "reconfiguration"})  # [tune]: every command rejects the same mistakes
     orbit_t = raw.get("orbit") or {}
     if not isinstance(orbit_t, dict):
         raise ToolboxInputError("orbit", "must be a table")
