@@ -116,6 +116,7 @@ translational laws of Chapter 6 run through :mod:`toolbox.batch.translational`.
 from __future__ import annotations
 
 import math
+import types
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -366,6 +367,11 @@ def _metrics(pk2, pkax, kout, k, f, cset):
             float(k) if abs(f[13]) < cset else kout)
 
 
+def _with_globals(fn, **names):
+    """``fn`` with ``names`` added to the globals it sees (Numba reads globals as compile-time constants)."""
+    return types.FunctionType(fn.__code__, {**fn.__globals__, **names}, fn.__name__, fn.__defaults__, fn.__closure__)
+
+
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
            sat: bool, hyb: int, noise: int, inertia: tuple, gains: int = 0):
     LAW = int(law)
@@ -386,7 +392,15 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
-    @njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)
+    JT = tuple(float(v) for v in JC.ravel())
+    JIT = tuple(float(v) for v in JIC.ravel())
+
+    @njit(fastmath=fastmath, error_model="numpy", forceinline=True)
+    def rhs(pr, s, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known):
+        """This kernel's closed-loop right-hand side: _closed_loop_rhs_s with the law, the function
+        codes and the inertia bound (compiled once; LLVM inlines it at run_block's call sites)."""
+        return _closed_loop_rhs_s(LAW, C, DIAG, pr, s, JC, JT, JIT, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known)
+
     def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
 
@@ -398,20 +412,11 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
         and the shared q_d to QD (nrec, 4).  Returns the number of records.
         """
-        if FMCODE < 0:  # never: keeps FMCODE in the closure
-            return -1
+        if FMCODE < 0:  # never: keeps FMCODE and the constants bound in _rhs in the closure, hence the cache key
+            return LAW + C[0] + C[1] + C[2] + DIAG + int(JIC[0, 0])
         # without a torque limit the saturation min(max(tau, -inf), inf) folds away
         pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9] if SAT else math.inf)
         J = JC  # (the J, Ji arguments equal JC, JIC; get_kernels keys on them)
-        Ji = JIC
-        j00 = J[0, 0]; j01 = J[0, 1]; j02 = J[0, 2]  # noqa: E702
-        j10 = J[1, 0]; j11 = J[1, 1]; j12 = J[1, 2]  # noqa: E702
-        j20 = J[2, 0]; j21 = J[2, 1]; j22 = J[2, 2]  # noqa: E702
-        i00 = Ji[0, 0]; i01 = Ji[0, 1]; i02 = Ji[0, 2]  # noqa: E702
-        i10 = Ji[1, 0]; i11 = Ji[1, 1]; i12 = Ji[1, 2]  # noqa: E702
-        i20 = Ji[2, 0]; i21 = Ji[2, 1]; i22 = Ji[2, 2]  # noqa: E702
-        Jt = (j00, j01, j02, j10, j11, j12, j20, j21, j22)
-        Jit = (i00, i01, i02, i10, i11, i12, i20, i21, i22)
         sigma = H[0]
         tol = H[1]
         nz = Z.shape[0]
@@ -468,8 +473,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                         pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                               (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
-                        f = _closed_loop_rhs_s(
-                            LAW, C, DIAG, pr, S[i], J, Jt, Jit,
+                        f = _rhs(
+                            pr, S[i],
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                             (n0, n1, n2, n3, nw0, nw1, nw2),
                             (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
@@ -492,8 +497,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                     pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                           (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
-                    f = _closed_loop_rhs_s(
-                        LAW, C, DIAG, pr, S[i], J, Jt, Jit,
+                    f = _rhs(
+                        pr, S[i],
                         X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                         (n0, n1, n2, n3, nw0, nw1, nw2),
                         (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
@@ -530,25 +535,25 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     X[10, i] = X[10, i] + jmp
                     S[i] = s
                 N = (n0, n1, n2, n3, nw0, nw1, nw2)
-                a = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                a = _rhs(
+                    pr, s,
                     q0, q1, q2, q3, w0, w1, w2, N,
                     (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                 )
-                b = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                b = _rhs(
+                    pr, s,
                     q0 + hq * a[0], q1 + hq * a[1], q2 + hq * a[2], q3 + hq * a[3],
                     w0 + h2 * a[4], w1 + h2 * a[5], w2 + h2 * a[6], N,
                     (Db0, Db1, Db2, Db3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
-                c = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                c = _rhs(
+                    pr, s,
                     q0 + hq * b[0], q1 + hq * b[1], q2 + hq * b[2], q3 + hq * b[3],
                     w0 + h2 * b[4], w1 + h2 * b[5], w2 + h2 * b[6], N,
                     (Dc0, Dc1, Dc2, Dc3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
-                d = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                d = _rhs(
+                    pr, s,
                     q0 + dq * c[0], q1 + dq * c[1], q2 + dq * c[2], q3 + dq * c[3],
                     w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6], N,
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
@@ -573,6 +578,11 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 D3 = rk4_combine(D3, kd13, kd23, kd33, kd43, dt)
         return ir
 
+    # the right-hand side reaches run_block as a global, not through its closure: a closure cell
+    # holding a dispatcher would enter Numba's cache key as a pickle with a per-process identity,
+    # and every process would then compile the kernel again
+    run_block = njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)(
+        _with_globals(run_block, _rhs=rhs))
     REC0 = np.empty((0, NREC, B))
     QD0 = np.empty((0, 4))
 
