@@ -196,7 +196,7 @@ def vector_width() -> str:
 
 def run(runs: int = 100000, repeats: int = 3) -> list:
     from toolbox.batch import simulate_batch
-    from toolbox.batch._kernels import run_keys
+    from toolbox.batch.noise_stream import run_keys
     from toolbox.batch.distributions import initial_states
     from toolbox.batch.engine import HybridLoop
     from toolbox.control.hybrid import law_spec

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from toolbox.batch import simulate_batch
-from toolbox.batch._kernels import noise_stream_box, run_keys
+from toolbox.batch.noise_stream import noise_stream_box, run_keys
 from toolbox.batch.distributions import initial_states
 from toolbox.sim.noise import MeasurementNoise
 from toolbox.sim.simulate import ClosedLoop
@@ -47,7 +47,7 @@ def test_box_stream_drives_the_kernel():
 
 def test_batched_default_is_the_box_stream_and_ball_still_runs():
     """simulate_batch with MeasurementNoise() draws the box stream; distribution="ball" the ball stream."""
-    from toolbox.batch._kernels import noise_stream
+    from toolbox.batch.noise_stream import noise_stream
 
     st = initial_states(seed=2, start=0, stop=8, runs=8, q_kind="uniform", w_sd=(0.05, 0.5))
     n = 200

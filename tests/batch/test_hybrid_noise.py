@@ -6,7 +6,7 @@ import pytest
 
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.batch import HybridLoop, simulate_batch
-from toolbox.batch._kernels import noise_stream, run_keys
+from toolbox.batch.noise_stream import noise_stream, run_keys
 from toolbox.batch.distributions import initial_states
 from toolbox.control.hybrid import law_spec
 from toolbox.control.hybrid_kernels import hybrid_jump_distance
@@ -131,7 +131,7 @@ def test_sincos2pi_against_extended_precision():
     """The libm-free sin/cos of the noise stream: within 1 ulp of long-double references."""
     from numba import njit
 
-    from toolbox.batch._kernels import _sincos2pi
+    from toolbox.batch.noise_stream import _sincos2pi
 
     if np.finfo(np.longdouble).eps > 1e-18:
         pytest.skip("needs an extended-precision long double for the reference")

@@ -75,7 +75,10 @@ class _Command:
         try:
             self.proc.wait(timeout=STOP_S)
         except subprocess.TimeoutExpired:
-            self.proc.wait(timeout=60)
+            try:
+                self.proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                raise AssertionError(f"still running 60 s after SIGINT; its stderr: {self.stderr()}") from None
         elapsed = time.monotonic() - t0
         self._reader.join(10)
         return elapsed

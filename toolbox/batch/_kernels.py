@@ -97,14 +97,23 @@ every term multiplied by the zero reference fold away at compile time
   FMA-port throughput); two runs per iteration (i, i + B/2) defeated the vectoriser;
   block sizes 128/256/512 equal.
 
+Compile time: the right-hand side is compiled once per kernel, as its own function with
+the law, function codes and inertia bound (``rhs`` in :func:`_build`), marked
+``forceinline`` (LLVM's alwaysinline), and called at the six sites of run_block.  Numba's
+own ``inline="always"`` copied its IR (the whole law, with every nested inlined helper)
+into each site, and the copies took half of a 20 s compilation; LLVM inlines the calls
+before it vectorises, so the machine code is the same (same vector instructions, results
+bit-identical in the noise-free, hybrid and noisy kernels; the sliding law with tracking
+moves by FMA contraction, 2e-13 relative at most) and one kernel compiles in 4-6 s.
+
 Measurement noise
 -----------------
 ``NOISE_ARRAY``: given samples (n_samples, 7, B) per block (sample min(k, n_samples - 1)
 at step k).  ``NOISE_STREAM``: Section 2.8.1 noise drawn in the kernel from a
 counter-based stream (splitmix64 of (run key, 12 k + j)), so a run's noise depends on
-(seed, global run index) only: :func:`run_keys`, :func:`noise_stream`.  ``NOISE_BOX``:
+(seed, global run index) only (:mod:`toolbox.batch.noise_stream`).  ``NOISE_BOX``:
 the same counters, each component uniform in [-sigma/2, sigma/2] (7 uniforms per step;
-:func:`noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
+:func:`~toolbox.batch.noise_stream.noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
 ``distribution = "box"``).
 
 Extension point
@@ -121,7 +130,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
-from numba import njit, uint64
+from numba import njit
 
 from ..core.quaternion import measured_q_s as _measured_q_s
 from ..core.laws import (
@@ -132,6 +141,7 @@ from ..core.laws import (
 )
 from ..control.hybrid import jump_distance_s as _jump_distance_s, sliding_criterion_s as _sliding_criterion_s
 from ..sim.integrate import rk4_combine
+from .noise_stream import noise_box as _noise_box, noise_sample as _noise_sample
 
 #: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws),
 #: peak |tau|^2, peak max_i |tau_i|, last grid index outside the settling cone
@@ -224,140 +234,6 @@ def _qd_kin(d0, d1, d2, d3, r0, r1, r2):
     )
 
 
-# ---------------------------------------------------------------------------
-# batched measurement noise: a counter-based stream (splitmix64 finaliser)
-# ---------------------------------------------------------------------------
-_GOLDEN = 0x9E3779B97F4A7C15
-
-
-@njit(inline="always")
-def _mix64(z):
-    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
-    return z ^ (z >> uint64(31))
-
-
-@njit(inline="always")
-def _u01(key, counter):
-    """Uniform in (0, 1) from (run key, counter): splitmix64 of key + (counter + 1) * golden."""
-    z = _mix64(key + (counter + uint64(1)) * uint64(_GOLDEN))
-    # float(z >> 11) exactly, as 2^26 a + b from two int32 halves: AVX2 has no vector
-    # uint64 -> double conversion, so float(z >> 11) was done lane by lane with scalar
-    # extracts; int32 -> double is one vector instruction (both parts and the sum are exact)
-    v = z >> uint64(11)
-    a = numba.int32(v >> uint64(26))
-    b = numba.int32(v & uint64(0x3FFFFFF))
-    return ((float(a) * 67108864.0 + float(b)) + 0.5) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True)
-def run_keys(seed, runs):
-    """Per-run stream keys from the campaign seed and the global run indices (uint64)."""
-    out = np.empty(runs.shape[0], dtype=np.uint64)
-    s = _mix64(uint64(seed) * uint64(_GOLDEN) + uint64(0x632BE59BD9B4E019))
-    for i in range(runs.shape[0]):
-        out[i] = _mix64(s ^ _mix64(uint64(runs[i]) + uint64(_GOLDEN)))
-    return out
-
-
-# Taylor coefficients of sin and cos on |t| <= pi/4 (through t^17 and t^18: truncation
-# below 1e-19, so the result is within a few ulp of the correctly rounded value)
-_SIN_C = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(9))
-_COS_C = tuple((-1.0) ** j / math.factorial(2 * j) for j in range(10))
-
-
-@njit(inline="always")
-def _sincos2pi(u):
-    """(sin 2 pi u, cos 2 pi u) for u in [0, 1), without libm calls (so the run loop vectorises).
-
-    Exact reduction to the octant: r = u - round(u), x = 4 r, q = round(x), f = x - q
-    (all exact in binary), t = f pi/2 in [-pi/4, pi/4]; Taylor polynomials in t^2; then
-    the quadrant q mod 4 rotates (sin t, cos t) by q pi/2 with selects, not branches.
-    Within 1 ulp of long-double references (tested: 2.3e-16).
-    """
-    r = u - math.floor(u + 0.5)
-    x = 4.0 * r
-    q = math.floor(x + 0.5)
-    t = (x - q) * (0.5 * math.pi)
-    t2 = t * t
-    sp = _SIN_C[8]
-    for j in range(7, -1, -1):
-        sp = sp * t2 + _SIN_C[j]
-    sn = sp * t
-    cs = _COS_C[9]
-    for j in range(8, -1, -1):
-        cs = cs * t2 + _COS_C[j]
-    m = int(q) & 3
-    swap = (m & 1) == 1
-    s_base = cs if swap else sn
-    c_base = sn if swap else cs
-    s_out = -s_base if (m >> 1) == 1 else s_base
-    c_out = -c_base if ((m + 1) >> 1) & 1 == 1 else c_base
-    return s_out, c_out
-
-
-@njit(inline="always")
-def _noise_sample(key, k, sq, sw):
-    """Section 2.8.1 noise of step k: n_q uniform in sq B^4, n_w uniform in sw B^3.
-
-    Exact constructions without logarithms, powers or libm calls (sin/cos by
-    :func:`_sincos2pi`, so the run loop vectorises): the direction on S^3 is
-    Shoemake's uniform quaternion (sqrt(1-u) sin 2 pi v, sqrt(1-u) cos 2 pi v,
-    sqrt(u) sin 2 pi w, sqrt(u) cos 2 pi w); on S^2 it is (rho cos 2 pi v, rho sin 2 pi v, z)
-    with z = 2u - 1, rho = sqrt(1 - z^2) (Archimedes); the radius is sigma times the
-    maximum of dim uniforms (CDF r^dim, as uniform in the ball needs).  Counters
-    12 k .. 12 k + 11 of the run's stream.  (Same distribution as
-    :func:`toolbox.sim.noise.uniform_ball`, a different stream.)
-    """
-    c = uint64(k) * uint64(12)
-    u = _u01(key, c)
-    sa, ca = _sincos2pi(_u01(key, c + uint64(1)))
-    sb, cb = _sincos2pi(_u01(key, c + uint64(2)))
-    rq = sq * max(max(_u01(key, c + uint64(3)), _u01(key, c + uint64(4))),
-                  max(_u01(key, c + uint64(5)), _u01(key, c + uint64(6))))
-    s1 = rq * math.sqrt(1.0 - u)
-    s2 = rq * math.sqrt(u)
-    z = 2.0 * _u01(key, c + uint64(7)) - 1.0
-    sp, cp = _sincos2pi(_u01(key, c + uint64(8)))
-    rw = sw * max(max(_u01(key, c + uint64(9)), _u01(key, c + uint64(10))), _u01(key, c + uint64(11)))
-    rho = rw * math.sqrt(max(1.0 - z * z, 0.0))
-    return (s1 * sa, s1 * ca, s2 * sb, s2 * cb, rho * cp, rho * sp, rw * z)
-
-
-@njit(inline="always")
-def _noise_box(key, k, sq, sw):
-    """Box noise of step k: each component sigma (u - 1/2), u uniform in (0, 1) (so |n_i| <= sigma/2;
-    u - 1/2 is exact), counters 12 k .. 12 k + 6 of the run's stream (Section 2.8.1, box reading)."""
-    c = uint64(k) * uint64(12)
-    return (sq * (_u01(key, c) - 0.5), sq * (_u01(key, c + uint64(1)) - 0.5), sq * (_u01(key, c + uint64(2)) - 0.5),
-            sq * (_u01(key, c + uint64(3)) - 0.5), sw * (_u01(key, c + uint64(4)) - 0.5),
-            sw * (_u01(key, c + uint64(5)) - 0.5), sw * (_u01(key, c + uint64(6)) - 0.5))
-
-
-@njit(cache=True)
-def noise_stream_box(keys, n, sq, sw):
-    """The batched box noise of runs with these keys for steps 0..n-1, shape (runs, n, 7)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = _noise_box(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
-
-
-@njit(cache=True)
-def noise_stream(keys, n, sq, sw):
-    """The batched noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = _noise_sample(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
-
-
 @njit(inline="always")
 def _metrics(pk2, pkax, kout, k, f, cset):
     """Rows 11-13 of a run updated with the applied torque f[10:13] (|tau|^2 = f[9]) and
@@ -365,6 +241,11 @@ def _metrics(pk2, pkax, kout, k, f, cset):
     function brings reference counting calls into the run loop, which stop vectorisation.)"""
     return (max(pk2, f[9]), max(pkax, max(abs(f[10]), max(abs(f[11]), abs(f[12])))),
             float(k) if abs(f[13]) < cset else kout)
+
+
+#: the closed-loop right-hand side that run_block calls: bound per kernel, in run_block's own globals, by
+#: _build (a compile-time constant for Numba); this module-level name is only its placeholder
+_rhs = None
 
 
 def _with_globals(fn, **names):

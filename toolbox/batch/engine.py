@@ -19,7 +19,7 @@ exactly as the fixed-step path of :func:`toolbox.sim.hybrid_attitude.simulate_hy
 Measurement noise (Section 2.8.1, uniform in the balls sigma_q B^4, sigma_w B^3, or with
 ``distribution = "box"`` per component in [-sigma/2, sigma/2], held over each step): with
 ``loop.noise`` the kernels draw it from a counter-based stream keyed by (noise seed, global
-run index) (:func:`toolbox.batch._kernels.noise_stream`, :func:`~toolbox.batch._kernels.noise_stream_box`),
+run index) (:mod:`toolbox.batch.noise_stream`),
 so a run's noise does not depend on chunking, workers or block placement;
 ``noise_samples`` (N, n_samples, 7) feeds given samples instead (e.g.
 ``MeasurementNoise.samples``, to reproduce the single-run simulator).
@@ -53,8 +53,9 @@ from ..sim.reference import Reference
 from ..sim.simulate import ClosedLoop
 from ._kernels import (
     BLOCK, HYB_NONE, HYB_PD, HYB_SLIDING, IJP, IJQ, IJUMPS, IJW, IPK2, IPKAX, ISETTLE, NOISE_ARRAY, NOISE_NONE,
-    GAINS_ALL, GAINS_LAW, GAINS_NONE, NOISE_BOX, NOISE_STREAM, NP, NREC, NS, get_kernels, run_keys,
+    GAINS_ALL, GAINS_LAW, GAINS_NONE, NOISE_BOX, NOISE_STREAM, NP, NREC, NS, get_kernels,
 )
+from .noise_stream import run_keys
 
 __all__ = ["BatchRun", "HybridLoop", "simulate_batch", "equilibrium_signs", "kernels_for"]
 

@@ -293,7 +293,9 @@ class CampaignSpec:
             "compare": self.compare,
             "noise": None if self.noise is None else {"sigma_q": self.noise.sigma_q, "sigma_w": self.noise.sigma_w,
                                                       "seed": self.noise.seed, "distribution": self.noise.distribution,
-                                                      "stream": "toolbox.batch._kernels.noise_stream"},
+                                                      "stream": "toolbox.batch.noise_stream." + (
+                                                          "noise_stream_box" if self.noise.distribution == "box"
+                                                          else "noise_stream")},
             "disturbance": None if self.disturbance is None else self.disturbance.packed().tolist(),
             "translational": None if self.translational is None else self.translational.describe(),
             "variants": {v.name: {**ctrl(v.controller), "sign": v.sign} for v in self.variants},
