@@ -14,11 +14,15 @@ depends on it.
 
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
-law (``disturbances=True``, the default): they move the one-orbit functionals by ~1e-7 relative.
-The noisy runs (compiled RK4) do not carry them; at that size they are far below the noise.
+law (``disturbances=True``, the default outside quick mode): they move the one-orbit functionals by
+~1e-7 relative.  Quick mode leaves those rows out: their adaptive runs evaluate the orbit in Python
+at every stage and took 20 s of quick mode's 33 s per law.  The noisy runs (compiled RK4) do not
+carry them; at that size they are far below the noise.
 """
 
 from __future__ import annotations
+
+from typing import Optional
 
 import numpy as np
 
@@ -93,14 +97,18 @@ def _reason(label: str) -> str:
 
 
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
-        record_every: int = 100, quick: bool = False, disturbances: bool = True, laws=None) -> dict:
-    """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed.
+        record_every: int = 100, quick: bool = False, disturbances: Optional[bool] = None, laws=None) -> dict:
+    """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed, no orbital-torque rows.
+
+    ``disturbances``: the orbital-torque runs (default: outside quick mode).
 
     ``laws``: names of :data:`LAWS` to run (default all, in that order); each law's rows depend on
     its own runs only, so a subset gives those rows unchanged.
     """
     if quick:
         seeds = tuple(seeds)[:1]
+    if disturbances is None:
+        disturbances = not quick
     names = list(LAWS) if laws is None else list(laws)
     unknown = [n for n in names if n not in LAWS]
     if unknown:
