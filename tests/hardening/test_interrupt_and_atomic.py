@@ -4,6 +4,7 @@ compilation; a writer killed mid-save leaves the previous file intact; --out nam
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -32,7 +33,11 @@ w = "normal"
 INTERRUPTED = "error: interrupted; nothing was written"
 COMPILING = "campaign: compiling kernels"  # the phase lines of TOOLBOX_PROGRESS=1 start so
 RUNNING = "campaign: running"
-PHASES = ["campaign: compiling kernels (or loading them from the Numba cache)", "campaign: running 5000000 runs in chunks"]
+#: the phase lines, as regular expressions (the warm-up line says compiled or loaded, with its seconds)
+WARMED = r"campaign: (compiled \d+ kernels? in [\d.]+ s \(the first run of this configuration on this machine; " \
+         r"later runs load them from the Numba cache\)|loaded the kernels from the Numba cache in [\d.]+ s)"
+PHASES = [re.escape("campaign: compiling kernels (or loading them from the Numba cache)"), WARMED,
+          re.escape("campaign: running 5000000 runs in chunks")]
 #: seconds from SIGINT to the command's exit
 STOP_S = 2.0
 
@@ -93,7 +98,7 @@ def _assert_stopped(cmd, elapsed, out, tmp_path, phases):
     err = cmd.stderr()
     assert elapsed < STOP_S, f"took {elapsed:.2f} s to stop after SIGINT"
     assert cmd.proc.returncode == 130, err
-    assert err[:-1] == phases, err  # the phases it reached
+    assert len(err) == len(phases) + 1 and all(re.fullmatch(p, line) for p, line in zip(phases, err)), err  # the phases
     assert err[-1] == INTERRUPTED, err  # the one error line: no traceback, no "Exception ignored"
     assert not any("Traceback" in line or "Exception ignored" in line for line in err), err
     assert not out.exists()
@@ -163,7 +168,7 @@ def test_a_failure_after_a_dropped_ctrl_c_is_the_ctrl_c(monkeypatch):
     the campaign reports the Ctrl-C, not the failure it caused."""
     from toolbox.batch import campaign as C
 
-    def warmup(spec):
+    def warmup(spec, check=None):
         try:
             C._INTERRUPT.handler(signal.SIGINT, None)  # the Ctrl-C, raised inside a callback and dropped
         except KeyboardInterrupt:
@@ -187,8 +192,11 @@ def test_the_phase_lines_are_one_line_each_and_only_on_request(capfd, monkeypatc
     assert capfd.readouterr().err == ""  # not a terminal, no variable: silent, as before
     monkeypatch.setenv("TOOLBOX_PROGRESS", "1")
     run_campaign(d)
-    assert capfd.readouterr().err.splitlines() == [
-        "campaign: compiling kernels (or loading them from the Numba cache)", "campaign: running 8 runs in chunks"]
+    lines = capfd.readouterr().err.splitlines()
+    assert len(lines) == 3 and all(re.fullmatch(p, line) for p, line in zip(PHASES[:2], lines[:2])), lines
+    assert lines[2] == "campaign: running 8 runs in chunks"
+    run_campaign(d)  # the kernels are loaded now
+    assert capfd.readouterr().err.splitlines()[1].startswith("campaign: loaded the kernels from the Numba cache in ")
     run_campaign(d, progress=False)  # --json turns progress off
     assert capfd.readouterr().err == ""
 

@@ -20,10 +20,13 @@ Timing: ``startup_s`` is the cluster start plus the JIT compile/cache load
 (a one-step warm-up of every kernel, on every Dask worker); ``runs_per_s`` is
 ``runs / (wall_s - startup_s)``.
 
-Progress: a tqdm bar on a terminal; with the environment variable ``TOOLBOX_PROGRESS=1``
-also one line on stderr as each phase starts (``campaign: compiling kernels ...`` before
-the warm-up, ``campaign: running N runs in chunks`` before the first chunk), on any stderr,
-for logs and for tools that wait for a phase.
+Progress: a tqdm bar on a terminal, after the warm-up lines ``campaign: compiling kernels ...``
+and, when a kernel had to be compiled (the first run of a configuration on a machine),
+``campaign: compiled N kernels in S s ...``.  With the environment variable ``TOOLBOX_PROGRESS=1``
+one line on stderr as each phase starts, on any stderr, for logs and for tools that wait for a
+phase: ``compiling kernels ...`` before the warm-up, ``compiled N kernels in S s ...`` or
+``loaded the kernels from the Numba cache in S s`` after it (:mod:`toolbox.batch.warmup`), and
+``running N runs in chunks`` before the first chunk.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ from .distributions import initial_states
 from .engine import equilibrium_signs, simulate_batch
 from .spec import CampaignSpec
 from .translational import TRANS_FUNCTIONALS
+from .warmup import warm_up as _warmup, warmup_message
 
 __all__ = ["run_campaign", "CampaignResult", "accuracy_check", "FUNCTIONALS"]
 
@@ -92,23 +96,6 @@ def _run_chunk(spec: CampaignSpec, start: int, stop: int, threads: Optional[int]
         # the [controller] rule's choice, to score it against the exact rollouts
         out["rule_sign"] = equilibrium_signs(spec.rule_sign_loop(), st["q0"], st["w0"]).astype(np.int8)
     return out
-
-
-def _warmup(spec: CampaignSpec) -> float:
-    """Compile (or load from cache) every kernel the campaign needs; returns seconds.
-
-    After each kernel the Ctrl-C flag is checked (:class:`_Interrupt`): a Ctrl-C that the JIT
-    compiler dropped stops the campaign before the next kernel compiles, not after all of them."""
-    t = time.perf_counter()
-    q = np.array([[1.0, 0.0, 0.0, 0.0]])
-    w = np.zeros((1, 3))
-    for v in spec.variants:
-        simulate_batch(spec.loop(v), q, w, spec.dt, dt=spec.dt, sign=1)
-        _INTERRUPT.check()
-    if spec.record:
-        simulate_batch(spec.loop(spec.variants[0]), q, w, spec.dt, dt=spec.dt, sign=1, record=[0])
-        _INTERRUPT.check()
-    return time.perf_counter() - t
 
 
 def _chunks(runs: int, chunk_size: int):
@@ -339,9 +326,12 @@ class CampaignResult:
 PROGRESS_ENV = "TOOLBOX_PROGRESS"
 
 
-def _phase(progress, message: str) -> None:
-    """One line ``campaign: <message>`` on stderr when ``TOOLBOX_PROGRESS=1`` (and progress is not off)."""
-    if progress is not False and os.environ.get(PROGRESS_ENV, "").strip() not in ("", "0"):
+def _phase(progress, message: str, bar_too: bool = False) -> None:
+    """One line ``campaign: <message>`` on stderr when ``TOOLBOX_PROGRESS=1`` (and progress is not off);
+    ``bar_too``: also where the progress bar is shown (a terminal)."""
+    if progress is False:
+        return
+    if os.environ.get(PROGRESS_ENV, "").strip() not in ("", "0") or (bar_too and (progress or sys.stderr.isatty())):
         print(f"campaign: {message}", file=sys.stderr, flush=True)
 
 
@@ -421,9 +411,11 @@ def run_campaign(
             results = _run_dask(client, spec, chunks, bar)
             execution = {"mode": "dask", "scheduler": client.scheduler.address, "workers": n_workers}
         else:
-            _phase(progress, "compiling kernels (or loading them from the Numba cache)")
-            startup = time.perf_counter() - t0 + _warmup(spec)
+            _phase(progress, "compiling kernels (or loading them from the Numba cache)", bar_too=True)
+            seconds, compiled = _warmup(spec, _INTERRUPT.check)
+            startup = time.perf_counter() - t0 + seconds
             interrupt.check()
+            _phase(progress, warmup_message(seconds, compiled), bar_too=bool(compiled))
             _phase(progress, f"running {spec.runs} runs in chunks")
             bar = _progress_bar(progress, spec.runs)
             if chunks is None:  # time-sized chunks: Ctrl-C stops the campaign within about CHUNK_SECONDS

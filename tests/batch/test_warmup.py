@@ -1,0 +1,45 @@
+"""The campaign warm-up counts compilations (not cache loads), and its progress line says which happened."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numba.core import event
+
+from toolbox.batch import DEFAULT_CAMPAIGN
+from toolbox.batch.spec import CampaignSpec
+from toolbox.batch.warmup import CompileCounter, warm_up, warmup_message
+
+
+def test_the_counter_counts_outermost_compilations_only():
+    @njit
+    def inner(x):
+        return 2.0 * x
+
+    @njit
+    def outer(x):
+        return inner(x) + 1.0  # inner compiles inside outer's compilation: one outermost event
+
+    counter = CompileCounter()
+    with event.install_listener("numba:compile", counter):
+        assert outer(1.0) == 3.0
+        assert counter.count == 1
+        outer(2.0)  # compiled: no event
+        assert counter.count == 1
+        outer(np.float32(1.0))  # a new signature compiles again
+        assert counter.count == 2
+
+
+def test_a_second_warm_up_loads_everything():
+    spec = CampaignSpec.from_dict({k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()})
+    warm_up(spec)  # compiled or loaded: either way in this process now
+    seconds, compiled = warm_up(spec)
+    assert compiled == 0 and seconds >= 0.0
+    assert warmup_message(seconds, 0).startswith("loaded the kernels from the Numba cache in ")
+
+
+def test_the_message_names_the_compilations():
+    assert warmup_message(5.26, 1) == ("compiled 1 kernel in 5.3 s (the first run of this configuration on this "
+                                       "machine; later runs load them from the Numba cache)")
+    assert warmup_message(9.0, 2).startswith("compiled 2 kernels in 9.0 s")
+    assert warmup_message(0.044, 0) == "loaded the kernels from the Numba cache in 0.04 s"
