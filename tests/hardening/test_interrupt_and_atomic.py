@@ -42,6 +42,14 @@ PHASES = [re.escape("campaign: compiling kernels (or loading them from the Numba
 STOP_S = 2.0
 
 
+def _default_sigint():
+    """In the child before exec: SIGINT delivered and handled by default, as in a terminal.  A child inherits
+    an ignored or blocked SIGINT (from whatever ran in the test process before), and Python then leaves it
+    so: the command would rightly ignore the Ctrl-C, as under nohup."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
+
+
 class _Command:
     """``toolbox campaign FILE --out OUT`` in a subprocess, its stderr read line by line by a thread
     (``TOOLBOX_PROGRESS=1``: one line as each phase starts)."""
@@ -50,7 +58,8 @@ class _Command:
         self.lines, self._lock = [], threading.Lock()
         self.proc = subprocess.Popen([sys.executable, "-m", "toolbox.cli", "campaign", str(scen), "--out", str(out)],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                     env={**os.environ, "TOOLBOX_PROGRESS": "1", **(env or {})})
+                                     env={**os.environ, "TOOLBOX_PROGRESS": "1", **(env or {})},
+                                     preexec_fn=_default_sigint)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 
