@@ -98,7 +98,7 @@ every term multiplied by the zero reference fold away at compile time
   block sizes 128/256/512 equal.
 
 Compile time: the right-hand side is compiled once per kernel, as its own function with
-the law, function codes and inertia bound (``rhs`` in :func:`_build`), marked
+the law, function codes and inertia bound (:func:`_rhs_for`, shared by the kernels that differ only in the other flags), marked
 ``forceinline`` (LLVM's alwaysinline), and called at the six sites of run_block.  Numba's
 own ``inline="always"`` copied its IR (the whole law, with every nested inlined helper)
 into each site, and the copies took half of a 20 s compilation; LLVM inlines the calls
@@ -253,6 +253,29 @@ def _with_globals(fn, **names):
     return types.FunctionType(fn.__code__, {**fn.__globals__, **names}, fn.__name__, fn.__defaults__, fn.__closure__)
 
 
+_RHS: dict = {}
+
+
+def _rhs_for(law, codes, diag, inertia, fastmath, fmcode):
+    """The closed-loop right-hand side with the law, the function codes and the inertia bound (memoised:
+    the kernels that differ only in saturation, hybrid kind, noise, gains or recording share it, and it is
+    cached on disk).  Compiled as its own function, ``forceinline`` (LLVM inlines it at run_block's call
+    sites, module docstring)."""
+    key = (law, codes, diag, inertia, fmcode)
+    if key not in _RHS:
+        LAW, C, DIAG, FMCODE = law, codes, diag, fmcode
+        JC = np.array(inertia[:9], dtype=np.float64).reshape(3, 3)
+        JT, JIT = tuple(inertia[:9]), tuple(inertia[9:])
+
+        @njit(fastmath=fastmath, error_model="numpy", forceinline=True, cache=True)
+        def rhs(pr, s, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known):
+            _ = FMCODE  # (the fastmath flags are not in Numba's cache key; the closure is)
+            return _closed_loop_rhs_s(LAW, C, DIAG, pr, s, JC, JT, JIT, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known)
+
+        _RHS[key] = rhs
+    return _RHS[key]
+
+
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
            sat: bool, hyb: int, noise: int, inertia: tuple, gains: int = 0):
     LAW = int(law)
@@ -273,14 +296,7 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
-    JT = tuple(float(v) for v in JC.ravel())
-    JIT = tuple(float(v) for v in JIC.ravel())
-
-    @njit(fastmath=fastmath, error_model="numpy", forceinline=True)
-    def rhs(pr, s, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known):
-        """This kernel's closed-loop right-hand side: _closed_loop_rhs_s with the law, the function
-        codes and the inertia bound (compiled once; LLVM inlines it at run_block's call sites)."""
-        return _closed_loop_rhs_s(LAW, C, DIAG, pr, s, JC, JT, JIT, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known)
+    rhs = _rhs_for(LAW, C, DIAG, tuple(inertia), fastmath, FMCODE)
 
     def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
