@@ -6,7 +6,7 @@ import functools
 
 import pytest
 
-from analysis import table_3_2, table_3_3, table_3_5
+from analysis import table_3_2, table_3_5
 
 
 def _rows(result):
@@ -73,18 +73,20 @@ def test_static_pd_identities_behind_the_table_3_5_reading():
 
 
 @functools.lru_cache(maxsize=None)
-def _table_3_3_one_seed():
-    return table_3_3.run(seeds=1)
+def _table_3_3_one_seed(quick_study):
+    """``table_3_3.run(quick=True)`` (one seed), shared with the reproduce baseline (tests/analysis/conftest.py)."""
+    return quick_study("table-3.3")
 
 
 @pytest.mark.slow
-def test_table_3_3_static_row_within_5_percent_with_the_default_noise():
+@pytest.mark.xdist_group("study-table-3.3")
+def test_table_3_3_static_row_within_5_percent_with_the_default_noise(quick_study):
     """The default (box) Section 2.8.1 noise over one orbit: static PD+ J_p 6.657 against the printed 6.476
     (+2.8 %), J_q 4.303 against 4.489 (-4.1 %); uniform in the ball J_p is 11.14 (+72 %)."""
     from toolbox.sim.noise import MeasurementNoise
 
     assert MeasurementNoise().distribution == "box"
-    rows = _rows(_table_3_3_one_seed())
+    rows = _rows(_table_3_3_one_seed(quick_study))
     noisy = "Static PD+ {} (noise + disturbances, 1 seeds)"
     for key, th in (("J_p", 6.476), ("J_q", 4.489)):
         assert rows[noisy.format(key)]["measured"] == pytest.approx(th, rel=0.05), key
@@ -95,8 +97,9 @@ def test_table_3_3_static_row_within_5_percent_with_the_default_noise():
 
 
 @pytest.mark.slow
-def test_table_3_3_one_orbit_noise_dominates_energy():
-    res = _table_3_3_one_seed()
+@pytest.mark.xdist_group("study-table-3.3")
+def test_table_3_3_one_orbit_noise_dominates_energy(quick_study):
+    res = _table_3_3_one_seed(quick_study)
     raw = res["raw"]
     for law in ("Static PD+", "Exponential PD+"):
         clean, noisy = raw[law]["noise_free"], raw[law]["noisy"][0]

@@ -34,7 +34,7 @@ SPLIT = {"table-4.2": ("laws", tuple(table_4_2.LAWS))}
 
 #: studies whose quick result other tests read too (tests/analysis/conftest.py shares it; all of
 #: them carry xdist_group study-<id>, so they run on one worker)
-SHARED = ("section-4.4.1", "table-3.6")
+SHARED = ("section-4.4.1", "table-3.3", "table-3.6")
 
 REL = 1e-9
 LIMIT = 0.05  # |rel_diff| above which a row must say why
