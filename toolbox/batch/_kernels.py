@@ -97,14 +97,16 @@ every term multiplied by the zero reference fold away at compile time
   FMA-port throughput); two runs per iteration (i, i + B/2) defeated the vectoriser;
   block sizes 128/256/512 equal.
 
-Compile time: the right-hand side is compiled once per kernel, as its own function with
-the law, function codes and inertia bound (:func:`_rhs_for`, shared by the kernels that differ only in the other flags), marked
-``forceinline`` (LLVM's alwaysinline), and called at the six sites of run_block.  Numba's
-own ``inline="always"`` copied its IR (the whole law, with every nested inlined helper)
-into each site, and the copies took half of a 20 s compilation; LLVM inlines the calls
-before it vectorises, so the machine code is the same (same vector instructions, results
-bit-identical in the noise-free, hybrid and noisy kernels; the sliding law with tracking
-moves by FMA contraction, 2e-13 relative at most) and one kernel compiles in 4-6 s.
+Compile time: the right-hand side is compiled once, as its own function with the law,
+function codes and inertia bound (:func:`_rhs_for`, shared by the kernels that differ only
+in the other flags, and cached on disk), marked ``forceinline`` (LLVM's alwaysinline), and
+called at the six sites of run_block.  Numba's own ``inline="always"`` copied its IR (the
+whole law, with every nested inlined helper) into each site, and the copies took half of a
+20 s compilation; LLVM inlines the calls before it vectorises, so the machine code is the
+same (same vector instructions, results bit-identical in the noise-free, hybrid and noisy
+kernels; the sliding law with tracking moves by FMA contraction, 2e-13 relative at most).
+A kernel now compiles in about 5 s, a variant sharing its right-hand side in about 2 s
+(``benchmarks/compile.py``).
 
 Measurement noise
 -----------------
