@@ -97,14 +97,25 @@ every term multiplied by the zero reference fold away at compile time
   FMA-port throughput); two runs per iteration (i, i + B/2) defeated the vectoriser;
   block sizes 128/256/512 equal.
 
+Compile time: the right-hand side is compiled once, as its own function with the law,
+function codes and inertia bound (:func:`_rhs_for`, shared by the kernels that differ only
+in the other flags, and cached on disk), marked ``forceinline`` (LLVM's alwaysinline), and
+called at the six sites of run_block.  Numba's own ``inline="always"`` copied its IR (the
+whole law, with every nested inlined helper) into each site, and the copies took half of a
+20 s compilation; LLVM inlines the calls before it vectorises, so the machine code is the
+same (same vector instructions, results bit-identical in the noise-free, hybrid and noisy
+kernels; the sliding law with tracking moves by FMA contraction, 2e-13 relative at most).
+A kernel now compiles in about 5 s, a variant sharing its right-hand side in about 2 s
+(``benchmarks/compile.py``).
+
 Measurement noise
 -----------------
 ``NOISE_ARRAY``: given samples (n_samples, 7, B) per block (sample min(k, n_samples - 1)
 at step k).  ``NOISE_STREAM``: Section 2.8.1 noise drawn in the kernel from a
 counter-based stream (splitmix64 of (run key, 12 k + j)), so a run's noise depends on
-(seed, global run index) only: :func:`run_keys`, :func:`noise_stream`.  ``NOISE_BOX``:
+(seed, global run index) only (:mod:`toolbox.batch.noise_stream`).  ``NOISE_BOX``:
 the same counters, each component uniform in [-sigma/2, sigma/2] (7 uniforms per step;
-:func:`noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
+:func:`~toolbox.batch.noise_stream.noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
 ``distribution = "box"``).
 
 Extension point
@@ -116,11 +127,12 @@ translational laws of Chapter 6 run through :mod:`toolbox.batch.translational`.
 from __future__ import annotations
 
 import math
+import types
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
-from numba import njit, uint64
+from numba import njit
 
 from ..core.quaternion import measured_q_s as _measured_q_s
 from ..core.laws import (
@@ -131,6 +143,7 @@ from ..core.laws import (
 )
 from ..control.hybrid import jump_distance_s as _jump_distance_s, sliding_criterion_s as _sliding_criterion_s
 from ..sim.integrate import rk4_combine
+from .noise_stream import noise_box as _noise_box, noise_sample as _noise_sample
 
 #: state rows of a block: q (4), omega (3), J_q, J_w, J_p, number of jumps (hybrid laws),
 #: peak |tau|^2, peak max_i |tau_i|, last grid index outside the settling cone
@@ -223,140 +236,6 @@ def _qd_kin(d0, d1, d2, d3, r0, r1, r2):
     )
 
 
-# ---------------------------------------------------------------------------
-# batched measurement noise: a counter-based stream (splitmix64 finaliser)
-# ---------------------------------------------------------------------------
-_GOLDEN = 0x9E3779B97F4A7C15
-
-
-@njit(inline="always")
-def _mix64(z):
-    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
-    return z ^ (z >> uint64(31))
-
-
-@njit(inline="always")
-def _u01(key, counter):
-    """Uniform in (0, 1) from (run key, counter): splitmix64 of key + (counter + 1) * golden."""
-    z = _mix64(key + (counter + uint64(1)) * uint64(_GOLDEN))
-    # float(z >> 11) exactly, as 2^26 a + b from two int32 halves: AVX2 has no vector
-    # uint64 -> double conversion, so float(z >> 11) was done lane by lane with scalar
-    # extracts; int32 -> double is one vector instruction (both parts and the sum are exact)
-    v = z >> uint64(11)
-    a = numba.int32(v >> uint64(26))
-    b = numba.int32(v & uint64(0x3FFFFFF))
-    return ((float(a) * 67108864.0 + float(b)) + 0.5) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True)
-def run_keys(seed, runs):
-    """Per-run stream keys from the campaign seed and the global run indices (uint64)."""
-    out = np.empty(runs.shape[0], dtype=np.uint64)
-    s = _mix64(uint64(seed) * uint64(_GOLDEN) + uint64(0x632BE59BD9B4E019))
-    for i in range(runs.shape[0]):
-        out[i] = _mix64(s ^ _mix64(uint64(runs[i]) + uint64(_GOLDEN)))
-    return out
-
-
-# Taylor coefficients of sin and cos on |t| <= pi/4 (through t^17 and t^18: truncation
-# below 1e-19, so the result is within a few ulp of the correctly rounded value)
-_SIN_C = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(9))
-_COS_C = tuple((-1.0) ** j / math.factorial(2 * j) for j in range(10))
-
-
-@njit(inline="always")
-def _sincos2pi(u):
-    """(sin 2 pi u, cos 2 pi u) for u in [0, 1), without libm calls (so the run loop vectorises).
-
-    Exact reduction to the octant: r = u - round(u), x = 4 r, q = round(x), f = x - q
-    (all exact in binary), t = f pi/2 in [-pi/4, pi/4]; Taylor polynomials in t^2; then
-    the quadrant q mod 4 rotates (sin t, cos t) by q pi/2 with selects, not branches.
-    Within 1 ulp of long-double references (tested: 2.3e-16).
-    """
-    r = u - math.floor(u + 0.5)
-    x = 4.0 * r
-    q = math.floor(x + 0.5)
-    t = (x - q) * (0.5 * math.pi)
-    t2 = t * t
-    sp = _SIN_C[8]
-    for j in range(7, -1, -1):
-        sp = sp * t2 + _SIN_C[j]
-    sn = sp * t
-    cs = _COS_C[9]
-    for j in range(8, -1, -1):
-        cs = cs * t2 + _COS_C[j]
-    m = int(q) & 3
-    swap = (m & 1) == 1
-    s_base = cs if swap else sn
-    c_base = sn if swap else cs
-    s_out = -s_base if (m >> 1) == 1 else s_base
-    c_out = -c_base if ((m + 1) >> 1) & 1 == 1 else c_base
-    return s_out, c_out
-
-
-@njit(inline="always")
-def _noise_sample(key, k, sq, sw):
-    """Section 2.8.1 noise of step k: n_q uniform in sq B^4, n_w uniform in sw B^3.
-
-    Exact constructions without logarithms, powers or libm calls (sin/cos by
-    :func:`_sincos2pi`, so the run loop vectorises): the direction on S^3 is
-    Shoemake's uniform quaternion (sqrt(1-u) sin 2 pi v, sqrt(1-u) cos 2 pi v,
-    sqrt(u) sin 2 pi w, sqrt(u) cos 2 pi w); on S^2 it is (rho cos 2 pi v, rho sin 2 pi v, z)
-    with z = 2u - 1, rho = sqrt(1 - z^2) (Archimedes); the radius is sigma times the
-    maximum of dim uniforms (CDF r^dim, as uniform in the ball needs).  Counters
-    12 k .. 12 k + 11 of the run's stream.  (Same distribution as
-    :func:`toolbox.sim.noise.uniform_ball`, a different stream.)
-    """
-    c = uint64(k) * uint64(12)
-    u = _u01(key, c)
-    sa, ca = _sincos2pi(_u01(key, c + uint64(1)))
-    sb, cb = _sincos2pi(_u01(key, c + uint64(2)))
-    rq = sq * max(max(_u01(key, c + uint64(3)), _u01(key, c + uint64(4))),
-                  max(_u01(key, c + uint64(5)), _u01(key, c + uint64(6))))
-    s1 = rq * math.sqrt(1.0 - u)
-    s2 = rq * math.sqrt(u)
-    z = 2.0 * _u01(key, c + uint64(7)) - 1.0
-    sp, cp = _sincos2pi(_u01(key, c + uint64(8)))
-    rw = sw * max(max(_u01(key, c + uint64(9)), _u01(key, c + uint64(10))), _u01(key, c + uint64(11)))
-    rho = rw * math.sqrt(max(1.0 - z * z, 0.0))
-    return (s1 * sa, s1 * ca, s2 * sb, s2 * cb, rho * cp, rho * sp, rw * z)
-
-
-@njit(inline="always")
-def _noise_box(key, k, sq, sw):
-    """Box noise of step k: each component sigma (u - 1/2), u uniform in (0, 1) (so |n_i| <= sigma/2;
-    u - 1/2 is exact), counters 12 k .. 12 k + 6 of the run's stream (Section 2.8.1, box reading)."""
-    c = uint64(k) * uint64(12)
-    return (sq * (_u01(key, c) - 0.5), sq * (_u01(key, c + uint64(1)) - 0.5), sq * (_u01(key, c + uint64(2)) - 0.5),
-            sq * (_u01(key, c + uint64(3)) - 0.5), sw * (_u01(key, c + uint64(4)) - 0.5),
-            sw * (_u01(key, c + uint64(5)) - 0.5), sw * (_u01(key, c + uint64(6)) - 0.5))
-
-
-@njit(cache=True)
-def noise_stream_box(keys, n, sq, sw):
-    """The batched box noise of runs with these keys for steps 0..n-1, shape (runs, n, 7)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = _noise_box(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
-
-
-@njit(cache=True)
-def noise_stream(keys, n, sq, sw):
-    """The batched noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = _noise_sample(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
-
-
 @njit(inline="always")
 def _metrics(pk2, pkax, kout, k, f, cset):
     """Rows 11-13 of a run updated with the applied torque f[10:13] (|tau|^2 = f[9]) and
@@ -364,6 +243,39 @@ def _metrics(pk2, pkax, kout, k, f, cset):
     function brings reference counting calls into the run loop, which stop vectorisation.)"""
     return (max(pk2, f[9]), max(pkax, max(abs(f[10]), max(abs(f[11]), abs(f[12])))),
             float(k) if abs(f[13]) < cset else kout)
+
+
+#: the closed-loop right-hand side that run_block calls: bound per kernel, in run_block's own globals, by
+#: _build (a compile-time constant for Numba); this module-level name is only its placeholder
+_rhs = None
+
+
+def _with_globals(fn, **names):
+    """``fn`` with ``names`` added to the globals it sees (Numba reads globals as compile-time constants)."""
+    return types.FunctionType(fn.__code__, {**fn.__globals__, **names}, fn.__name__, fn.__defaults__, fn.__closure__)
+
+
+_RHS: dict = {}
+
+
+def _rhs_for(law, codes, diag, inertia, fastmath, fmcode):
+    """The closed-loop right-hand side with the law, the function codes and the inertia bound (memoised:
+    the kernels that differ only in saturation, hybrid kind, noise, gains or recording share it, and it is
+    cached on disk).  Compiled as its own function, ``forceinline`` (LLVM inlines it at run_block's call
+    sites, module docstring)."""
+    key = (law, codes, diag, inertia, fmcode)
+    if key not in _RHS:
+        LAW, C, DIAG, FMCODE = law, codes, diag, fmcode
+        JC = np.array(inertia[:9], dtype=np.float64).reshape(3, 3)
+        JT, JIT = tuple(inertia[:9]), tuple(inertia[9:])
+
+        @njit(fastmath=fastmath, error_model="numpy", forceinline=True, cache=True)
+        def rhs(pr, s, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known):
+            _ = FMCODE  # (the fastmath flags are not in Numba's cache key; the closure is)
+            return _closed_loop_rhs_s(LAW, C, DIAG, pr, s, JC, JT, JIT, q0, q1, q2, q3, w0, w1, w2, N, D, R, U, known)
+
+        _RHS[key] = rhs
+    return _RHS[key]
 
 
 def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block: int, fastmath,
@@ -386,7 +298,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     FMCODE = fastmath if isinstance(fastmath, bool) else sum(_FM_BITS[f] for f in fastmath)
     FMCODE = 255 if FMCODE is True else (0 if FMCODE is False else int(FMCODE))
 
-    @njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)
+    rhs = _rhs_for(LAW, C, DIAG, tuple(inertia), fastmath, FMCODE)
+
     def run_block(X, S, n, dt, p, J, Ji, ref, dist, known, qd0, H, Z, KEY, sq, sw, P, cset, rec, REC, QD):
         """Integrate one block X (NS, B) in place over n RK4 steps of dt from t = 0.
 
@@ -398,20 +311,11 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
         and the shared q_d to QD (nrec, 4).  Returns the number of records.
         """
-        if FMCODE < 0:  # never: keeps FMCODE in the closure
-            return -1
+        if FMCODE < 0:  # never: keeps FMCODE and the constants bound in _rhs in the closure, hence the cache key
+            return LAW + C[0] + C[1] + C[2] + DIAG + int(JIC[0, 0])
         # without a torque limit the saturation min(max(tau, -inf), inf) folds away
         pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9] if SAT else math.inf)
         J = JC  # (the J, Ji arguments equal JC, JIC; get_kernels keys on them)
-        Ji = JIC
-        j00 = J[0, 0]; j01 = J[0, 1]; j02 = J[0, 2]  # noqa: E702
-        j10 = J[1, 0]; j11 = J[1, 1]; j12 = J[1, 2]  # noqa: E702
-        j20 = J[2, 0]; j21 = J[2, 1]; j22 = J[2, 2]  # noqa: E702
-        i00 = Ji[0, 0]; i01 = Ji[0, 1]; i02 = Ji[0, 2]  # noqa: E702
-        i10 = Ji[1, 0]; i11 = Ji[1, 1]; i12 = Ji[1, 2]  # noqa: E702
-        i20 = Ji[2, 0]; i21 = Ji[2, 1]; i22 = Ji[2, 2]  # noqa: E702
-        Jt = (j00, j01, j02, j10, j11, j12, j20, j21, j22)
-        Jit = (i00, i01, i02, i10, i11, i12, i20, i21, i22)
         sigma = H[0]
         tol = H[1]
         nz = Z.shape[0]
@@ -468,8 +372,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                             n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                         pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                               (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
-                        f = _closed_loop_rhs_s(
-                            LAW, C, DIAG, pr, S[i], J, Jt, Jit,
+                        f = _rhs(
+                            pr, S[i],
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                             (n0, n1, n2, n3, nw0, nw1, nw2),
                             (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
@@ -492,8 +396,8 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                         n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
                     pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
                           (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
-                    f = _closed_loop_rhs_s(
-                        LAW, C, DIAG, pr, S[i], J, Jt, Jit,
+                    f = _rhs(
+                        pr, S[i],
                         X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
                         (n0, n1, n2, n3, nw0, nw1, nw2),
                         (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
@@ -530,25 +434,25 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     X[10, i] = X[10, i] + jmp
                     S[i] = s
                 N = (n0, n1, n2, n3, nw0, nw1, nw2)
-                a = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                a = _rhs(
+                    pr, s,
                     q0, q1, q2, q3, w0, w1, w2, N,
                     (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                 )
-                b = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                b = _rhs(
+                    pr, s,
                     q0 + hq * a[0], q1 + hq * a[1], q2 + hq * a[2], q3 + hq * a[3],
                     w0 + h2 * a[4], w1 + h2 * a[5], w2 + h2 * a[6], N,
                     (Db0, Db1, Db2, Db3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
-                c = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                c = _rhs(
+                    pr, s,
                     q0 + hq * b[0], q1 + hq * b[1], q2 + hq * b[2], q3 + hq * b[3],
                     w0 + h2 * b[4], w1 + h2 * b[5], w2 + h2 * b[6], N,
                     (Dc0, Dc1, Dc2, Dc3), (rb0, rb1, rb2, ab0, ab1, ab2), (ub0, ub1, ub2), known,
                 )
-                d = _closed_loop_rhs_s(
-                    LAW, C, DIAG, pr, s, J, Jt, Jit,
+                d = _rhs(
+                    pr, s,
                     q0 + dq * c[0], q1 + dq * c[1], q2 + dq * c[2], q3 + dq * c[3],
                     w0 + dt * c[4], w1 + dt * c[5], w2 + dt * c[6], N,
                     (Dd0, Dd1, Dd2, Dd3), (rc0, rc1, rc2, ac0, ac1, ac2), (uc0, uc1, uc2), known,
@@ -573,6 +477,11 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 D3 = rk4_combine(D3, kd13, kd23, kd33, kd43, dt)
         return ir
 
+    # the right-hand side reaches run_block as a global, not through its closure: a closure cell
+    # holding a dispatcher would enter Numba's cache key as a pickle with a per-process identity,
+    # and every process would then compile the kernel again
+    run_block = njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)(
+        _with_globals(run_block, _rhs=rhs))
     REC0 = np.empty((0, NREC, B))
     QD0 = np.empty((0, 4))
 
