@@ -134,24 +134,21 @@ def noise_box(key, k, sq, sw):
 
 
 @njit(cache=True)
+def _stream(keys, n, sq, sw, box):
+    out = np.empty((keys.shape[0], n, 7))
+    for i in range(keys.shape[0]):
+        for k in range(n):
+            s = noise_box(keys[i], k, sq, sw) if box else noise_sample(keys[i], k, sq, sw)
+            for m in range(7):
+                out[i, k, m] = s[m]
+    return out
+
+
 def noise_stream_box(keys, n, sq, sw):
     """The batched box noise of runs with these keys for steps 0..n-1, shape (runs, n, 7)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = noise_box(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
+    return _stream(keys, n, sq, sw, True)
 
 
-@njit(cache=True)
 def noise_stream(keys, n, sq, sw):
-    """The batched noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
-    out = np.empty((keys.shape[0], n, 7))
-    for i in range(keys.shape[0]):
-        for k in range(n):
-            s = noise_sample(keys[i], k, sq, sw)
-            for m in range(7):
-                out[i, k, m] = s[m]
-    return out
+    """The batched ball noise of runs with these keys for steps 0..n-1, shape (runs, n, 7) (for tests/inspection)."""
+    return _stream(keys, n, sq, sw, False)
