@@ -43,3 +43,22 @@ def test_the_message_names_the_compilations():
                                        "machine; later runs load them from the Numba cache)")
     assert warmup_message(9.0, 2).startswith("compiled 2 kernels in 9.0 s")
     assert warmup_message(0.044, 0) == "loaded the kernels from the Numba cache in 0.04 s"
+
+
+def test_a_warm_up_that_compiles_says_so(monkeypatch):
+    """warm_up counts what its runs compile: here each run compiles a new function (a kernel's stand-in)."""
+    import toolbox.batch.warmup as W
+
+    def run_compiling(*args, **kwargs):
+        @njit
+        def kernel(x):
+            return x + 1.0
+
+        return kernel(1.0)
+
+    monkeypatch.setattr(W, "simulate_batch", run_compiling)
+    spec = CampaignSpec.from_dict({k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()})
+    checks = []
+    seconds, compiled = warm_up(spec, check=lambda: checks.append(1))
+    assert compiled == len(spec.variants) == len(checks) == 1
+    assert warmup_message(seconds, compiled).startswith("compiled 1 kernel in ")

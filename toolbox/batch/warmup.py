@@ -1,9 +1,9 @@
 """A campaign's warm-up: every kernel it needs compiled, or loaded from Numba's cache, and which of the two.
 
 A kernel compiles once per configuration (law, function codes, saturation, noise, inertia, ...)
-and machine, in 4-11 s; afterwards Numba's disk cache loads it in milliseconds.  The warm-up
-counts the compilations through Numba's event API (a cache load is not a ``numba:compile``
-event), so that the progress line can say when a first run compiles.
+and machine, in 2-14 s (``benchmarks/compile.py``); afterwards Numba's disk cache loads it in
+milliseconds.  The warm-up counts the compilations through Numba's event API (a cache load is
+not a ``numba:compile`` event), so that the progress line can say when a first run compiles.
 """
 
 from __future__ import annotations
