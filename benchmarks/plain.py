@@ -8,6 +8,11 @@ vectorised by LLVM), ``prange`` over blocks.  No metrics, no other functionals.
 ``python -m benchmarks`` reports toolbox/plain on the same runs, in the same process,
 and the host's vector width.
 
+The toolbox's kernel computes more than state + J_p: J_q and J_w (2.124), and at every grid
+point the peak |tau|^2, the peak max_i |tau_i| and the settling index.  The ``outputs``
+kernels (:func:`plain_rk4_out`) compute those too, in the obvious loop, so that the ratio
+against them compares equal work.
+
 ``python -m benchmarks.plain [runs]``
 """
 
@@ -20,6 +25,9 @@ import numpy as np
 from numba import njit, prange
 
 BLOCK = 1024
+#: runs per block of the kernels with the toolbox's outputs (the toolbox's own block): their 13 rows
+#: of 1,024 doubles lie 8 KiB apart, and that loop measured 1.6x slower than with 256
+OUT_BLOCK = 256
 J = (4.35, 4.33, 3.664)
 JI = (1.0 / J[0], 1.0 / J[1], 1.0 / J[2])
 
@@ -63,6 +71,69 @@ def _block(X, S, n, dt, kp, kd):
             X[5, i] = x[5] + d6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
             X[6, i] = x[6] + d6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
             X[7, i] = X[7, i] + d6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
+
+
+@njit(inline="always")
+def _f_out(q0, q1, q2, q3, w0, w1, w2, s, kp, kd):
+    """_f with the toolbox's other integrands: (dx (7), |tau|^2, |eps|^2, |omega|^2, tau (3))."""
+    hs = 0.5 * s
+    t0 = -kp * hs * q1 - kd * w0
+    t1 = -kp * hs * q2 - kd * w1
+    t2 = -kp * hs * q3 - kd * w2
+    f = _f(q0, q1, q2, q3, w0, w1, w2, s, kp, kd)
+    return (f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], q1 * q1 + q2 * q2 + q3 * q3, w0 * w0 + w1 * w1 + w2 * w2,
+            t0, t1, t2)
+
+
+@njit(fastmath={"nnan", "nsz", "contract"}, error_model="numpy", cache=True)
+def _block_out(X, S, n, dt, kp, kd, cset, sigma, tol, hybrid):
+    """_block computing what the toolbox's kernel computes: J_p, J_q, J_w (rows 7-9), and at every grid
+    point the peak |tau|^2 (row 10), the peak max_i |tau_i| (row 11) and the last k with |eta| < cset
+    (row 12); ``hybrid``: the jumps of _block_hybrid before each step, in a loop of their own; the
+    metrics of the final state in a loop of their own.  The metrics are read and written after the
+    four stages: updated between the stages' loads and the state's stores, the loop ran 3.7x slower."""
+    h = 0.5 * dt
+    d6 = dt / 6.0
+    for k in range(n):
+        if hybrid:
+            for i in range(X.shape[1]):
+                if S[i] * X[0, i] + sigma <= tol:
+                    S[i] = -S[i]
+        for i in range(X.shape[1]):
+            x = (X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i])
+            s = S[i]
+            a = _f_out(x[0], x[1], x[2], x[3], x[4], x[5], x[6], s, kp, kd)
+            b = _f_out(x[0] + h * a[0], x[1] + h * a[1], x[2] + h * a[2], x[3] + h * a[3],
+                       x[4] + h * a[4], x[5] + h * a[5], x[6] + h * a[6], s, kp, kd)
+            c = _f_out(x[0] + h * b[0], x[1] + h * b[1], x[2] + h * b[2], x[3] + h * b[3],
+                       x[4] + h * b[4], x[5] + h * b[5], x[6] + h * b[6], s, kp, kd)
+            d = _f_out(x[0] + dt * c[0], x[1] + dt * c[1], x[2] + dt * c[2], x[3] + dt * c[3],
+                       x[4] + dt * c[4], x[5] + dt * c[5], x[6] + dt * c[6], s, kp, kd)
+            m0, m1, m2 = X[10, i], X[11, i], X[12, i]
+            X[10, i], X[11, i], X[12, i] = (max(m0, a[7]), max(m1, max(abs(a[10]), max(abs(a[11]), abs(a[12])))),
+                                            float(k) if abs(x[0]) < cset else m2)
+            X[0, i] = x[0] + d6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+            X[1, i] = x[1] + d6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+            X[2, i] = x[2] + d6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+            X[3, i] = x[3] + d6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+            X[4, i] = x[4] + d6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
+            X[5, i] = x[5] + d6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
+            X[6, i] = x[6] + d6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
+            X[7, i] = X[7, i] + d6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
+            X[8, i] = X[8, i] + d6 * (a[8] + 2.0 * b[8] + 2.0 * c[8] + d[8])
+            X[9, i] = X[9, i] + d6 * (a[9] + 2.0 * b[9] + 2.0 * c[9] + d[9])
+    for i in range(X.shape[1]):  # the metrics at t_n
+        a = _f_out(X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i], S[i], kp, kd)
+        m0, m1, m2 = X[10, i], X[11, i], X[12, i]
+        X[10, i], X[11, i], X[12, i] = (max(m0, a[7]), max(m1, max(abs(a[10]), max(abs(a[11]), abs(a[12])))),
+                                        float(n) if abs(X[0, i]) < cset else m2)
+
+
+@njit(parallel=True, cache=True)
+def plain_rk4_out(X, S, n, dt, kp, kd, cset, sigma, tol, hybrid):
+    """plain_rk4 with the toolbox's outputs (X: n_blocks, 13, OUT_BLOCK)."""
+    for b in prange(X.shape[0]):
+        _block_out(X[b], S[b], n, dt, kp, kd, cset, sigma, tol, hybrid)
 
 
 @njit(fastmath={"nnan", "nsz", "contract"}, error_model="numpy", cache=True)
@@ -155,21 +226,30 @@ def plain_rk4(X, S, n, dt, kp, kd):
 
 
 def plain_campaign(q0, w0, t_final=30.0, dt=0.01, kp=1.0, kd=2.0, kind="pd+", sigma=0.1, keys=None,
-                   sq=0.0, sw=0.0):
+                   sq=0.0, sw=0.0, outputs=False, settle_deg=1.0):
     """J_p of every run (shortest-equilibrium sign), and the wall time of the integration.
-    ``kind``: "pd+", "hybrid-pd+" (jump threshold ``sigma``) or "box" (noise sides sq, sw, run ``keys``)."""
+    ``kind``: "pd+", "hybrid-pd+" (jump threshold ``sigma``) or "box" (noise sides sq, sw, run ``keys``);
+    ``outputs`` (pd+ and hybrid-pd+): also the toolbox's other outputs, all 13 rows per run returned."""
     n = len(q0)
-    nb = -(-n // BLOCK)
-    X = np.zeros((nb * BLOCK, 8))
+    blk = OUT_BLOCK if outputs else BLOCK
+    nb = -(-n // blk)
+    X = np.zeros((nb * blk, 13 if outputs else 8))
     X[:, 0] = 1.0
     X[:n, 0:4] = q0
     X[:n, 4:7] = w0
-    S = np.ones(nb * BLOCK)
+    if outputs:
+        X[:, 12] = -1.0
+    S = np.ones(nb * blk)
     S[:n] = np.where(q0[:, 0] >= 0.0, 1.0, -1.0)
-    X = np.ascontiguousarray(X.reshape(nb, BLOCK, 8).transpose(0, 2, 1))
-    S = S.reshape(nb, BLOCK)
+    X = np.ascontiguousarray(X.reshape(nb, blk, X.shape[1]).transpose(0, 2, 1))
+    S = S.reshape(nb, blk)
     n_steps = int(round(t_final / dt))
     t = time.perf_counter()
+    if outputs:
+        plain_rk4_out(X, S, n_steps, dt, kp, kd, np.cos(np.radians(settle_deg) / 2.0), sigma, 1e-10,
+                      kind == "hybrid-pd+")
+        wall = time.perf_counter() - t
+        return X.transpose(0, 2, 1).reshape(-1, 13)[:n], wall
     if kind == "hybrid-pd+":
         plain_rk4_hybrid(X, S, n_steps, dt, kp, kd, sigma, 1e-10)
     elif kind == "box":
@@ -213,7 +293,9 @@ def run(runs: int = 100000, repeats: int = 3) -> list:
     nbox = max(BLOCK, runs // 10)  # the plain box stream is slow: a tenth of the runs
     cases = {
         "pd+": (loop, {}, runs, {}),
+        "pd+ outputs": (loop, {"outputs": True}, runs, {}),
         "hybrid": (hyb, {"kind": "hybrid-pd+", "sigma": sigma}, runs, {}),
+        "hybrid outputs": (hyb, {"kind": "hybrid-pd+", "sigma": sigma, "outputs": True}, runs, {}),
         "box": (box, {"kind": "box", "sq": box.noise.sigma_q, "sw": box.noise.sigma_w}, nbox, {}),
     }
     for name, (lp, kw, m, _) in cases.items():  # JIT / cache load
@@ -229,18 +311,30 @@ def run(runs: int = 100000, repeats: int = 3) -> list:
             t = time.perf_counter()
             r = simulate_batch(lp, q0[:m], w0[:m], 30.0)
             best[name] = [min(best[name][0], wall), min(best[name][1], time.perf_counter() - t)]
-            agree[name] = float(np.max(np.abs(r.J_p / jp - 1.0)))
+            if kw.get("outputs"):  # J_p, J_q, J_w, peak |tau|^2 and peak max_i |tau_i|
+                mine = np.stack([r.J_p, r.J_q, r.J_w, r.peak_torque ** 2, r.peak_torque_axis], axis=1)
+                agree[name] = float(np.max(np.abs(mine / jp[:, 7:12] - 1.0)))
+            else:
+                agree[name] = float(np.max(np.abs(r.J_p / jp - 1.0)))
     rate = {name: (cases[name][2] / b[0], cases[name][2] / b[1]) for name, b in best.items()}
     return [
         {"name": "plain SoA RK4 PD+ (blocks of 1024, state + J_p) runs/s", "value": rate["pd+"][0],
          "unit": "runs/s", "target": None, "baseline": None},
         {"name": "toolbox PD+ kernel / plain SoA RK4 (rate ratio)", "value": rate["pd+"][1] / rate["pd+"][0],
          "unit": "x", "target": 0.9, "baseline": rate["pd+"][0]},
+        {"name": "plain with the toolbox's outputs (J_q, J_w, peak torque, peak axis, settling) runs/s",
+         "value": rate["pd+ outputs"][0], "unit": "runs/s", "target": None, "baseline": None},
+        {"name": "toolbox PD+ kernel / plain with the same outputs (rate ratio)",
+         "value": rate["pd+ outputs"][1] / rate["pd+ outputs"][0], "unit": "x", "target": 0.9,
+         "baseline": rate["pd+ outputs"][0]},
         {"name": "toolbox hybrid PD+ (4.9)-(4.11) / plain (rate ratio)", "value": rate["hybrid"][1] / rate["hybrid"][0],
-         "unit": "x", "target": None, "baseline": rate["hybrid"][0]},
+         "unit": "x", "target": 0.9, "baseline": rate["hybrid"][0]},
+        {"name": "toolbox hybrid PD+ / plain with the same outputs (rate ratio)",
+         "value": rate["hybrid outputs"][1] / rate["hybrid outputs"][0], "unit": "x", "target": 0.9,
+         "baseline": rate["hybrid outputs"][0]},
         {"name": "toolbox box-noise PD+ / plain (rate ratio)", "value": rate["box"][1] / rate["box"][0],
-         "unit": "x", "target": None, "baseline": rate["box"][0]},
-        {"name": "toolbox vs plain J_p max rel diff (PD+, hybrid, box)",
+         "unit": "x", "target": 0.9, "baseline": rate["box"][0]},
+        {"name": "toolbox vs plain max rel diff (J_p; with the outputs also J_q, J_w, peak torque and axis)",
          "value": max(agree.values()), "unit": "", "target": 1e-12, "baseline": None},
         {"name": "box-noise PD+ kernel / noise-free (rate ratio, Section 2.8.1 box stream)",
          "value": rate["box"][1] / rate["pd+"][1], "unit": "x", "target": 0.7, "baseline": None},
