@@ -230,6 +230,8 @@ def plain_campaign(q0, w0, t_final=30.0, dt=0.01, kp=1.0, kd=2.0, kind="pd+", si
     """J_p of every run (shortest-equilibrium sign), and the wall time of the integration.
     ``kind``: "pd+", "hybrid-pd+" (jump threshold ``sigma``) or "box" (noise sides sq, sw, run ``keys``);
     ``outputs`` (pd+ and hybrid-pd+): also the toolbox's other outputs, all 13 rows per run returned."""
+    if outputs and kind == "box":
+        raise ValueError("outputs: pd+ and hybrid-pd+ only")
     n = len(q0)
     blk = OUT_BLOCK if outputs else BLOCK
     nb = -(-n // blk)
