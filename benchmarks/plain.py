@@ -178,9 +178,10 @@ def _splitmix(z):
 
 @njit(fastmath={"nnan", "nsz", "contract"}, error_model="numpy", cache=True)
 def _block_box(X, S, K, n, dt, kp, kd, sq, sw):
-    """PD+ with box noise held over each step: component m of step k is sigma (u - 1/2), u from the
-    top 53 bits of splitmix64(key + (12 k + m + 1) golden), the obvious way (uint64 arithmetic and
-    conversions; the toolbox's stream, so the runs must agree)."""
+    """PD+ with box noise held over each step: component m of step k is sigma (u - 1/2), u from
+    32 bits of splitmix64(key + (4 k + m // 2 + 1) golden) (the high half for even m, the low for
+    odd), the obvious way (uint64 arithmetic and conversions; the toolbox's stream, so the runs
+    must agree)."""
     h = 0.5 * dt
     d6 = dt / 6.0
     g = np.uint64(0x9E3779B97F4A7C15)
@@ -188,8 +189,9 @@ def _block_box(X, S, K, n, dt, kp, kd, sq, sw):
         for i in range(X.shape[1]):
             z = np.empty(7)
             for m in range(7):
-                v = _splitmix(K[i] + (np.uint64(12 * k + m) + np.uint64(1)) * g)
-                z[m] = (sq if m < 4 else sw) * ((float(v >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0) - 0.5)
+                v = _splitmix(K[i] + (np.uint64(4 * k + m // 2) + np.uint64(1)) * g)
+                half = v >> np.uint64(32) if m % 2 == 0 else v & np.uint64(0xFFFFFFFF)
+                z[m] = (sq if m < 4 else sw) * ((float(half) + 0.5) * (1.0 / 4294967296.0) - 0.5)
             x = (X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i])
             s = S[i]
             a = _fn(x[0], x[1], x[2], x[3], x[4], x[5], x[6], s, kp, kd, z)

@@ -28,6 +28,43 @@ def test_box_stream_is_uniform_in_the_box():
     assert np.max(np.abs(c - np.eye(7))) < 0.01
 
 
+M64 = (1 << 64) - 1
+GOLDEN = 0x9E3779B97F4A7C15
+
+
+def _splitmix(z):
+    """The splitmix64 finaliser in Python integers (an independent implementation)."""
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M64
+    return z ^ (z >> 31)
+
+
+@pytest.mark.parametrize("seed", [0, 9, 2**40 + 5])
+def test_box_stream_matches_a_python_integer_reference(seed):
+    """Step k, component m: sigma ((h + 1/2) 2^-32 - 1/2), h the high (even m) or low (odd m) 32 bits
+    of splitmix64(key + (4 k + m // 2 + 1) golden), bit for bit, with exact rational arithmetic."""
+    from fractions import Fraction
+
+    keys = run_keys(seed, np.array([0, 1, 12345, 99999]))
+    z = noise_stream_box(keys, 6, 1.0, 1.0)  # sigma = 1: the values v themselves
+    for i, key in enumerate(int(k) for k in keys):
+        for k in range(6):
+            for m in range(7):
+                v = _splitmix((key + (4 * k + m // 2 + 1) * GOLDEN) & M64)
+                half = v >> 32 if m % 2 == 0 else v & 0xFFFFFFFF
+                assert Fraction(z[i, k, m]) == (Fraction(half) + Fraction(1, 2)) / 2**32 - Fraction(1, 2)
+
+
+def test_box_stream_scales_exactly_and_lies_on_its_grid():
+    """n = sigma v with v on the odd multiples of 2^-33 in (-1/2, 1/2), so 2^33 (v + 1/2) is an odd integer."""
+    keys = run_keys(1, np.arange(50))
+    v = noise_stream_box(keys, 400, 1.0, 1.0)
+    g = (v + 0.5) * 2.0**33
+    assert np.all(g == np.round(g)) and np.all(np.round(g) % 2 == 1)
+    assert np.all((v > -0.5) & (v < 0.5))
+    np.testing.assert_array_equal(noise_stream_box(keys, 400, SQ, SW), v * np.array([SQ] * 4 + [SW] * 3))
+
+
 def test_box_stream_drives_the_kernel():
     """simulate_batch with distribution="box" equals the kernel fed the same samples as an array."""
     st = initial_states(seed=2, start=0, stop=20, runs=20, q_kind="uniform", w_sd=(0.05, 0.5))

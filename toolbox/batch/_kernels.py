@@ -114,9 +114,17 @@ Measurement noise
 at step k).  ``NOISE_STREAM``: Section 2.8.1 noise drawn in the kernel from a
 counter-based stream (splitmix64 of (run key, 12 k + j)), so a run's noise depends on
 (seed, global run index) only (:mod:`toolbox.batch.noise_stream`).  ``NOISE_BOX``:
-the same counters, each component uniform in [-sigma/2, sigma/2] (7 uniforms per step;
+each component uniform in [-sigma/2, sigma/2], two components per splitmix64 draw (4 draws per step;
 :func:`~toolbox.batch.noise_stream.noise_stream_box`), the box reading of Section 2.8.1 (``MeasurementNoise``
-``distribution = "box"``).
+``distribution = "box"``, the default).
+
+What noise costs: with the box stream the kernel runs at about 0.55x the noise-free rate on AVX2
+(one thread), and most of that is the measurement, not the stream: fed noise that costs nothing to
+draw, it runs at 0.61x.  The law sees (q + n_q)/|q + n_q| at each of the four RK4 stages
+(Section 2.8.1), a square root and a division per stage on the step's dependency chain, where the
+noise-free law sees q itself.  A divider-free 1/sqrt (bit-level estimate and four Newton steps,
+within 1.3 ulp) measured slower (0.39x-0.42x against 0.42x-0.47x with the divider, interleaved
+runs): it moves the work onto the multiply-add ports the rest of the step already fills.
 
 Extension point
 ---------------
