@@ -58,6 +58,18 @@ SLOW_TESTS = (
 #: every other file runs whole on one worker (below).
 SPREAD_FILES = ("tests/test_examples.py", "tests/test_notebooks.py", "tests/cli/test_cli.py")
 
+#: Tests in other files that need one family of compiled kernels, run on the worker that compiles
+#: it: the Chapter 7 pointing kernels take about 70 s to compile on a fresh clone, and these tests
+#: sat in four file groups, so both workers compiled them.
+KERNEL_GROUPS = {
+    "kernels:pointing": (
+        "tests/guidance/test_pointing_scenario.py::",
+        "tests/guidance/test_pointing_hybrid_formation.py::",
+        "tests/sim/test_integrate.py::test_pointing_hybrid_loop",
+        "tests/analysis/test_reproduce_baseline.py::test_quick_mode_values_unchanged_and_explained[section-7.3",
+    ),
+}
+
 
 def pytest_collection_modifyitems(config, items):
     """Mark the slow tests, and keep each test file on one ``make test`` worker.
@@ -66,14 +78,17 @@ def pytest_collection_modifyitems(config, items):
     campaign kernel on a fresh clone; later processes load it from Numba's cache), so two
     workers running tests of one file side by side compile the same kernels twice.  Each file
     is therefore one ``xdist_group`` (``--dist loadgroup`` hands whole groups to a worker),
-    except :data:`SPREAD_FILES` and the tests that already name a group (the shared
-    reproduction studies).
+    except :data:`SPREAD_FILES`, the tests that already name a group (the shared
+    reproduction studies) and the tests of a kernel family (:data:`KERNEL_GROUPS`).
     """
     import pytest
 
     for item in items:
         if item.nodeid.startswith(SLOW_TESTS):
             item.add_marker(pytest.mark.slow)
+        for group, prefixes in KERNEL_GROUPS.items():
+            if item.nodeid.startswith(prefixes) and item.get_closest_marker("xdist_group") is None:
+                item.add_marker(pytest.mark.xdist_group(group))
         path = item.nodeid.split("::", 1)[0]
         if path not in SPREAD_FILES and item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(f"file:{path}"))

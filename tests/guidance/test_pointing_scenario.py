@@ -162,3 +162,22 @@ def test_section_7_3_analyses_quick():
     assert rows["max boresight (z) component of omega_d [rad/s]"]["measured"] < 1e-12
     for r in r1["rows"] + r2["rows"]:
         assert set(r) == {"label", "thesis", "measured", "rel_diff", "note"}
+
+
+def test_the_adaptive_and_hybrid_paths_share_the_rhs_compilation():
+    """The adaptive path hands the kernel C-contiguous rows, and the jump distances call the right-hand side
+    with a run-time flag: one compiled signature of ``_rhs`` (each extra one took 10-20 s on a fresh clone)."""
+    from toolbox.guidance import _pointing_kernel as K
+    from toolbox.guidance.pointing import PointingHybridSystem
+
+    raw = copy.deepcopy(TARGET)
+    raw["simulation"] = {"t_final": 2.0, "sample": 1.0}
+    tr = _run(raw)  # adaptive (DOP853)
+    raw["controller"].pop("law")
+    raw["controller"].update({"attitude_law": "hybrid-formation", "sigma": 0.1})
+    case, _ = case_from_dict(raw)
+    d = PointingHybridSystem(case).jump_distance(0.0, tr.x[0])
+    assert d.shape == (2,) and np.all(np.isfinite(d))
+    sigs = [str(s) for s in K._rhs.signatures]
+    assert sigs and not [s for s in sigs if "'A'" in s or "Literal" in s], sigs
+    assert not [s for s in map(str, K.pointing_rhs.signatures) if "'A'" in s]

@@ -353,3 +353,14 @@ def test_entry_points_load_from_the_disk_cache_in_a_fresh_process():
     assert len(lines) == 2
     for name, hits, misses in lines:
         assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)
+
+
+def test_model_flows_compile_once_for_all_four_stages():
+    """The loops pass the RK4 stage as a run-time int64: one compiled flow, not one per literal stage
+    (each literal 0..3 was a compilation of its own, 4-5 s for the pointing model on a fresh clone)."""
+    from toolbox.sim import engine
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    simulate(ClosedLoop(noise=MeasurementNoise(seed=1)), [1, 0, 0, 0], [0, 0, 0], 0.05)
+    sigs = [str(s) for s in engine._engine_flow.signatures]
+    assert sigs and not [s for s in sigs if "Literal" in s], sigs

@@ -56,7 +56,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import boolean as _boolean, njit
 
 from ..core.quaternion import (
     kinematics as _kinematics,
@@ -172,13 +172,13 @@ def _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdD
 @njit(cache=True)
 def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     """(dx, aux): aux = [F^l (3), tau_l (3), tau_f (3), w_D_l, wdot_D_l, w_D_f, wdot_D_f]."""
-    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, False)
+    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, _boolean(False))
 
 
 @njit(cache=True)
 def pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     """Jump distances (d_l, d_f) of (4.17) and (6.14) via ``rotational.formation_jump_distance`` (x in D_i iff d_i <= 0)."""
-    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, True)[1][0:2]
+    return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, _boolean(True))[1][0:2]
 
 
 @njit(cache=True)

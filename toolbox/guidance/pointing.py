@@ -442,7 +442,7 @@ def simulate_pointing(
     sol = solve_finite("pointing run", fun, (0.0, t_final), x0, method=solver, rtol=rtol, atol=atol, t_eval=t_eval)
     if not sol.success:
         raise SimulationError(f"the adaptive solver ({solver}) failed: {sol.message}")
-    X = sol.y.T
+    X = np.ascontiguousarray(sol.y.T)  # C rows: the kernel's one compiled signature
     A = np.array([K.pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, z)[1] for t, x in zip(sol.t, X)])
     info = {"solver": solver, "rtol": rtol, "nfev": int(sol.nfev)}
     return PointingTrajectory(case, sol.t, X, A, info)

@@ -14,7 +14,9 @@ Model interface
     an empty array when there is none).  ``k`` is the step whose held inputs apply
     (sample-and-hold noise, tabulated data) and ``stage`` the RK4 stage: 0 at t_k,
     1 and 2 at t_k + dt/2, 3 at t_k + dt.  The loops also call it with ``k = n`` at
-    the final time for the last output row.
+    the final time for the last output row.  ``stage`` is passed as a run-time int64, not
+    a literal: Numba would compile the flow once per literal stage (four times; 4-5 s each
+    for the pointing model on a fresh clone).
 ``jump_distance(t, x, k, P) -> d``
     Signed distances to the jump set: x is in D iff ``min(d) <= tol``.
 ``flow_distance(t, x, k, P) -> c``
@@ -61,7 +63,7 @@ import types
 from enum import IntEnum
 
 import numpy as np
-from numba import njit
+from numba import int64 as _int64, njit
 
 __all__ = [
     "Cause",
@@ -145,9 +147,9 @@ def rk4_step(flow, t, x, k, dt, P, k1):
         The state at t + dt.
     """
     h = 0.5 * dt
-    k2 = flow(t + h, x + h * k1, k, 1, P)[0]
-    k3 = flow(t + h, x + h * k2, k, 2, P)[0]
-    k4 = flow(t + dt, x + dt * k3, k, 3, P)[0]
+    k2 = flow(t + h, x + h * k1, k, _int64(1), P)[0]
+    k3 = flow(t + h, x + h * k2, k, _int64(2), P)[0]
+    k4 = flow(t + dt, x + dt * k3, k, _int64(3), P)[0]
     return rk4_combine(x, k1, k2, k3, k4, dt)
 
 
@@ -190,7 +192,7 @@ def rk4_run(flow, x0, t0, dt, n, rec, P, naux):
     i = 0
     for k in range(n + 1):
         t = t0 + k * dt
-        k1, aux = flow(t, x, k, 0, P)
+        k1, aux = flow(t, x, k, _int64(0), P)
         if k % rec == 0 or k == n:
             T[i] = t
             X[i] = x
@@ -265,7 +267,7 @@ def hybrid_rk4_run(flow, jump_distance, flow_distance, jump, project, x0, t0, dt
         if not _finite(x):
             cause = NONFINITE
             break
-        k1, aux = flow(t, x, k, 0, P)
+        k1, aux = flow(t, x, k, _int64(0), P)
         recorded = False
         if k % rec == 0 or k == n:
             T[i] = t
@@ -294,7 +296,7 @@ def hybrid_rk4_run(flow, jump_distance, flow_distance, jump, project, x0, t0, dt
                 i += 1
             x, code = jump(t, x, k, P, tol)
             j += 1
-            k1, aux = flow(t, x, k, 0, P)
+            k1, aux = flow(t, x, k, _int64(0), P)
             T[i] = t
             JJ[i] = j
             X[i] = x

@@ -298,7 +298,7 @@ def simulate(
     )
     if not sol.success:
         raise SimulationError(f"the adaptive solver ({solver.value}) failed: {sol.message}")
-    X = sol.y.T
+    X = np.ascontiguousarray(sol.y.T)  # C rows, as the RK4 path's: one compiled signature of _rhs_tau
     TAU = np.empty((len(sol.t), 3))
     for i, (t, x) in enumerate(zip(sol.t, X)):
         tau_ext = np.asarray(extra(t, x[0:4], x[4:7]), float) if extra is not None else z3
