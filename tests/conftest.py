@@ -7,9 +7,14 @@ it (or loads it from the cache), which would otherwise trip the per-example
 deadline.  Set ``HYPOTHESIS_PROFILE=thorough`` for a longer local search.
 """
 
+import importlib
+import inspect
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
+
+from toolbox.reproduce import STUDIES
 
 settings.register_profile(
     "toolbox",
@@ -81,8 +86,6 @@ def pytest_collection_modifyitems(config, items):
     except :data:`SPREAD_FILES`, the tests that already name a group (the shared
     reproduction studies) and the tests of a kernel family (:data:`KERNEL_GROUPS`).
     """
-    import pytest
-
     for item in items:
         if item.nodeid.startswith(SLOW_TESTS):
             item.add_marker(pytest.mark.slow)
@@ -92,3 +95,29 @@ def pytest_collection_modifyitems(config, items):
         path = item.nodeid.split("::", 1)[0]
         if path not in SPREAD_FILES and item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(f"file:{path}"))
+
+
+# ---------------------------------------------------------------------------
+# Reproduction-study results shared within a test session.
+#
+# A study's quick-mode result (what ``toolbox.reproduce.run_study(id, quick=True)`` computes, all
+# keys kept) is computed once per worker and handed to every test that reads it; the tests that
+# share one carry the same ``xdist_group`` (``study-<id>``, or the kernel family's group), so
+# ``make test`` (``--dist loadgroup``) runs them on one worker.  The results are read, never modified.
+# ---------------------------------------------------------------------------
+_RESULTS: dict = {}
+
+
+def quick_result(study: str) -> dict:
+    """``run(quick=True)`` of the study's module (``run()`` when it has no quick mode), once per session."""
+    if study not in _RESULTS:
+        module = importlib.import_module(STUDIES[study][0])
+        kwargs = {"quick": True} if "quick" in inspect.signature(module.run).parameters else {}
+        _RESULTS[study] = module.run(**kwargs)
+    return _RESULTS[study]
+
+
+@pytest.fixture(scope="session")
+def quick_study():
+    """The session's :func:`quick_result`."""
+    return quick_result

@@ -74,7 +74,7 @@ def test_static_pd_identities_behind_the_table_3_5_reading():
 
 @functools.lru_cache(maxsize=None)
 def _table_3_3_one_seed(quick_study):
-    """``table_3_3.run(quick=True)`` (one seed), shared with the reproduce baseline (tests/analysis/conftest.py)."""
+    """``table_3_3.run(quick=True)`` (one seed), shared with the reproduce baseline (tests/conftest.py)."""
     return quick_study("table-3.3")
 
 

@@ -32,9 +32,9 @@ SLOW = {"table-3.4", "table-3.7", "table-4.2", "table-6.4", "section-7.3.1"}
 #: number of rows, in the study's row order.
 SPLIT = {"table-4.2": ("laws", tuple(table_4_2.LAWS))}
 
-#: studies whose quick result other tests read too (tests/analysis/conftest.py shares it; all of
+#: studies whose quick result other tests read too (tests/conftest.py shares it; all of
 #: them carry xdist_group study-<id>, so they run on one worker)
-SHARED = ("section-4.4.1", "table-3.3", "table-3.6")
+SHARED = ("section-2.8.2", "section-4.4.1", "table-3.3", "table-3.6")
 
 REL = 1e-9
 LIMIT = 0.05  # |rel_diff| above which a row must say why

@@ -61,9 +61,10 @@ def _assert_runs_equal(a, b, ia, ib):
         np.testing.assert_array_equal(a.h_f[ia], b.h_f[ib])
 
 
-#: every law once, with and without the saturation compiled in; each case compiles two kernels on a
-#: fresh clone (15-40 s each), and the row plumbing is the same for every law
-SHARED_CASES = [("pd+", math.inf), ("pd+", 0.3), ("sliding", 0.3), ("pd+nonlinear", math.inf), ("hybrid-pd+", 0.3)]
+#: a continuous law without and with the saturation compiled in, the sliding law and a hybrid law; each
+#: case compiles two kernels on a fresh clone, and the row plumbing is the same for every law
+#: (``test_distinct_rows_equal_single_gain_runs`` and the metrics tests cover the other laws)
+SHARED_CASES = [("pd+", math.inf), ("sliding", 0.3), ("hybrid-pd+", 0.3)]
 UNIFORM, MIXED, NONE = (0.3,) * 4, (0.2, math.inf, 0.5, 1.0), (math.inf,) * 4
 
 

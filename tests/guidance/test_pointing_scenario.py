@@ -147,14 +147,13 @@ def test_translational_energy_identity_over_one_orbit():
 
 
 @pytest.mark.slow
-def test_section_7_3_analyses_quick():
-    from analysis import section_7_3_1, section_7_3_2
-
-    r1 = section_7_3_1.run(quick=True)
+def test_section_7_3_analyses_quick(quick_study):
+    # the reproduce baseline's quick runs, shared (tests/conftest.py; both in the pointing kernels' group)
+    r1 = quick_study("section-7.3.1")
     rows = {r["label"]: r for r in r1["rows"]}
     assert rows["max footprint distance after 100 s [m]"]["measured"] < 0.05
     assert 6.0 <= rows["follower boresight misses the Earth until [s]"]["measured"] <= 14.0
-    r2 = section_7_3_2.run(quick=True)
+    r2 = quick_study("section-7.3.2")
     rows = {r["label"]: r for r in r2["rows"]}
     # the text: smaller desired rates on the second pass (Earth rotation lengthens the range)
     assert rows["max |omega_fd| first pass / second pass"]["measured"] > 2.0
@@ -178,6 +177,8 @@ def test_the_adaptive_and_hybrid_paths_share_the_rhs_compilation():
     case, _ = case_from_dict(raw)
     d = PointingHybridSystem(case).jump_distance(0.0, tr.x[0])
     assert d.shape == (2,) and np.all(np.isfinite(d))
-    sigs = [str(s) for s in K._rhs.signatures]
-    assert sigs and not [s for s in sigs if "'A'" in s or "Literal" in s], sigs
-    assert not [s for s in map(str, K.pointing_rhs.signatures) if "'A'" in s]
+    # called from Python, so its signatures are listed even when they came from the disk cache
+    sigs = [str(s) for s in K.pointing_rhs.signatures]
+    assert sigs and not [s for s in sigs if "'A'" in s], sigs
+    # _rhs is called from compiled code only: listed when it was compiled in this process (a fresh cache)
+    assert not [s for s in map(str, K._rhs.signatures) if "'A'" in s or "Literal" in s]

@@ -10,11 +10,13 @@ from toolbox.orbit import R_EARTH
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture(scope="module")
-def result():
-    from analysis import section_2_8_2
+#: the reproduce baseline's run of the study, shared (tests/conftest.py): these tests run on its worker
+pytestmark = pytest.mark.xdist_group("study-section-2.8.2")
 
-    return section_2_8_2.run(n_samples=201)
+
+@pytest.fixture(scope="module")
+def result(quick_study):
+    return quick_study("section-2.8.2")  # section_2_8_2.run(), as toolbox reproduce runs it
 
 
 @pytest.mark.slow

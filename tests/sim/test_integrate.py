@@ -357,10 +357,10 @@ def test_entry_points_load_from_the_disk_cache_in_a_fresh_process():
 
 def test_model_flows_compile_once_for_all_four_stages():
     """The loops pass the RK4 stage as a run-time int64: one compiled flow, not one per literal stage
-    (each literal 0..3 was a compilation of its own, 4-5 s for the pointing model on a fresh clone)."""
-    from toolbox.sim import engine
-    from toolbox.sim.simulate import ClosedLoop, simulate
-
-    simulate(ClosedLoop(noise=MeasurementNoise(seed=1)), [1, 0, 0, 0], [0, 0, 0], 0.05)
-    sigs = [str(s) for s in engine._engine_flow.signatures]
-    assert sigs and not [s for s in sigs if "Literal" in s], sigs
+    (each literal 0..3 was a compilation of its own, 4-5 s for the pointing model on a fresh clone).
+    The test models here are not disk-cached, so their signatures are the ones the loops typed."""
+    _cubic_run(0.1, 3)
+    _oscillator_run(np.array([1.0, 0.0]), 0.1, 3, 1)
+    for flow in (_cubic, _oscillator):
+        sigs = [str(s) for s in flow.signatures]
+        assert len(sigs) == 1 and "Literal" not in sigs[0], sigs
