@@ -294,33 +294,35 @@ def run(runs: int = 100000, repeats: int = 3) -> list:
     hyb = HybridLoop(law=law_spec("hybrid-pd+", {"kp": 1.0, "kd": 2.0, "sigma": sigma}))
     box = ClosedLoop(noise=MeasurementNoise(distribution="box"))
     keys = run_keys(box.noise.seed, np.arange(runs))
-    nbox = max(BLOCK, runs // 10)  # the plain box stream is slow: a tenth of the runs
-    cases = {
-        "pd+": (loop, {}, runs, {}),
-        "pd+ outputs": (loop, {"outputs": True}, runs, {}),
-        "hybrid": (hyb, {"kind": "hybrid-pd+", "sigma": sigma}, runs, {}),
-        "hybrid outputs": (hyb, {"kind": "hybrid-pd+", "sigma": sigma, "outputs": True}, runs, {}),
-        "box": (box, {"kind": "box", "sq": box.noise.sigma_q, "sw": box.noise.sigma_w}, nbox, {}),
+    # the plain box stream is slow (it does not vectorise): it runs a tenth of the runs; the toolbox's
+    # box kernel runs all of them, so that its ratio to the noise-free kernel compares equal block counts
+    nbox = max(BLOCK, runs // 10)
+    cases = {  # name: (loop, plain kernel options, plain runs)
+        "pd+": (loop, {}, runs),
+        "pd+ outputs": (loop, {"outputs": True}, runs),
+        "hybrid": (hyb, {"kind": "hybrid-pd+", "sigma": sigma}, runs),
+        "hybrid outputs": (hyb, {"kind": "hybrid-pd+", "sigma": sigma, "outputs": True}, runs),
+        "box": (box, {"kind": "box", "sq": box.noise.sigma_q, "sw": box.noise.sigma_w}, nbox),
     }
-    for name, (lp, kw, m, _) in cases.items():  # JIT / cache load
+    for name, (lp, kw, m) in cases.items():  # JIT / cache load
         kw1 = dict(kw, keys=keys[:BLOCK]) if name == "box" else kw
         plain_campaign(q0[:BLOCK], w0[:BLOCK], t_final=0.01, **kw1)
         simulate_batch(lp, q0[:8], w0[:8], 0.01)
     best = {name: [np.inf, np.inf] for name in cases}
     agree = {}
     for _ in range(repeats):  # interleaved: all see the same machine load
-        for name, (lp, kw, m, _) in cases.items():
+        for name, (lp, kw, m) in cases.items():
             kw1 = dict(kw, keys=keys[:m]) if name == "box" else kw
             jp, wall = plain_campaign(q0[:m], w0[:m], **kw1)
             t = time.perf_counter()
-            r = simulate_batch(lp, q0[:m], w0[:m], 30.0)
+            r = simulate_batch(lp, q0, w0, 30.0)
             best[name] = [min(best[name][0], wall), min(best[name][1], time.perf_counter() - t)]
             if kw.get("outputs"):  # J_p, J_q, J_w, peak |tau|^2 and peak max_i |tau_i|
-                mine = np.stack([r.J_p, r.J_q, r.J_w, r.peak_torque ** 2, r.peak_torque_axis], axis=1)
+                mine = np.stack([r.J_p, r.J_q, r.J_w, r.peak_torque ** 2, r.peak_torque_axis], axis=1)[:m]
                 agree[name] = float(np.max(np.abs(mine / jp[:, 7:12] - 1.0)))
             else:
-                agree[name] = float(np.max(np.abs(r.J_p / jp - 1.0)))
-    rate = {name: (cases[name][2] / b[0], cases[name][2] / b[1]) for name, b in best.items()}
+                agree[name] = float(np.max(np.abs(r.J_p[:m] / jp - 1.0)))
+    rate = {name: (cases[name][2] / b[0], runs / b[1]) for name, b in best.items()}
     return [
         {"name": "plain SoA RK4 PD+ (blocks of 1024, state + J_p) runs/s", "value": rate["pd+"][0],
          "unit": "runs/s", "target": None, "baseline": None},
