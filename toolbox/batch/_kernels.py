@@ -93,6 +93,13 @@ every term multiplied by the zero reference fold away at compile time
   inertia, Euler's equations with (J_j - J_k)/J_i folded: 40.4k runs/s.
 * 512-bit vectors (``toolbox._wide_simd`` lifts LLVM's prefer-256-bit tuning on AVX-512
   hosts; lanes are independent, so bit-identical): 49.5k runs/s on one thread, ~94k on two.
+* the hybrid jumps in a loop of their own before each step's run loop (the jump set on the
+  measured state at t_k, h -> -h, the jump count), instead of inside it: hybrid PD+ 23.9k ->
+  27.0k runs/s, hybrid sliding 17.3k -> 18.7k on one thread, interleaved.  The same operations;
+  hybrid sliding is bit-identical, and hybrid PD+ moves by at most 3.4e-13 relative, where
+  LLVM's FMA contraction of the stages changed with the loop.  With noise, the jump loop draws
+  the step's noise as the run loop does (the same values; a block buffer instead kept the run
+  loop scalar).
 * Tried and dropped: a polynomial 1/sqrt (no divider) gave no gain (then bound by
   FMA-port throughput); two runs per iteration (i, i + B/2) defeated the vectoriser;
   block sizes 128/256/512 equal.
@@ -412,6 +419,34 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     )
                     X[11, i], X[12, i], X[13, i] = _metrics(X[11, i], X[12, i], X[13, i], k, f, cset)
                 break
+            if HYB != HYB_NONE:
+                # the jump set at the step start, on the measured state (as toolbox.control.hybrid_kernels.hybrid_rk4),
+                # in a loop of its own before the step's: jump map h -> -h (4.11)/(4.16), branch-free
+                for i in range(B):
+                    s = S[i]
+                    pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
+                          (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
+                    q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
+                    w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
+                    if NOISE == NOISE_ARRAY:
+                        n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
+                        nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
+                    elif NOISE == NOISE_STREAM:
+                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
+                    elif NOISE == NOISE_BOX:
+                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
+                    m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n0, n1, n2, n3)
+                    e, x, y, z, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
+                        m0, m1, m2, m3, Da0, Da1, Da2, Da3, w0 + nw0, w1 + nw1, w2 + nw2,
+                        ra0, ra1, ra2, aa0, aa1, aa2,
+                    )
+                    if HYB == HYB_SLIDING:
+                        crit = _sliding_criterion_s(pr[0], pr[8], J, e, x, y, z, ew0, ew1, ew2)
+                    else:
+                        crit = e
+                    jmp = 1.0 if _jump_distance_s(s, crit, sigma) <= tol else 0.0
+                    X[10, i] = X[10, i] + jmp
+                    S[i] = s - 2.0 * jmp * s
             for i in range(B):
                 s = S[i]
                 pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
@@ -425,22 +460,6 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
                 elif NOISE == NOISE_BOX:
                     n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
-                if HYB != HYB_NONE:
-                    # jump set at the step start, on the measured state (as toolbox.control.hybrid_kernels.hybrid_rk4)
-                    m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n0, n1, n2, n3)
-                    e, x, y, z, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
-                        m0, m1, m2, m3, Da0, Da1, Da2, Da3, w0 + nw0, w1 + nw1, w2 + nw2,
-                        ra0, ra1, ra2, aa0, aa1, aa2,
-                    )
-                    if HYB == HYB_SLIDING:
-                        crit = _sliding_criterion_s(pr[0], pr[8], J, e, x, y, z, ew0, ew1, ew2)
-                    else:
-                        crit = e
-                    # branch-free (keeps the run loop vectorised): jump map h -> -h (4.11)/(4.16)
-                    jmp = 1.0 if _jump_distance_s(s, crit, sigma) <= tol else 0.0
-                    s = s - 2.0 * jmp * s
-                    X[10, i] = X[10, i] + jmp
-                    S[i] = s
                 N = (n0, n1, n2, n3, nw0, nw1, nw2)
                 a = _rhs(
                     pr, s,
