@@ -19,7 +19,7 @@ from numba import njit
 
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import law_spec
-from toolbox.sim.hybrid import HybridSystem, Termination, ZenoGuard, check_solution, fixed_step_solution
+from toolbox.sim.hybrid import HybridSystem, Termination, check_solution, fixed_step_solution
 from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.integrate import (
     Cause,
@@ -34,7 +34,7 @@ from toolbox.sim.noise import MeasurementNoise
 # ---------------------------------------------------------------------------
 # RK4 on known ODEs
 # ---------------------------------------------------------------------------
-@njit
+@njit(cache=True)
 def _oscillator(t, x, k, stage, P):
     dx = np.empty(2)
     dx[0] = P[0] * x[1]
@@ -42,19 +42,19 @@ def _oscillator(t, x, k, stage, P):
     return dx, x[0:1].copy()
 
 
-@njit
+@njit(cache=True)
 def _oscillator_run(x0, dt, n, rec):
     return rk4_run(_oscillator, x0, 0.0, dt, n, rec, (1.0,), 1)
 
 
-@njit
+@njit(cache=True)
 def _cubic(t, x, k, stage, P):
     dx = np.empty(1)
     dx[0] = 4.0 * t**3
     return dx, np.empty(0)
 
 
-@njit
+@njit(cache=True)
 def _cubic_run(dt, n):
     return rk4_run(_cubic, np.zeros(1), 0.0, dt, n, 1, (0.0,), 0)
 
@@ -97,7 +97,7 @@ def test_interpreter_twin_gives_the_same_numbers():
 # the hybrid loop on a clock: x' = 1 on C, reset x -> x - 1 on D = {x >= 1}
 # P[0]: 0 plain, 1 the reset keeps x in D (Zeno), 2 D empty and C = {x <= 1.02}, 3 the flow blows up
 # ---------------------------------------------------------------------------
-@njit
+@njit(cache=True)
 def _clock_flow(t, x, k, stage, P):
     dx = np.ones(1)
     if P[0] == 3 and t > 0.5:
@@ -105,21 +105,21 @@ def _clock_flow(t, x, k, stage, P):
     return dx, np.empty(0)
 
 
-@njit
+@njit(cache=True)
 def _clock_jump_distance(t, x, k, P):
     d = np.empty(1)
     d[0] = 1.0 - x[0] if P[0] != 2 else 1.0
     return d
 
 
-@njit
+@njit(cache=True)
 def _clock_flow_distance(t, x, k, P):
     d = np.empty(1)
     d[0] = 1.02 - x[0] if P[0] == 2 else 1.0 - x[0]
     return d
 
 
-@njit
+@njit(cache=True)
 def _clock_jump(t, x, k, P, tol):
     xp = x.copy()
     if P[0] != 1:
@@ -127,7 +127,7 @@ def _clock_jump(t, x, k, P, tol):
     return xp, 7
 
 
-@njit
+@njit(cache=True)
 def _clock_run(mode, n, jmax, zeno_n):
     return hybrid_rk4_run(_clock_flow, _clock_jump_distance, _clock_flow_distance, _clock_jump, no_projection,
                           np.zeros(1), 0.0, 0.25, n, 1, (mode,), 0, 1e-10, jmax, zeno_n, 100)
@@ -355,12 +355,22 @@ def test_entry_points_load_from_the_disk_cache_in_a_fresh_process():
         assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)
 
 
+# not disk-cached: the flow's signatures are then the ones the loop typed in this process
+@njit
+def _stage_probe(t, x, k, stage, P):
+    dx = np.empty(1)
+    dx[0] = P[0] * t + stage
+    return dx, np.empty(0)
+
+
+@njit
+def _stage_probe_run(dt, n):
+    return rk4_run(_stage_probe, np.zeros(1), 0.0, dt, n, 1, (1.0,), 0)
+
+
 def test_model_flows_compile_once_for_all_four_stages():
     """The loops pass the RK4 stage as a run-time int64: one compiled flow, not one per literal stage
-    (each literal 0..3 was a compilation of its own, 4-5 s for the pointing model on a fresh clone).
-    The test models here are not disk-cached, so their signatures are the ones the loops typed."""
-    _cubic_run(0.1, 3)
-    _oscillator_run(np.array([1.0, 0.0]), 0.1, 3, 1)
-    for flow in (_cubic, _oscillator):
-        sigs = [str(s) for s in flow.signatures]
-        assert len(sigs) == 1 and "Literal" not in sigs[0], sigs
+    (each literal 0..3 was a compilation of its own, 4-5 s for the pointing model on a fresh clone)."""
+    _stage_probe_run(0.1, 3)
+    sigs = [str(s) for s in _stage_probe.signatures]
+    assert len(sigs) == 1 and "Literal" not in sigs[0], sigs
