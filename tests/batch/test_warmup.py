@@ -62,3 +62,26 @@ def test_a_warm_up_that_compiles_says_so(monkeypatch):
     seconds, compiled = warm_up(spec, check=lambda: checks.append(1))
     assert compiled == len(spec.variants) == len(checks) == 1
     assert warmup_message(seconds, compiled).startswith("compiled 1 kernel in ")
+
+
+def test_startup_counts_the_warm_up_once(monkeypatch):
+    """startup_s is the time from the call to the end of the warm-up: a warm-up of 0.3 s adds 0.3 s to it,
+    not 0.6 s, and startup_s never exceeds wall_s."""
+    import time
+
+    import toolbox.batch.campaign as C
+    from toolbox.batch import run_campaign
+
+    real = C._warmup
+
+    def slow_warmup(spec, check=lambda: None):
+        real(spec, check)  # the kernels are in this process after this
+        time.sleep(0.3)
+        return 0.3, 0
+
+    spec = {k: dict(v) for k, v in DEFAULT_CAMPAIGN.items()}
+    run_campaign(spec, runs=64, progress=False)
+    monkeypatch.setattr(C, "_warmup", slow_warmup)
+    res = run_campaign(spec, runs=64, progress=False)
+    assert 0.3 <= res.startup_s < 0.45, res.startup_s
+    assert res.startup_s <= res.wall_s

@@ -413,7 +413,7 @@ def run_campaign(
         else:
             _phase(progress, "compiling kernels (or loading them from the Numba cache)", bar_too=True)
             seconds, compiled = _warmup(spec, _INTERRUPT.check)
-            startup = time.perf_counter() - t0 + seconds
+            startup = time.perf_counter() - t0  # the warm-up included, once
             interrupt.check()
             _phase(progress, warmup_message(seconds, compiled), bar_too=bool(compiled))
             _phase(progress, f"running {spec.runs} runs in chunks")
