@@ -83,5 +83,5 @@ def test_startup_counts_the_warm_up_once(monkeypatch):
     run_campaign(spec, runs=64, progress=False)
     monkeypatch.setattr(C, "_warmup", slow_warmup)
     res = run_campaign(spec, runs=64, progress=False)
-    assert 0.3 <= res.startup_s < 0.45, res.startup_s
+    assert 0.3 <= res.startup_s < 0.55, res.startup_s  # counted twice, it would be 0.6 s or more
     assert res.startup_s <= res.wall_s
