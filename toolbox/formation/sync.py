@@ -200,7 +200,8 @@ def _sync_torques(t, x, law, pl, pf, c, sl, sf, Jl, Jf, ref, rref, tkl, tkf, mod
         qtl = _qmul(_qconj(q_d), ql)
         T_l = 0.5 * sl * qtl[1:4]  # T_le^T e_lq (3.6)
         e_lw = wl - _rotation_matrix(qtl).T @ wd
-        R_fl = _rotation_matrix(_qmul(_qconj(ql), qf)).T if mode == 0 else np.eye(3)  # R^fb_lb
+        # R^fb_lb; C order in both branches (a transpose and np.eye unify to layout 'A', slower in '@')
+        R_fl = np.ascontiguousarray(_rotation_matrix(_qmul(_qconj(ql), qf)).T) if mode == 0 else np.eye(3)
         if law == LAW_SLIDING:
             s_l = e_lw + pl[8] * T_l
             tau_f = tau_f + pf[0] * T_l + pf[1] * (R_fl @ s_l)
