@@ -70,7 +70,9 @@ def _sliding_note() -> str:
     return (f"; the printed J_q, J_w give {lhs:.3f} in the energy balance of a jump-free run of (4.15) against "
             f"V(0) = {V0:.3f} ({100 * (lhs / V0 - 1):+.0f} %): no jump-free path of the stated "
             "loop has them (ours meets the balance to 1e-6). Tried: horizon 100 s or 5896 s (settled), T_e^T e_q "
-            "read as eps~, without the feed-forward terms, S(w) J w_r, +S(Jw) w_r (J_q 2.2-3.5, J_p 3.6-11.8). "
+            "read as eps~, without the feed-forward terms, S(w) J w_r, +S(Jw) w_r (J_q 2.2-3.5, J_p 3.6-11.8); "
+            "h(0) = +1 instead of sign eta~(0) (no jump: 4.725 / 1.864 / 3.239); gains on the balance's line, "
+            "kq = 0.8, kw = 1.43 (J_q, J_w within 0.5 %, but J_p 3.795 against 5.021). "
             "Same defect as Table 4.1 (analysis.section_4_4_1.FINDINGS); cause not found")
 
 

@@ -63,6 +63,7 @@ SLOW_TESTS = (
     # under 2 minutes
     "tests/analysis/test_notes.py::test_section_4_4_1_energy_balance",
     "tests/analysis/test_notes.py::test_section_8_5_1_static_follower_2_search",
+    "tests/analysis/test_notes.py::test_table_4_2_sliding_readings_the_note_rules_out",
     "tests/cli/test_init.py::test_init_refuses_to_overwrite_and_bad_names",
     "tests/conditions/test_certify.py::test_tight_never_more_conservative[3.11-gains2]",
     "tests/conditions/test_certify.py::test_tight_never_more_conservative[4.3-gains3]",

@@ -49,6 +49,26 @@ def test_table_4_2_sliding_energy_balance():
     assert lhs_t == pytest.approx(2.087, abs=1e-3) and V0 == pytest.approx(1.709, abs=1e-3)  # the note's numbers
 
 
+def test_table_4_2_sliding_readings_the_note_rules_out():
+    """The two readings the sliding note quotes, re-run: h(0) = +1, and kq = 0.8, kw = 1.43 (a point of the
+    energy balance's line that fits the printed J_q and J_w but not J_p)."""
+    from analysis import table_4_2 as m
+    from toolbox.attitude.dynamics import RigidBody
+    from toolbox.control.hybrid import law_spec
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+
+    th = m.THESIS_42["Sliding surface"]
+    up = simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-sliding", dict(kq=1, kw=2, gamma=1, sigma=0.1)),
+                                  m.Q0, m.W0, 200.0, max_step=0.25, h0=1)
+    assert up.jumps == 0
+    assert (up.J_q, up.J_w, up.J_p) == pytest.approx((4.725, 1.864, 3.239), abs=1e-3)
+    line = simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-sliding", dict(kq=0.8, kw=1.43, gamma=1, sigma=0.1)),
+                                    m.Q0, m.W0, 200.0, max_step=0.25)
+    assert line.J_q == pytest.approx(th[0], rel=5e-3) and line.J_w == pytest.approx(th[1], rel=5e-3)
+    assert line.J_p == pytest.approx(3.795, abs=1e-3) and line.J_p < 0.8 * th[2]
+    assert "3.795 against 5.021" in m._sliding_note() and "4.725 / 1.864 / 3.239" in m._sliding_note()
+
+
 def test_figure_6_4_follower_criterion_never_near_the_jump_set():
     """min over the noise-free run of c_f = h_f (k_q eta~_f - gamma/2 eps~_f^T J e_fhw) is +0.776 (FINDINGS)."""
     from analysis import section_6_5_2 as m
