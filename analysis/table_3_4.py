@@ -41,6 +41,9 @@ from toolbox.sim.simulate import ClosedLoop
 from ._common import row
 from ._random_attitudes import HAAR_MEAN, implied_attitude_mean, mild_angle, mild_draw
 
+#: runs of the thesis's campaign, and of quick mode (``toolbox reproduce --quick``)
+THESIS_RUNS, QUICK_RUNS = 10000, 1000
+
 THESIS = {  # Table 3.4, columns J_p | J_q | J_w
     "static": {"J_p": 2.140, "J_q": 2.060, "J_w": 0.947},
     "exponential": {"J_p": 4.174, "J_q": 1.382, "J_w": 0.916},
@@ -121,15 +124,17 @@ def _controllers(gains: str) -> dict:
             "exponential": controller_from_dict({"law": "pd+exp", **expo, "equilibrium": "shortest"})}
 
 
-def run(runs: int = 10000, seed: int = 34, q: str = "uniform", sensitivity: bool = True, gains: str = "A",
-        **kw) -> dict:
+def run(quick: bool = False, runs: int | None = None, seed: int = 34, q: str = "uniform", sensitivity: bool = True,
+        gains: str = "A", **kw) -> dict:
+    """The table at the thesis's 10,000 runs, or :data:`QUICK_RUNS` with ``quick``; ``runs`` overrides both."""
+    runs = int(runs) if runs is not None else (QUICK_RUNS if quick else THESIS_RUNS)
     main = run_campaign(spec(runs, seed, q, gains), **kw)
     static = GAINS[gains][0]
     rows = rows_from(main, note=f"mean over {runs} runs, q={q}, gains ({gains})")
     rows += identity_rows(THESIS["static"]["J_w"], static["kp"], static["kd"], f"gains ({gains})")
     mild, theta = mild_rows(_controllers(gains), THESIS, 30.0, runs, seed)
     rows += mild
-    out = {"table": "3.4", "runs": runs, "seed": seed, "q": q, "equilibrium": "shortest", "gains": gains,
+    out = {"table": "3.4", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "equilibrium": "shortest", "gains": gains,
            "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
     explain_rows(rows)
     if sensitivity:

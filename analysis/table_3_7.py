@@ -34,7 +34,7 @@ from __future__ import annotations
 from toolbox.batch import run_campaign
 from toolbox.batch.spec import controller_from_dict
 
-from .table_3_4 import explain_rows, identity_rows, mild_rows, rows_from
+from .table_3_4 import QUICK_RUNS, THESIS_RUNS, explain_rows, identity_rows, mild_rows, rows_from
 
 THESIS = {  # Table 3.7, columns J_p | J_q | J_w
     "static": {"J_p": 3.6435, "J_q": 1.6795, "J_w": 1.1596},
@@ -59,8 +59,10 @@ def spec(runs: int = 10000, seed: int = 37, q: str = "uniform", t_final: float =
     }
 
 
-def run(runs: int = 10000, seed: int = 37, q: str = "uniform", sensitivity: bool = True,
+def run(quick: bool = False, runs: int | None = None, seed: int = 37, q: str = "uniform", sensitivity: bool = True,
         t_final: float = 50.0, **kw) -> dict:
+    """The table at the thesis's 10,000 runs, or :data:`QUICK_RUNS` with ``quick``; ``runs`` overrides both."""
+    runs = int(runs) if runs is not None else (QUICK_RUNS if quick else THESIS_RUNS)
     main = run_campaign(spec(runs, seed, q, t_final), **kw)
     rows = rows_from(main, THESIS, note=f"mean over {runs} runs, q={q}, t_f={t_final:g} s")
     rows += identity_rows(THESIS["static"]["J_w"], 3.0, 1.0, "static row (the mild draw's calibration)")
@@ -68,7 +70,7 @@ def run(runs: int = 10000, seed: int = 37, q: str = "uniform", sensitivity: bool
             for c in spec(runs, seed, q, t_final)["campaign"]["compare"]}
     mild, theta = mild_rows(laws, THESIS, t_final, runs, seed)
     rows += mild
-    out = {"table": "3.7", "runs": runs, "seed": seed, "q": q, "t_final": t_final, "equilibrium": "shortest",
+    out = {"table": "3.7", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "t_final": t_final, "equilibrium": "shortest",
            "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
     explain_rows(rows)
     if sensitivity:

@@ -37,19 +37,23 @@ def spec(sd, runs: int, seed: int, q: str = "uniform") -> dict:
     }
 
 
-def run(runs=None, seed: int = 51, q: str = "uniform", **kw) -> dict:
-    """``runs``: None for the thesis counts, or one count used for every case (tests)."""
+def run(quick: bool = False, runs=None, seed: int = 51, q: str = "uniform", **kw) -> dict:
+    """``quick``: the case counts of Table 5.1's quick mode (:data:`analysis.table_5_1.QUICK_RUNS`, 2,000
+    in all); ``runs``: one count for every case instead (overrides ``quick``); else the thesis counts."""
+    from .table_5_1 import QUICK_RUNS
+
     rows = []
     details = {}
     for i, (label, sd, n, thesis) in enumerate(CASES):
-        n = n if runs is None else int(runs)
+        n = int(runs) if runs is not None else (QUICK_RUNS[i] if quick else n)
         res = run_campaign(spec(sd, n, seed + i, q), **kw)
         sel = res.summary()["selector"]
         measured = 100.0 * sel["hit_rate"]
         rows.append({"label": label, "thesis": thesis, "measured": measured, "rel_diff": None,
                      "note": f"shortest-rule hits {sel['hits']}/{n}; thesis value is the statistical rule's"})
         details[label] = sel
-    return {"table": "5.1 (baseline)", "rule": "shortest", "q": q, "rows": rows, "selector": details}
+    return {"table": "5.1 (baseline)", "rule": "shortest", "q": q, "quick": bool(quick), "rows": rows,
+            "selector": details}
 
 
 if __name__ == "__main__":  # pragma: no cover

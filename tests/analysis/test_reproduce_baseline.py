@@ -25,7 +25,7 @@ from analysis import table_4_2
 BASELINE = json.loads((Path(__file__).parents[1] / "data" / "reproduce_quick.json").read_text())["studies"]
 
 #: studies whose quick mode takes more than about 20 s on 2 cores
-SLOW = {"table-3.4", "table-3.7", "table-4.2", "table-6.4", "section-7.3.1"}
+SLOW = {"table-4.2", "table-6.4", "section-7.3.1"}
 
 #: studies run as independent parts, one test each (so that the two workers of ``make test`` share
 #: the longest study): study -> (keyword of its ``run``, the parts).  Every part gives the same

@@ -65,3 +65,37 @@ def test_table_5_1_small():
     # at sd 1 rad/s (25 %), where the thesis notes the preferred equilibrium is the far one
     assert rates[0] > 70.0 and rates[2] < 50.0
     assert all(row["rel_diff"] is None for row in r["rows"])
+
+
+class _Asked(Exception):
+    pass
+
+
+@pytest.mark.parametrize("module, quick, expect", [
+    (t34, True, 1000), (t34, False, 10000), (t37, True, 1000), (t37, False, 10000),
+    (t51, True, 250), (t51, False, 10000),
+])
+def test_quick_mode_asks_for_the_smaller_campaign(module, quick, expect, monkeypatch):
+    # ``toolbox reproduce ID --quick`` passes quick=True: the first campaign it asks for is the quick size
+    def first_campaign(spec, **kw):
+        raise _Asked(spec["campaign"]["runs"])
+
+    monkeypatch.setattr(module, "run_campaign", first_campaign)
+    with pytest.raises(_Asked) as asked:
+        module.run(quick=quick)
+    assert asked.value.args == (expect,)
+
+
+def test_every_monte_carlo_study_has_a_quick_mode():
+    # the studies that take a campaign size (``runs``); the few-seed studies (``seeds``, e.g. section-4.4.3 at
+    # five 10 s runs, under a second) have one size only
+    import importlib
+    import inspect
+
+    from toolbox.reproduce import STUDIES
+
+    sampled = [sid for sid, (mod, _) in STUDIES.items()
+               if {"runs", "n_runs"} & set(inspect.signature(importlib.import_module(mod).run).parameters)]
+    assert {"table-3.4", "table-3.7", "table-5.1-baseline", "table-5.1"} <= set(sampled)
+    assert [sid for sid in sampled if "quick" not in inspect.signature(
+        importlib.import_module(STUDIES[sid][0]).run).parameters] == []
