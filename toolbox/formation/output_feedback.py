@@ -73,7 +73,7 @@ import numpy as np
 from numba import njit
 
 from ..budget import DEFAULT_MAX_STEPS
-from ..validate import positive, unit_quaternion, vector
+from ..validate import unit_quaternion, vector
 from ..attitude.dynamics import RigidBody
 from ..core.quaternion import (
     kinematics as _kinematics,
@@ -94,8 +94,8 @@ from ..sim.disturbance import Disturbance
 from ..sim.integrate import rk4_run
 from ..sim.noise import MeasurementNoise
 from ..sim.reference import Reference
-from .sync import (FollowerMode, SyncLoop, _follower_reference, _meas, _pack, _sign, held_pair_noise, integrate_pair,
-                   pair_budget)
+from .sync import (FollowerMode, SyncLoop, _follower_reference, _meas, _pack, held_pair_noise, integrate_pair,
+                   pair_start)
 
 __all__ = [
     "LeaderFeedback",
@@ -411,21 +411,11 @@ def simulate_output_feedback_sync(loop: OutputFeedbackSyncLoop, q_l0, w_l0, q_f0
     """
     if not isinstance(loop, OutputFeedbackSyncLoop):
         raise ToolboxInputError("loop", "must be an OutputFeedbackSyncLoop")
-    ql0 = unit_quaternion(q_l0, "leader.q")
-    qf0 = unit_quaternion(q_f0, "follower.q")
-    wl0 = vector(w_l0, "leader.w", 3)
-    wf0 = vector(w_f0, "follower.w", 3)
-    T = positive(t_final, "t_final")
-    pair_budget(loop, T, dt, solver, record_every, NX_OF, max_steps, "output-feedback synchronization run")
-    q_d0 = loop.reference.q_d0
-    qr0 = loop.relative_reference.q_d0
-    sl = _sign(loop.leader_sign, "leader.equilibrium", _qmul(_qconj(q_d0), ql0)[0])
-    sf = _sign(loop.follower_sign, "follower.equilibrium", _qmul(_qconj(_qmul(q_d0, qr0)), qf0)[0])
-    x0 = np.zeros(NX_OF)
-    x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
-    x0[22:26] = ql0 if q_le0 is None else unit_quaternion(q_le0, "leader.q_e0")
+    T, sl, sf, x0 = pair_start(loop, q_l0, w_l0, q_f0, w_f0, t_final, dt, solver, record_every, NX_OF, max_steps,
+                               "output-feedback synchronization run")
+    x0[22:26] = x0[0:4] if q_le0 is None else unit_quaternion(q_le0, "leader.q_e0")
     x0[26:29] = 0.0 if z_l0 is None else vector(z_l0, "leader.z0", 3)
-    x0[29:33] = qf0 if q_fe0 is None else unit_quaternion(q_fe0, "follower.q_e0")
+    x0[29:33] = x0[7:11] if q_fe0 is None else unit_quaternion(q_fe0, "follower.q_e0")
     x0[33:36] = 0.0 if z_f0 is None else vector(z_f0, "follower.z0", 3)
     t, X, used = integrate_pair(loop, x0, loop._args(sl, sf), T, _of_sync_rk4, _of_sync_rhs, solver=solver, dt=dt,
                                 rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every,

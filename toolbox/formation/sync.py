@@ -514,21 +514,34 @@ def simulate_sync(loop: SyncLoop, q_l0, w_l0, q_f0, w_f0, t_final: float, *, sol
     """
     if not isinstance(loop, SyncLoop):
         raise ToolboxInputError("loop", "must be a SyncLoop")
+    T, sl, sf, x0 = pair_start(loop, q_l0, w_l0, q_f0, w_f0, t_final, dt, solver, record_every, NX_SYNC, max_steps,
+                               "synchronization run")
+    t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, sync_rhs, solver=solver, dt=dt,
+                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="synchronization run")
+    return SyncTrajectory(loop, t, X, sl, sf)
+
+
+def pair_start(loop, q_l0, w_l0, q_f0, w_f0, t_final, dt, solver, record_every, nx, max_steps, who):
+    """The validated start of a leader-follower run: ``(T, s_l, s_f, x0)``.
+
+    The states are checked (unit quaternions, 3-vectors, ``t_final > 0``), then the budget
+    (:func:`pair_budget`), before anything is computed.  ``x0`` (``nx``) holds q_l, w_l, q_f, w_f,
+    q_d(0) and q_fd(0) (the relative reference) in rows 0:22 and zeros after; s_l and s_f are the
+    equilibria of the leader and follower errors at t = 0 (``"shortest"``: the sign of eta~(0)).
+    """
     ql0 = unit_quaternion(q_l0, "leader.q")
     qf0 = unit_quaternion(q_f0, "follower.q")
     wl0 = vector(w_l0, "leader.w", 3)
     wf0 = vector(w_f0, "follower.w", 3)
     T = positive(t_final, "t_final")
-    pair_budget(loop, T, dt, solver, record_every, NX_SYNC, max_steps, "synchronization run")
+    pair_budget(loop, T, dt, solver, record_every, nx, max_steps, who)
     q_d0 = loop.reference.q_d0
     qr0 = loop.relative_reference.q_d0
     sl = _sign(loop.leader_sign, "leader.equilibrium", _qmul(_qconj(q_d0), ql0)[0])
     sf = _sign(loop.follower_sign, "follower.equilibrium", _qmul(_qconj(_qmul(q_d0, qr0)), qf0)[0])
-    x0 = np.zeros(NX_SYNC)
+    x0 = np.zeros(nx)
     x0[0:4], x0[4:7], x0[7:11], x0[11:14], x0[14:18], x0[18:22] = ql0, wl0, qf0, wf0, q_d0, qr0
-    t, X, _ = integrate_pair(loop, x0, loop._args(sl, sf), T, _sync_rk4, sync_rhs, solver=solver, dt=dt,
-                             rtol=rtol, atol=atol, n_samples=n_samples, record_every=record_every, who="synchronization run")
-    return SyncTrajectory(loop, t, X, sl, sf)
+    return T, sl, sf, x0
 
 
 def pair_budget(loop, T, dt, solver, record_every, nx, max_steps, who) -> None:
