@@ -113,7 +113,13 @@ whole law, with every nested inlined helper) into each site, and the copies took
 same (same vector instructions, results bit-identical in the noise-free, hybrid and noisy
 kernels; the sliding law with tracking moves by FMA contraction, 2e-13 relative at most).
 A kernel now compiles in about 5 s, a variant sharing its right-hand side in about 2 s
-(``benchmarks/compile.py``).
+(``benchmarks/compile.py``).  The per-lane loads of the four loops (the step's noise, the law
+parameters) are one small function per noise mode and per gains mode (``_lane_noise_*``,
+``_lane_params_*``), bound into run_block's globals as the right-hand side is: on the 2-core host the
+hybrid variant compiled in 2.8-2.9 s against 3.4 s with the modes' branches written out in each loop,
+with the same vector instructions (964 ymm references for PD+, 2,090 with the box stream) and the
+same results (bit-identical, except the recorded torque of the ball stream, 4e-15 relative, by FMA
+contraction).
 
 Measurement noise
 -----------------
@@ -179,6 +185,8 @@ NREC = 13
 HYB_NONE, HYB_PD, HYB_SLIDING = 0, 1, 2
 #: noise modes: none, samples given per run (n_blocks, n_samples, 7, B), in-kernel stream
 NOISE_NONE, NOISE_ARRAY, NOISE_STREAM, NOISE_BOX = 0, 1, 2, 3
+#: per-run parameters: none (shared p), rows 0-8 per run with the shared limit p[9], all ten per run
+GAINS_NONE, GAINS_LAW, GAINS_ALL = 0, 1, 2
 _FM_BITS = {"nnan": 1, "ninf": 2, "nsz": 4, "contract": 8, "arcp": 16, "afn": 32, "reassoc": 64, "fast": 128}
 
 
@@ -260,9 +268,66 @@ def _metrics(pk2, pkax, kout, k, f, cset):
             float(k) if abs(f[13]) < cset else kout)
 
 
-#: the closed-loop right-hand side that run_block calls: bound per kernel, in run_block's own globals, by
-#: _build (a compile-time constant for Numba); this module-level name is only its placeholder
+# Per-lane loads of run_block, one function per mode: _build binds the kernel's pair (noise mode, gains mode)
+# in run_block's globals, so each of its loops reads a lane's noise and law parameters in one call, and
+# the other modes' loads are not in the kernel at all.  (Numba inlines them into run_block's IR.  Their array
+# arguments add a few reference-count calls per step, outside the run loops; the vectorised run loops hold
+# no call, as before.)
+
+@njit(inline="always")
+def _lane_noise_none(Z, KEY, kz, k, i, sq, sw):
+    """No measurement noise: n_q = 0, n_w = 0."""
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(inline="always")
+def _lane_noise_given(Z, KEY, kz, k, i, sq, sw):
+    """NOISE_ARRAY: lane i's given sample kz (n_q (4), n_w (3))."""
+    return Z[kz, 0, i], Z[kz, 1, i], Z[kz, 2, i], Z[kz, 3, i], Z[kz, 4, i], Z[kz, 5, i], Z[kz, 6, i]
+
+
+@njit(inline="always")
+def _lane_noise_ball(Z, KEY, kz, k, i, sq, sw):
+    """NOISE_STREAM: step k of lane i's stream, uniform in the balls of radii sq, sw."""
+    return _noise_sample(KEY[i], k, sq, sw)
+
+
+@njit(inline="always")
+def _lane_noise_box(Z, KEY, kz, k, i, sq, sw):
+    """NOISE_BOX: step k of lane i's stream, each component uniform in [-side/2, side/2]."""
+    return _noise_box(KEY[i], k, sq, sw)
+
+
+@njit(inline="always")
+def _lane_params_shared(P, i, pt):
+    """GAINS_NONE: the shared parameters (a loop constant)."""
+    return pt
+
+
+@njit(inline="always")
+def _lane_params_law(P, i, pt):
+    """GAINS_LAW: lane i's law rows 0-8, the shared torque limit pt[9]."""
+    return P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i], pt[9]
+
+
+@njit(inline="always")
+def _lane_params_all(P, i, pt):
+    """GAINS_ALL with a torque limit: all ten rows of lane i."""
+    return P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i], P[9, i]
+
+
+@njit(inline="always")
+def _lane_params_all_unlimited(P, i, pt):
+    """GAINS_ALL without a torque limit: lane i's rows 0-8 and inf (the saturation folds away)."""
+    return P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i], math.inf
+
+
+#: the closed-loop right-hand side and the per-lane loads that run_block calls: bound per kernel, in
+#: run_block's own globals, by _build (compile-time constants for Numba); these module-level names are
+#: only their placeholders
 _rhs = None
+_lane_noise = None
+_lane_params = None
 
 
 def _with_globals(fn, **names):
@@ -326,8 +391,9 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         With RECORD, every rec-th step (and the end) is written to REC (nrec, NREC, B)
         and the shared q_d to QD (nrec, 4).  Returns the number of records.
         """
-        if FMCODE < 0:  # never: keeps FMCODE and the constants bound in _rhs in the closure, hence the cache key
-            return LAW + C[0] + C[1] + C[2] + DIAG + int(JIC[0, 0])
+        if FMCODE < 0:  # never: keeps FMCODE, the constants bound in _rhs and the modes of the per-lane loads
+            # (_lane_noise, _lane_params) in the closure, hence in Numba's cache key, which has no globals
+            return LAW + C[0] + C[1] + C[2] + DIAG + int(JIC[0, 0]) + NOISE + GAINS
         # without a torque limit the saturation min(max(tau, -inf), inf) folds away
         pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9] if SAT else math.inf)
         J = JC  # (the J, Ji arguments equal JC, JIC; get_kernels keys on them)
@@ -353,7 +419,6 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
         kd20 = 0.0; kd21 = 0.0; kd22 = 0.0; kd23 = 0.0  # noqa: E702
         kd30 = 0.0; kd31 = 0.0; kd32 = 0.0; kd33 = 0.0  # noqa: E702
         kd40 = 0.0; kd41 = 0.0; kd42 = 0.0; kd43 = 0.0  # noqa: E702
-        n0 = 0.0; n1 = 0.0; n2 = 0.0; n3 = 0.0; nw0 = 0.0; nw1 = 0.0; nw2 = 0.0  # noqa: E702
         ir = 0
         for k in range(n + 1):
             t = k * dt
@@ -378,19 +443,10 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 if k % rec == 0 or k == n:
                     QD[ir, 0] = Da0; QD[ir, 1] = Da1; QD[ir, 2] = Da2; QD[ir, 3] = Da3  # noqa: E702
                     for i in range(B):
-                        if NOISE == NOISE_ARRAY:
-                            n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
-                            nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
-                        elif NOISE == NOISE_STREAM:
-                            n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                        elif NOISE == NOISE_BOX:
-                            n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
-                        pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                              (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
                         f = _rhs(
-                            pr, S[i],
+                            _lane_params(P, i, pt), S[i],
                             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
-                            (n0, n1, n2, n3, nw0, nw1, nw2),
+                            _lane_noise(Z, KEY, kz, k, i, sq, sw),
                             (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                         )
                         for r in range(10):
@@ -402,19 +458,10 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
             if k == n:
                 # the metrics at t_n: the law's torque at the final state
                 for i in range(B):
-                    if NOISE == NOISE_ARRAY:
-                        n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
-                        nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
-                    elif NOISE == NOISE_STREAM:
-                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                    elif NOISE == NOISE_BOX:
-                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
-                    pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                          (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
                     f = _rhs(
-                        pr, S[i],
+                        _lane_params(P, i, pt), S[i],
                         X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i],
-                        (n0, n1, n2, n3, nw0, nw1, nw2),
+                        _lane_noise(Z, KEY, kz, k, i, sq, sw),
                         (Da0, Da1, Da2, Da3), (ra0, ra1, ra2, aa0, aa1, aa2), (ua0, ua1, ua2), known,
                     )
                     X[11, i], X[12, i], X[13, i] = _metrics(X[11, i], X[12, i], X[13, i], k, f, cset)
@@ -424,17 +471,10 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 # in a loop of its own before the step's: jump map h -> -h (4.11)/(4.16), branch-free
                 for i in range(B):
                     s = S[i]
-                    pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                          (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
+                    pr = _lane_params(P, i, pt)
                     q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                     w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
-                    if NOISE == NOISE_ARRAY:
-                        n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
-                        nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
-                    elif NOISE == NOISE_STREAM:
-                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                    elif NOISE == NOISE_BOX:
-                        n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
+                    n0, n1, n2, n3, nw0, nw1, nw2 = _lane_noise(Z, KEY, kz, k, i, sq, sw)
                     m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n0, n1, n2, n3)
                     e, x, y, z, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
                         m0, m1, m2, m3, Da0, Da1, Da2, Da3, w0 + nw0, w1 + nw1, w2 + nw2,
@@ -449,18 +489,10 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                     S[i] = s - 2.0 * jmp * s
             for i in range(B):
                 s = S[i]
-                pr = (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
-                      (P[9, i] if SAT else math.inf) if GAINS == GAINS_ALL else pt[9]) if GAINS else pt
+                pr = _lane_params(P, i, pt)
                 q0 = X[0, i]; q1 = X[1, i]; q2 = X[2, i]; q3 = X[3, i]  # noqa: E702
                 w0 = X[4, i]; w1 = X[5, i]; w2 = X[6, i]  # noqa: E702
-                if NOISE == NOISE_ARRAY:
-                    n0 = Z[kz, 0, i]; n1 = Z[kz, 1, i]; n2 = Z[kz, 2, i]; n3 = Z[kz, 3, i]  # noqa: E702
-                    nw0 = Z[kz, 4, i]; nw1 = Z[kz, 5, i]; nw2 = Z[kz, 6, i]  # noqa: E702
-                elif NOISE == NOISE_STREAM:
-                    n0, n1, n2, n3, nw0, nw1, nw2 = _noise_sample(KEY[i], k, sq, sw)
-                elif NOISE == NOISE_BOX:
-                    n0, n1, n2, n3, nw0, nw1, nw2 = _noise_box(KEY[i], k, sq, sw)
-                N = (n0, n1, n2, n3, nw0, nw1, nw2)
+                N = _lane_noise(Z, KEY, kz, k, i, sq, sw)
                 a = _rhs(
                     pr, s,
                     q0, q1, q2, q3, w0, w1, w2, N,
@@ -507,8 +539,12 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
     # the right-hand side reaches run_block as a global, not through its closure: a closure cell
     # holding a dispatcher would enter Numba's cache key as a pickle with a per-process identity,
     # and every process would then compile the kernel again
+    lane_noise = {NOISE_NONE: _lane_noise_none, NOISE_ARRAY: _lane_noise_given, NOISE_STREAM: _lane_noise_ball,
+                  NOISE_BOX: _lane_noise_box}[NOISE]
+    lane_params = {GAINS_NONE: _lane_params_shared, GAINS_LAW: _lane_params_law,
+                   GAINS_ALL: _lane_params_all if SAT else _lane_params_all_unlimited}[GAINS]
     run_block = njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)(
-        _with_globals(run_block, _rhs=rhs))
+        _with_globals(run_block, _rhs=rhs, _lane_noise=lane_noise, _lane_params=lane_params))
     REC0 = np.empty((0, NREC, B))
     QD0 = np.empty((0, 4))
 
@@ -535,8 +571,6 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
 
 
 _KERNELS: dict = {}
-#: per-run parameters: none (shared p), rows 0-8 per run with the shared limit p[9], all ten per run
-GAINS_NONE, GAINS_LAW, GAINS_ALL = 0, 1, 2
 
 
 def get_kernels(law: int, codes, *, track: bool, diag: bool, record: bool = False, block: int = BLOCK,
