@@ -77,3 +77,24 @@ def test_lyapunov_decreases_along_batched_trajectory(states):
     rec = r.trajectories[1]
     V, _ = loop.lyapunov(Trajectory(t=rec["t"], x=rec["x"], tau=rec["tau"], sign=rec["sign"]))
     assert np.all(np.diff(V) <= 1e-12)
+
+
+def test_every_kernel_option_is_in_numbas_cache_key():
+    """Numba keys its on-disk cache on a kernel's bytecode and the contents of its closure, not on its
+    globals or njit options.  The per-lane loads and the right-hand side reach run_block as globals, so
+    every option must also sit in the closure: two kernels that differ in one option and shared a
+    closure would load each other's machine code from the cache in a later process."""
+    import pickle
+
+    from toolbox.batch import _kernels as K
+
+    base = dict(law=0, codes=(5, 5, 5), track=False, diag=True)
+    variants = [{}, {"noise": K.NOISE_ARRAY}, {"noise": K.NOISE_STREAM}, {"noise": K.NOISE_BOX},
+                {"gains": K.GAINS_LAW}, {"gains": K.GAINS_ALL}, {"gains": K.GAINS_ALL, "sat": False},
+                {"sat": False}, {"hyb": K.HYB_PD}, {"record": True}, {"track": True}, {"law": 1},
+                {"codes": (0, 0, 5)}, {"fastmath": frozenset({"nnan"})}, {"J": np.diag([4.0, 4.33, 3.664])}]
+    closures = []
+    for v in variants:
+        run_block, _ = K.get_kernels(**{**base, **v})  # (no compilation: Numba compiles at the first call)
+        closures.append(pickle.dumps(tuple(c.cell_contents for c in run_block.py_func.__closure__)))
+    assert len(set(closures)) == len(variants)
