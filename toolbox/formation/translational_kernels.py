@@ -279,5 +279,6 @@ def translational_batch_rk4(X0, dt, n, P, m, mu, a, e, M0, p_d, dist, rtol, atol
                 h = min(dt, h * grow)
             else:
                 h = h * max(0.1, 0.9 * err ** -0.25) if err == err and err < 1e300 else 0.1 * h
-        out[i] = x
+        for r in range(15):
+            out[i, r] = x[r]
     return out, steps
