@@ -134,8 +134,8 @@ def run(quick: bool = False, runs: int | None = None, seed: int = 34, q: str = "
     rows += identity_rows(THESIS["static"]["J_w"], static["kp"], static["kd"], f"gains ({gains})")
     mild, theta = mild_rows(_controllers(gains), THESIS, 30.0, runs, seed)
     rows += mild
-    out = {"table": "3.4", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "equilibrium": "shortest", "gains": gains,
-           "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
+    out = {"table": "3.4", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "equilibrium": "shortest",
+           "gains": gains, "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
     explain_rows(rows)
     if sensitivity:
         alt = "uniform-angle" if q != "uniform-angle" else "uniform"

@@ -70,8 +70,8 @@ def run(quick: bool = False, runs: int | None = None, seed: int = 37, q: str = "
             for c in spec(runs, seed, q, t_final)["campaign"]["compare"]}
     mild, theta = mild_rows(laws, THESIS, t_final, runs, seed)
     rows += mild
-    out = {"table": "3.7", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "t_final": t_final, "equilibrium": "shortest",
-           "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
+    out = {"table": "3.7", "quick": bool(quick), "runs": runs, "seed": seed, "q": q, "t_final": t_final,
+           "equilibrium": "shortest", "mild_theta_max": theta, "rows": rows, "summary": main.summary(), "wall_s": main.wall_s}
     explain_rows(rows)
     if sensitivity:
         alt = "uniform-angle" if q != "uniform-angle" else "uniform"

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from toolbox.batch import run_campaign
 
+from .table_5_1 import QUICK_RUNS
+
 CASES = (  # label, sd, runs, thesis hit rate of the statistical rule [%]
     ("case 1 (sd 0.01)", 0.01, 10000, 99.7),
     ("case 2 (sd 0.1)", 0.1, 10000, 85.5),
@@ -40,8 +42,6 @@ def spec(sd, runs: int, seed: int, q: str = "uniform") -> dict:
 def run(quick: bool = False, runs=None, seed: int = 51, q: str = "uniform", **kw) -> dict:
     """``quick``: the case counts of Table 5.1's quick mode (:data:`analysis.table_5_1.QUICK_RUNS`, 2,000
     in all); ``runs``: one count for every case instead (overrides ``quick``); else the thesis counts."""
-    from .table_5_1 import QUICK_RUNS
-
     rows = []
     details = {}
     for i, (label, sd, n, thesis) in enumerate(CASES):

@@ -536,13 +536,13 @@ def _build(law: int, codes: tuple, track: bool, diag: bool, record: bool, block:
                 D3 = rk4_combine(D3, kd13, kd23, kd33, kd43, dt)
         return ir
 
-    # the right-hand side reaches run_block as a global, not through its closure: a closure cell
-    # holding a dispatcher would enter Numba's cache key as a pickle with a per-process identity,
-    # and every process would then compile the kernel again
     lane_noise = {NOISE_NONE: _lane_noise_none, NOISE_ARRAY: _lane_noise_given, NOISE_STREAM: _lane_noise_ball,
                   NOISE_BOX: _lane_noise_box}[NOISE]
     lane_params = {GAINS_NONE: _lane_params_shared, GAINS_LAW: _lane_params_law,
                    GAINS_ALL: _lane_params_all if SAT else _lane_params_all_unlimited}[GAINS]
+    # the right-hand side and the loads reach run_block as globals, not through its closure: a closure
+    # cell holding a dispatcher would enter Numba's cache key as a pickle with a per-process identity,
+    # and every process would then compile the kernel again
     run_block = njit(fastmath=fastmath, error_model="numpy", cache=True, nogil=True)(
         _with_globals(run_block, _rhs=rhs, _lane_noise=lane_noise, _lane_params=lane_params))
     REC0 = np.empty((0, NREC, B))
