@@ -94,8 +94,8 @@ def test_every_monte_carlo_study_has_a_quick_mode():
 
     from toolbox.reproduce import STUDIES
 
-    sampled = [sid for sid, (mod, _) in STUDIES.items()
-               if {"runs", "n_runs"} & set(inspect.signature(importlib.import_module(mod).run).parameters)]
+    params = {sid: set(inspect.signature(importlib.import_module(mod).run).parameters)
+              for sid, (mod, _) in STUDIES.items()}
+    sampled = [sid for sid, names in params.items() if {"runs", "n_runs"} & names]
     assert {"table-3.4", "table-3.7", "table-5.1-baseline", "table-5.1"} <= set(sampled)
-    assert [sid for sid in sampled if "quick" not in inspect.signature(
-        importlib.import_module(STUDIES[sid][0]).run).parameters] == []
+    assert [sid for sid in sampled if "quick" not in params[sid]] == []
