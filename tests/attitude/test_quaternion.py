@@ -139,6 +139,27 @@ def test_rotation_matrix_equals_angle_axis_2_26(theta, k):
     np.testing.assert_allclose(rotation_matrix(from_angle_axis(theta, k)) @ k, k, atol=1e-14)
 
 
+@given(unit_quaternions())
+def test_rotation_matrix_entries_are_the_matrix_form_2_27(q):
+    # the kernel writes R out entry by entry; (2.27) as matrix products must agree to rounding
+    from toolbox.core.quaternion import rotation_matrix as _rotation_matrix, skew as _skew
+
+    S = _skew(q[1:4])
+    np.testing.assert_allclose(_rotation_matrix(q), np.eye(3) + 2.0 * q[0] * S + 2.0 * (S @ S), rtol=0, atol=5e-16)
+
+
+@given(st.tuples(*[coord] * 9).map(lambda a: np.array(a).reshape(3, 3)), vec3, vec3)
+def test_written_out_3x3_products_equal_numpy(A, u, v):
+    from toolbox.core.vec3 import dot3, mtv3, mv3
+
+    for got, want in ((mv3(A, v), A @ v), (mtv3(A, v), A.T @ v)):
+        assert got.shape == (3,)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+    assert dot3(u, v) == pytest.approx(float(u @ v), rel=0, abs=1e-15)
+    # the sums run left to right, as the docstring says
+    assert mv3(A, v)[1] == (A[1, 0] * v[0] + A[1, 1] * v[1]) + A[1, 2] * v[2]
+
+
 def test_rotation_about_z_maps_x_to_y():
     # r^a = R(q_ab) r^b: frame b rotated +90 deg about z; b's x axis is a's y axis
     R = rotation_matrix(from_angle_axis(math.pi / 2, [0, 0, 1]))

@@ -51,13 +51,13 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
-from numba import njit
 
 from ..validate import finite_float, positive
 from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from ..errors import ToolboxInputError
 from ..core.laws import P_SIZE, reference_rate as _reference_rate
 from .hybrid_kernels import IX_H, KIND_HPD, KIND_HSL, KIND_SUP, KIND_OF, KIND_HOF, KIND_CONT, H_SIZE
+from .hybrid_kernels import jump_distance_s, sliding_criterion_s  # noqa: F401  (the scalar jump sets, re-exported)
 from .gains import PDPlusGains, SlidingGains
 from .observer import ExpOutputFeedbackGains, HybridOutputFeedbackGains, OutputFeedbackGains
 
@@ -365,29 +365,3 @@ def sliding_switching_criterion(x, t, kq, gamma, J, ref_packed) -> float:
     """c of (4.40): h (k_q eta~ - 1/2 gamma eps~^T J e_w); the run jumps when c <= -sigma."""
     qt, e_w = _errors(x, t, ref_packed)
     return float(x[IX_H] * (kq * qt[0] - 0.5 * gamma * qt[1:4] @ np.asarray(J) @ e_w))
-
-
-# ===========================================================================
-# scalar forms (inline) for the batched kernels: the jump sets of (4.10) and (4.17)
-# ===========================================================================
-@njit(cache=True, inline="always")
-def sliding_criterion_s(kq, gamma, J, e, x, y, z, ew0, ew1, ew2):
-    r"""Scalar form of the (4.40) criterion in :func:`hybrid_jump_distance` (h-free part).
-
-    .. math:: c/h = k_q \tilde\eta - \tfrac{\gamma}{2} \tilde\epsilon^T J e_\omega
-
-    from eta~ = ``e``, eps~ = (x, y, z) and e_w (measured).  ``J`` is 3x3.
-    """
-    j0 = J[0, 0] * ew0 + J[0, 1] * ew1 + J[0, 2] * ew2
-    j1 = J[1, 0] * ew0 + J[1, 1] * ew1 + J[1, 2] * ew2
-    j2 = J[2, 0] * ew0 + J[2, 1] * ew1 + J[2, 2] * ew2
-    return kq * e - 0.5 * gamma * (x * j0 + y * j1 + z * j2)
-
-
-@njit(cache=True, inline="always")
-def jump_distance_s(h, crit, sigma):
-    r"""Signed distance to D of hybrid PD+ (4.10) (``crit`` = eta~) and hybrid sliding (4.17)
-    (``crit`` = :func:`sliding_criterion_s`): d = h crit + sigma; x in D iff d <= 0 (to the
-    event tolerance), and the jump map (4.11)/(4.16) is h -> -h.  As ``out[0]`` of :func:`hybrid_jump_distance`.
-    """
-    return h * crit + sigma

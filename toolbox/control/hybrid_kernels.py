@@ -14,19 +14,22 @@ import numpy as np
 from numba import njit
 
 from ..core.quaternion import (
-    kinematics as _kinematics,
     measured_q as _measured_q,
+    measured_q_s as _measured_q_s,
     qconj as _qconj,
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
 )
+from ..core.vec3 import mtv3 as _mtv3, mv3 as _mv3
 from ..sim.integrate import hybrid_rk4_run
 from ..core.laws import (
     LAW_PD,
     LAW_SLIDING,
-    disturbance as _disturbance,
+    disturbance_s as _disturbance_s,
     law_torque_s as _law_torque_s,
     reference_rate as _reference_rate,
+    reference_rate_s as _reference_rate_s,
+    tracking_errors_s as _tracking_errors_s,
 )
 from .observer import output_feedback_law as _of_law
 
@@ -53,76 +56,126 @@ def _sup_law(H, pB, p):
     return (LAW_SLIDING if H[4 + p] > 0.5 else LAW_PD), pB[2 + p]
 
 
+@njit(cache=True, inline="always")
+def sliding_criterion_s(kq, gamma, J, e, x, y, z, ew0, ew1, ew2):
+    r"""The h-free part of the (4.40) criterion of hybrid sliding, scalar form.
+
+    .. math:: c/h = k_q \tilde\eta - \tfrac{\gamma}{2} \tilde\epsilon^T J e_\omega
+
+    from eta~ = ``e``, eps~ = (x, y, z) and e_w (measured).  ``J`` is 3x3.
+    """
+    j0 = J[0, 0] * ew0 + J[0, 1] * ew1 + J[0, 2] * ew2
+    j1 = J[1, 0] * ew0 + J[1, 1] * ew1 + J[1, 2] * ew2
+    j2 = J[2, 0] * ew0 + J[2, 1] * ew1 + J[2, 2] * ew2
+    return kq * e - 0.5 * gamma * (x * j0 + y * j1 + z * j2)
+
+
+@njit(cache=True, inline="always")
+def jump_distance_s(h, crit, sigma):
+    r"""Signed distance to D of hybrid PD+ (4.10) (``crit`` = eta~) and hybrid sliding (4.17)
+    (``crit`` = :func:`sliding_criterion_s`): d = h crit + sigma; x in D iff d <= 0 (to the
+    event tolerance), and the jump map (4.11)/(4.16) is h -> -h.  As ``out[0]`` of :func:`hybrid_jump_distance`.
+    """
+    return h * crit + sigma
+
+
 @njit(cache=True)
-def _hyb_torque(t, x, kind, pA, pB, c, H, J, J_inv, wdD, wddD, tau_known, qm, wm):
-    """Applied torque and observer derivatives (tau, z_dot, q_e_dot) from measured qm, wm."""
-    h = x[IX_H]
-    zq = np.zeros(4)
-    zz = np.zeros(3)
-    if kind == KIND_OF or kind == KIND_HOF:
-        tau, zdot, qedot, _ = _of_law(
-            qm, x[7:11], wdD, wddD, x[16:20], x[20:23], h, H[8], H[9], H[3], H[4], H[5], H[6], H[7], J, J_inv
-        )
-        lim = H[19]
-        for i in range(3):
-            tau[i] = min(max(tau[i], -lim), lim)
-        return tau, zdot, qedot
+def _of_torque(x, kind, H, J, J_inv, wdD, wddD, qm):
+    """Output-feedback torque (3.27)/(3.30)/(4.29), saturated per axis, and the observer
+    derivatives (z_dot, q_e_dot), from the measured attitude ``qm`` (the rate is not measured)."""
+    tau, zdot, qedot, _ = _of_law(
+        qm, x[7:11], wdD, wddD, x[16:20], x[20:23], x[IX_H], H[8], H[9], H[3], H[4], H[5], H[6], H[7], J, J_inv
+    )
+    lim = H[19]
+    for i in range(3):
+        tau[i] = min(max(tau[i], -lim), lim)
+    return tau, zdot, qedot
+
+
+@njit(cache=True)
+def _sf_torque(x, kind, pA, pB, c, H, J, m0, m1, m2, m3, w0, w1, w2, r0, r1, r2, a0, a1, a2, k0, k1, k2):
+    """State-feedback torque of the hybrid PD+, hybrid sliding, supervisor and continuous kinds
+    (the law kernel :func:`toolbox.core.laws.law_torque_s`) from the measured (m, w), the
+    reference rates (r, a) and the known disturbance (k)."""
     if kind == KIND_SUP:
         p = int(x[IX_MODE] + 0.5)
         law, s = _sup_law(H, pB, p)
         pp = pB if law == LAW_SLIDING else pA
     elif kind == KIND_HSL:
-        law, s, pp = LAW_SLIDING, h, pA
+        law, s, pp = LAW_SLIDING, x[IX_H], pA
     elif kind == KIND_CONT:
         law = LAW_SLIDING if H[16] > 0.5 else LAW_PD
-        s, pp = h, pA
+        s, pp = x[IX_H], pA
     else:
-        law, s, pp = LAW_PD, h, pA
-    q_d = x[7:11]
-    t3 = _law_torque_s(
-        law, pp, c, s, J, qm[0], qm[1], qm[2], qm[3], wm[0], wm[1], wm[2], q_d[0], q_d[1], q_d[2], q_d[3],
-        wdD[0], wdD[1], wdD[2], wddD[0], wddD[1], wddD[2], tau_known[0], tau_known[1], tau_known[2],
-    )
-    tau = np.empty(3)
-    tau[0], tau[1], tau[2] = t3[0], t3[1], t3[2]
-    return tau, zz, zq
-
-
-@njit(cache=True)
-def _measure(x, n_q, n_w):
-    """Section 2.8.1 measurement (q_m = (q + n_q)/|q + n_q|, q itself without noise; w_m = w + n_w)."""
-    return _measured_q(x[0:4], n_q), x[4:7] + n_w
+        law, s, pp = LAW_PD, x[IX_H], pA
+    return _law_torque_s(law, pp, c, s, J, m0, m1, m2, m3, w0, w1, w2, x[7], x[8], x[9], x[10],
+                         r0, r1, r2, a0, a1, a2, k0, k1, k2)
 
 
 @njit(cache=True)
 def hybrid_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, tau_ext, known, n_q, n_w):
-    """Flow map of the closed loop (plant (2.82)-(2.83), reference (3.1), law, observer, functionals)."""
-    q = x[0:4]
-    w = x[4:7]
-    q_d = x[7:11]
-    wdD, wddD = _reference_rate(t, ref)
-    tau_d = _disturbance(t, dist) + tau_ext
-    qm, wm = _measure(x, n_q, n_w)
-    tau, zdot, qedot = _hyb_torque(t, x, kind, pA, pB, c, H, J, J_inv, wdD, wddD, tau_d * known, qm, wm)
+    """Flow map of the closed loop (plant (2.82)-(2.83), reference (3.1), law, observer, functionals (2.124)).
+
+    Scalar code around the law kernels, in the operation order of :func:`toolbox.sim.engine.rhs_tau`;
+    the law sees the Section 2.8.1 measurement q_m = (q + n_q)/|q + n_q| (q itself without
+    noise) and w_m = w + n_w.  Returns (dx, tau).
+    """
+    q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
+    w0, w1, w2 = x[4], x[5], x[6]
+    d0, d1, d2, d3 = x[7], x[8], x[9], x[10]
+    r0, r1, r2, a0, a1, a2 = _reference_rate_s(t, ref)
+    td0, td1, td2 = _disturbance_s(t, dist)
+    td0 += tau_ext[0]
+    td1 += tau_ext[1]
+    td2 += tau_ext[2]
     dx = np.zeros(NXH)
-    dx[0:4] = _kinematics(q, w)
-    Jw = J @ w
-    dx[4:7] = J_inv @ (tau + tau_d - np.cross(w, Jw))
-    dx[7:11] = _kinematics(q_d, wdD)
-    q_err = _qmul(_qconj(q_d), q)
-    e_w = w - _rotation_matrix(q_err).T @ wdD
-    dx[11] = q_err[1] * q_err[1] + q_err[2] * q_err[2] + q_err[3] * q_err[3]  # J_q (2.124)
-    dx[12] = e_w @ e_w  # J_w (2.124)
-    dx[13] = tau @ tau  # J_p (2.124)
-    dx[16:20] = qedot
-    dx[20:23] = zdot
     if kind == KIND_OF or kind == KIND_HOF:
-        qeb = _qmul(_qconj(x[16:20]), q)
+        wdD = np.array([r0, r1, r2])
+        wddD = np.array([a0, a1, a2])
+        tau, zdot, qedot = _of_torque(x, kind, H, J, J_inv, wdD, wddD, _measured_q(x[0:4], n_q))
+        tau0, tau1, tau2 = tau[0], tau[1], tau[2]
+        dx[16:20] = qedot
+        dx[20:23] = zdot
+        qeb = _qmul(_qconj(x[16:20]), x[0:4])
         dx[23] = 2.0 * (1.0 - qeb[0])  # J_eq = int e_eq^T e_eq (3.33)
+    else:
+        m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n_q[0], n_q[1], n_q[2], n_q[3])
+        tau0, tau1, tau2 = _sf_torque(x, kind, pA, pB, c, H, J, m0, m1, m2, m3, w0 + n_w[0], w1 + n_w[1],
+                                      w2 + n_w[2], r0, r1, r2, a0, a1, a2, td0 * known, td1 * known, td2 * known)
+    # kinematics (2.82) of the body and of the desired frame (3.1)
+    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
+    dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
+    dx[2] = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
+    dx[3] = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
+    dx[7] = -0.5 * (d1 * r0 + d2 * r1 + d3 * r2)
+    dx[8] = 0.5 * (d0 * r0 + (d2 * r2 - d3 * r1))
+    dx[9] = 0.5 * (d0 * r1 + (d3 * r0 - d1 * r2))
+    dx[10] = 0.5 * (d0 * r2 + (d1 * r1 - d2 * r0))
+    # dynamics (2.83): J w_dot = tau + tau_d - w x J w
+    jw0 = J[0, 0] * w0 + J[0, 1] * w1 + J[0, 2] * w2
+    jw1 = J[1, 0] * w0 + J[1, 1] * w1 + J[1, 2] * w2
+    jw2 = J[2, 0] * w0 + J[2, 1] * w1 + J[2, 2] * w2
+    u0 = tau0 + td0 - (w1 * jw2 - w2 * jw1)
+    u1 = tau1 + td1 - (w2 * jw0 - w0 * jw2)
+    u2 = tau2 + td2 - (w0 * jw1 - w1 * jw0)
+    dx[4] = J_inv[0, 0] * u0 + J_inv[0, 1] * u1 + J_inv[0, 2] * u2
+    dx[5] = J_inv[1, 0] * u0 + J_inv[1, 1] * u1 + J_inv[1, 2] * u2
+    dx[6] = J_inv[2, 0] * u0 + J_inv[2, 1] * u1 + J_inv[2, 2] * u2
+    # functionals (2.124) on the true errors
+    e, ex, ey, ez, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
+        q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2
+    )
+    dx[11] = ex * ex + ey * ey + ez * ez
+    dx[12] = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
+    dx[13] = tau0 * tau0 + tau1 * tau1 + tau2 * tau2
+    tau = np.empty(3)
+    tau[0] = tau0
+    tau[1] = tau1
+    tau[2] = tau2
     return dx, tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hybrid_rhs(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, tau_ext, known, n_q, n_w):
     return hybrid_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, tau_ext, known, n_q, n_w)[0]
 
@@ -141,37 +194,43 @@ def hybrid_jump_distance(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w):
     out[1] = BIG
     if kind == KIND_OF or kind == KIND_CONT:
         return out
-    qm, wm = _measure(x, n_q, n_w)
-    q_d = x[7:11]
-    qt = _qmul(_qconj(q_d), qm)
-    eta = qt[0]
     h = x[IX_H]
-    if kind == KIND_HPD:
-        out[0] = h * eta + H[0]
-    elif kind == KIND_HSL:
-        wdD, wddD = _reference_rate(t, ref)
-        e_w = wm - _rotation_matrix(qt).T @ wdD
-        crit = pA[0] * eta - 0.5 * pA[8] * (qt[1:4] @ (J @ e_w))  # (4.40)
+    if kind == KIND_HOF:
+        qm = _measured_q(x[0:4], n_q)
+        q_d = x[7:11]
+        qt = _qmul(_qconj(q_d), qm)
+        lam = H[1]
+        crit = qt[0]
+        if lam > 0.0:
+            wdD, wddD = _reference_rate(t, ref)
+            _, _, _, w_hat = _of_law(
+                qm, q_d, wdD, wddD, x[16:20], x[20:23], h, H[8], H[9], H[3], H[4], H[5], H[6], H[7], J, J_inv
+            )
+            e_w = w_hat - _mtv3(_rotation_matrix(qt), wdD)
+            Je = _mv3(J, e_w)
+            crit = qt[0] - lam / (2.0 * H[8]) * (qt[1] * Je[0] + qt[2] * Je[1] + qt[3] * Je[2])
         out[0] = h * crit + H[0]
+        qeb = _qmul(_qconj(x[16:20]), qm)
+        out[1] = qeb[0] - H[2]
+        return out
+    m0, m1, m2, m3 = _measured_q_s(x[0], x[1], x[2], x[3], n_q[0], n_q[1], n_q[2], n_q[3])
+    if kind == KIND_HSL:
+        r0, r1, r2, a0, a1, a2 = _reference_rate_s(t, ref)
+        e, ex, ey, ez, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
+            m0, m1, m2, m3, x[7], x[8], x[9], x[10], x[4] + n_w[0], x[5] + n_w[1], x[6] + n_w[2],
+            r0, r1, r2, a0, a1, a2
+        )
+        out[0] = jump_distance_s(h, sliding_criterion_s(pA[0], pA[8], J, e, ex, ey, ez, ew0, ew1, ew2), H[0])
+        return out
+    eta = x[7] * m0 + x[8] * m1 + x[9] * m2 + x[10] * m3  # eta~ of conj(q_d) (x) q_m (2.28)
+    if kind == KIND_HPD:
+        out[0] = jump_distance_s(h, eta, H[0])
     elif kind == KIND_SUP:
         p = int(x[IX_MODE] + 0.5)
         if p < 3:
             out[0] = H[10 + p] - eta
         if p > 0:
             out[1] = eta - H[13 + p - 1]
-    elif kind == KIND_HOF:
-        lam = H[1]
-        crit = eta
-        if lam > 0.0:
-            wdD, wddD = _reference_rate(t, ref)
-            _, _, _, w_hat = _of_law(
-                qm, q_d, wdD, wddD, x[16:20], x[20:23], h, H[8], H[9], H[3], H[4], H[5], H[6], H[7], J, J_inv
-            )
-            e_w = w_hat - _rotation_matrix(qt).T @ wdD
-            crit = eta - lam / (2.0 * H[8]) * (qt[1:4] @ (J @ e_w))
-        out[0] = h * crit + H[0]
-        qeb = _qmul(_qconj(x[16:20]), qm)
-        out[1] = qeb[0] - H[2]
     return out
 
 
@@ -201,13 +260,12 @@ def hybrid_jump(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w, tol):
         xp[IX_H] = -x[IX_H]
         return xp, 1
     if kind == KIND_HOF and d[1] <= tol:
-        qm, _ = _measure(x, n_q, n_w)
-        xp[16:20] = qm
+        xp[16:20] = _measured_q(x[0:4], n_q)
         return xp, 2
     return xp, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hyb_held(P, k):
     """The noise sample (n_q, n_w) held over step k (zeros without noise)."""
     noise = P[10]
@@ -217,7 +275,7 @@ def _hyb_held(P, k):
     return noise[kk, 0:4], noise[kk, 4:7]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hyb_model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: (dx, tau) of :func:`hybrid_rhs_tau`, noise sample k held."""
     kind, pA, pB, c, H, J, J_inv, ref, dist, known = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9]
@@ -225,21 +283,21 @@ def _hyb_model_flow(t, x, k, stage, P):
     return hybrid_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, P[12], known, n_q, n_w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hyb_model_distance(t, x, k, P):
     """``jump_distance`` = ``flow_distance`` (C is the closure of the complement of D): :func:`hybrid_jump_distance`."""
     n_q, n_w = _hyb_held(P, k)
     return hybrid_jump_distance(t, x, P[0], P[1], P[2], P[4], P[5], P[6], P[7], n_q, n_w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hyb_model_jump(t, x, k, P, tol):
     """``jump``: :func:`hybrid_jump` (x+ and the jump kind code)."""
     n_q, n_w = _hyb_held(P, k)
     return hybrid_jump(t, x, P[0], P[1], P[2], P[4], P[5], P[6], P[7], n_q, n_w, tol)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hyb_model_project(x, P):
     """``project``: the observer estimate q_IE is a controller state, kept on S^3 (RK4 with the
     noisy high-gain observer rate would otherwise drift off the unit sphere over 10^5 steps)."""

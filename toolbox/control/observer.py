@@ -67,6 +67,7 @@ from ..core.quaternion import (
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
 )
+from ..core.vec3 import mtv3 as _mtv3, mv3 as _mv3
 from ..errors import ToolboxInputError
 
 __all__ = [
@@ -86,27 +87,27 @@ def output_feedback_law(qm, q_d, wdD, wddD, q_e, z, s, kp, kd, lp, ld, k1, k2, k
     (4.29)-(4.31) with s = h.  ``qm`` is the measured attitude; omega is not used.
     """
     qt = _qmul(_qconj(q_d), qm)  # q~ (3.2)
-    Rt = _rotation_matrix(qt).T
-    w_d = Rt @ wdD  # (3.22)
-    a_d = Rt @ wddD  # modified acceleration (3.25)-(3.26)
+    R = _rotation_matrix(qt)
+    w_d = _mtv3(R, wdD)  # (3.22)
+    a_d = _mtv3(R, wddD)  # modified acceleration (3.25)-(3.26)
     qeb = _qmul(_qconj(q_e), qm)
     r_q = 2.0 * (1.0 - s * qt[0])  # |e_q|^2
     r_e = 2.0 * (1.0 - qeb[0])  # |e_eq|^2
     Tq = 0.5 * s * qt[1:4]  # T^T e_q
     Te = 0.5 * qeb[1:4]  # T_e^T e_eq
-    w_hat = z + 2.0 * ld * (J_inv @ Te)  # (3.29)/(3.32)/(4.31)
+    w_hat = z + 2.0 * ld * _mv3(J_inv, Te)  # (3.29)/(3.32)/(4.31)
     w_ed = w_hat - w_d
     gp = kp * math.exp(k1 * r_q)
     gd = kd * math.exp(-k2 * r_q)
     gl = lp * math.exp(k3 * r_e)
-    Jwh = J @ w_hat
+    Jwh = _mv3(J, w_hat)
     cr = np.empty(3)
     cr[0] = Jwh[1] * w_d[2] - Jwh[2] * w_d[1]
     cr[1] = Jwh[2] * w_d[0] - Jwh[0] * w_d[2]
     cr[2] = Jwh[0] * w_d[1] - Jwh[1] * w_d[0]
-    tau = J @ a_d - cr - gp * Tq - gd * w_ed  # (3.27)/(3.30)/(4.29)
-    zdot = a_d + J_inv @ (gl * Te - gp * Tq)  # (3.28)/(3.31)/(4.30)
-    qedot = _kinematics(q_e, _rotation_matrix(qeb) @ w_hat)
+    tau = _mv3(J, a_d) - cr - gp * Tq - gd * w_ed  # (3.27)/(3.30)/(4.29)
+    zdot = a_d + _mv3(J_inv, gl * Te - gp * Tq)  # (3.28)/(3.31)/(4.30)
+    qedot = _kinematics(q_e, _mv3(_rotation_matrix(qeb), w_hat))
     return tau, zdot, qedot, w_hat
 
 

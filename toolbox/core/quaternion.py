@@ -58,9 +58,25 @@ def qconj(q):
 
 @njit(cache=True)
 def rotation_matrix(q):
-    """R = I + 2 eta S(eps) + 2 S(eps)^2 (2.27)."""
-    S = skew(q[1:4])
-    return np.eye(3) + 2.0 * q[0] * S + 2.0 * (S @ S)
+    """R = I + 2 eta S(eps) + 2 S(eps)^2 (2.27), entry by entry.
+
+    With S = S(eps), S^2 = eps eps^T - |eps|^2 I, so R_ij = delta_ij + 2 eta S_ij + 2 (S^2)_ij.
+    Written out, not as matrix products: a 3 x 3 product through BLAS and the five temporaries
+    of the matrix form cost more than the arithmetic in the single-run loops.
+    """
+    e2 = 2.0 * q[0]
+    x, y, z = q[1], q[2], q[3]
+    out = np.empty((3, 3))
+    out[0, 0] = 1.0 + 2.0 * (-(z * z) - y * y)
+    out[0, 1] = -e2 * z + 2.0 * (y * x)
+    out[0, 2] = e2 * y + 2.0 * (z * x)
+    out[1, 0] = e2 * z + 2.0 * (x * y)
+    out[1, 1] = 1.0 + 2.0 * (-(z * z) - x * x)
+    out[1, 2] = -e2 * x + 2.0 * (z * y)
+    out[2, 0] = -e2 * y + 2.0 * (x * z)
+    out[2, 1] = e2 * x + 2.0 * (y * z)
+    out[2, 2] = 1.0 + 2.0 * (-(y * y) - x * x)
+    return out
 
 
 @njit(cache=True)

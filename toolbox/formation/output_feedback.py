@@ -199,7 +199,7 @@ def _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
     return dx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _of_model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_of_sync_rhs` with the noise of step k held; no output row."""
     nl, nf = held_pair_noise(P[16], k, P[17])

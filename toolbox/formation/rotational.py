@@ -68,7 +68,7 @@ from ..core.laws import (
     LAW_SLIDING,
     P_SIZE,
     disturbance as _disturbance,
-    law_torque_s as _law_torque_s,
+    law_torque as _law_torque,
     reference_rate as _reference_rate,
 )
 from ..control.gains import SlidingGains
@@ -131,14 +131,12 @@ def formation_torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
     ql, wl, q_d = x[0:4], x[4:7], x[14:18]
     wd, wdd = _reference_rate(t, ref)
     c = np.array([5, 5, 5], dtype=np.int64)
-    a = _law_torque_s(LAW_SLIDING, pl, c, hl, Jl, ql[0], ql[1], ql[2], ql[3], wl[0], wl[1], wl[2],
-                      q_d[0], q_d[1], q_d[2], q_d[3], wd[0], wd[1], wd[2], wdd[0], wdd[1], wdd[2], tkl[0], tkl[1], tkl[2])
-    tau_l = np.array([a[0], a[1], a[2]])
+    # law_torque (not the inlined scalar law_torque_s) at both calls: one compiled copy of the law
+    tau_l = _law_torque(LAW_SLIDING, pl, c, hl, Jl, ql, wl, q_d, wd, wdd, tkl)
     q, w, R = _rel(x)
     q_fd = x[18:22]
     wr, wrd = _reference_rate(t, rref)
-    b = _law_torque_s(LAW_SLIDING, pf, c, hf, Jf, q[0], q[1], q[2], q[3], w[0], w[1], w[2],
-                      q_fd[0], q_fd[1], q_fd[2], q_fd[3], wr[0], wr[1], wr[2], wrd[0], wrd[1], wrd[2], 0.0, 0.0, 0.0)
+    b = _law_torque(LAW_SLIDING, pf, c, hf, Jf, q, w, q_fd, wr, wrd, np.zeros(3))
     qt = _qmul(_qconj(q_fd), q)
     v = _rotation_matrix(qt).T @ wr - pf[8] * 0.5 * hf * qt[1:4]  # omega_fr (6.13b)
     W = R @ wl
@@ -201,7 +199,7 @@ def formation_jump_distance(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _held(P, k):
     """Noise samples (leader, follower) held over step k (zeros without noise)."""
     noise = P[14]
@@ -211,7 +209,7 @@ def _held(P, k):
     return noise[kk, 0:7], noise[kk, 7:14]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: :func:`_flow` with the noise of step k held; no output row."""
     nl, nf = _held(P, k)
@@ -219,14 +217,14 @@ def _model_flow(t, x, k, stage, P):
     return dx, P[16]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_distance(t, x, k, P):
     """``jump_distance`` = ``flow_distance``: (4.17) and (6.14) on the measured state (C = {min d >= 0})."""
     nl, nf = _held(P, k)
     return formation_jump_distance(t, x, P[0], P[1], P[2], P[4], P[6], P[7], P[12], P[13], nl, nf)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_jump(t, x, k, P, tol):
     """``jump`` (4.16)/(6.15b): h_l -> -h_l and/or h_f -> -h_f where d_i <= tol; code 1 leader, 2 follower, 3 both."""
     d = _model_distance(t, x, k, P)

@@ -76,7 +76,7 @@ from ..core.laws import (
     LAW_SLIDING,
     P_SIZE,
     disturbance as _disturbance,
-    law_torque_s as _law_torque_s,
+    law_torque as _law_torque,
     reference_rate as _reference_rate,
 )
 from ..control.gains import PDPlusGains, SlidingGains
@@ -187,15 +187,10 @@ def _sync_torques(t, x, law, pl, pf, c, sl, sf, Jl, Jf, ref, rref, tkl, tkf, mod
     qr = x[18:22]
     wd, wdd = _reference_rate(t, ref)
     wr, wrd = _reference_rate(t, rref)
-    tl = _law_torque_s(law, pl, c, sl, Jl, ql[0], ql[1], ql[2], ql[3], wl[0], wl[1], wl[2],
-                       q_d[0], q_d[1], q_d[2], q_d[3], wd[0], wd[1], wd[2], wdd[0], wdd[1], wdd[2],
-                       tkl[0], tkl[1], tkl[2])
+    # law_torque (not the inlined scalar law_torque_s) at both calls: one compiled copy of the law
+    tau_l = _law_torque(law, pl, c, sl, Jl, ql, wl, q_d, wd, wdd, tkl)
     q_fd, w_fd, wd_fd = _follower_reference(q_d, qr, wd, wdd, wr, wrd)
-    tf = _law_torque_s(law, pf, c, sf, Jf, qf[0], qf[1], qf[2], qf[3], wf[0], wf[1], wf[2],
-                       q_fd[0], q_fd[1], q_fd[2], q_fd[3], w_fd[0], w_fd[1], w_fd[2],
-                       wd_fd[0], wd_fd[1], wd_fd[2], tkf[0], tkf[1], tkf[2])
-    tau_l = np.array([tl[0], tl[1], tl[2]])
-    tau_f = np.array([tf[0], tf[1], tf[2]])
+    tau_f = _law_torque(law, pf, c, sf, Jf, qf, wf, q_fd, w_fd, wd_fd, tkf)
     if mode != 1:  # synchronizing follower: coupling of (6.6)/(6.7); mode 2: without R^fb_lb
         qtl = _qmul(_qconj(q_d), ql)
         T_l = 0.5 * sl * qtl[1:4]  # T_le^T e_lq (3.6)
@@ -257,7 +252,7 @@ def held_pair_noise(noise, k, zero):
     return noise[kk, 0:7], noise[kk, 7:14]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sync_model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: :func:`sync_rhs` with the noise of step k held; no output row."""
     nl, nf = held_pair_noise(P[16], k, P[17])

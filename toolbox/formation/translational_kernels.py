@@ -179,7 +179,7 @@ def translational_rhs(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise):
     return translational_rhs_force(t, x, P, m, mu, a, e, M0, p_d, dist, F_ext, noise)[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _trans_model_flow(t, x, k, stage, Q):
     """``flow`` of :mod:`toolbox.sim.integrate`: (dx, F_a) of :func:`translational_rhs_force`, noise sample k held."""
     noise = Q[8]

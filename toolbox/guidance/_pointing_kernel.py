@@ -66,6 +66,7 @@ from ..core.quaternion import (
     rotation_matrix as _rotation_matrix,
 )
 from ..core.laws import law_torque as _law_torque
+from ..core.vec3 import dot3 as _dot3, mtv3 as _mtv3, mv3 as _mv3
 from ..formation.rotational import formation_jump_distance as _formation_dist
 from ..formation.rotational import formation_torques as _formation_torques
 from ..sim.integrate import hybrid_rk4_run, no_projection, rk4_run
@@ -79,26 +80,26 @@ NNOISE = 26
 
 @njit(cache=True)
 def _orbit_frame(r, v, a):
-    rn = math.sqrt(r @ r)
+    rn = math.sqrt(_dot3(r, r))
     e_r = r / rn
     h = np.cross(r, v)
-    e_h = h / math.sqrt(h @ h)
+    e_h = h / math.sqrt(_dot3(h, h))
     e_t = np.cross(e_h, e_r)
     R = np.empty((3, 3))
     R[:, 0] = e_r
     R[:, 1] = e_t
     R[:, 2] = e_h
-    rr = r @ r
+    rr = _dot3(r, r)
     w_I = h / rr
-    wd_I = (rr * np.cross(r, a) - 2.0 * (r @ v) * h) / (rr * rr)
+    wd_I = (rr * np.cross(r, a) - 2.0 * _dot3(r, v) * h) / (rr * rr)
     return R, w_I, wd_I
 
 
 @njit(cache=True)
 def _min_norm(l, ld, ldd):
-    ll = l @ l
+    ll = _dot3(l, l)
     c = np.cross(l, ld)
-    return c / ll, (np.cross(l, ldd) * ll - 2.0 * (l @ ld) * c) / (ll * ll)
+    return c / ll, (np.cross(l, ldd) * ll - 2.0 * _dot3(l, ld) * c) / (ll * ll)
 
 
 @njit(cache=True)
@@ -106,7 +107,7 @@ def _relative_accel(p, pd, rl, w, wd, m, F, mu):
     """(2.62) in F^l: m p_ddot = F - C p_dot - D p - n (no disturbance)."""
     rlv = np.array([rl, 0.0, 0.0])
     rf = rlv + p
-    rf3 = (rf @ rf) ** 1.5
+    rf3 = _dot3(rf, rf) ** 1.5
     rl3 = rl**3
     Cpd = 2.0 * np.cross(w, pd)
     Dp = np.cross(w, np.cross(w, p)) + np.cross(wd, p) + (mu / rf3) * p
@@ -151,15 +152,15 @@ def _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf,
     tau_l = _formation_torques(0.0, x30, pl, pf, J, J_inv, J, ref, ref, zero3, ff)[0]
     for i in range(3):
         tau_l[i] = min(max(tau_l[i], -tlim), tlim)
-    wl_dot = J_inv @ (tau_l - np.cross(wlm, J @ wlm))
-    R = _rotation_matrix(q_fd).T  # R^fd_lb
-    Rw = R @ wlm
+    wl_dot = _mv3(J_inv, tau_l - np.cross(wlm, _mv3(J, wlm)))
+    R_lbfd = _rotation_matrix(q_fd)  # R^lb_fd; its transpose is R^fd_lb
+    Rw = _mtv3(R_lbfd, wlm)
     w_rel = wDf - Rw  # (7.36)
-    wd_rel = wdDf + np.cross(w_rel, Rw) - R @ wl_dot  # (7.37)
+    wd_rel = wdDf + np.cross(w_rel, Rw) - _mtv3(R_lbfd, wl_dot)  # (7.37)
     return x30, ref, _pack_rate(w_rel, wd_rel), tau_l
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff):
     """(tau_l, tau_f): leader (4.15), follower (6.13) through ``rotational.formation_torques``; per-axis limit ``tlim``."""
     x30, ref, rref, tau_l = _formation_inputs(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdDf, tlim, ff)
@@ -169,13 +170,13 @@ def _formation_attitude(x, nz, J, J_inv, pl, pf, q_dl, q_df, wDl, wdDl, wDf, wdD
     return tau_l, tau_f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pointing_rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     """(dx, aux): aux = [F^l (3), tau_l (3), tau_f (3), w_D_l, wdot_D_l, w_D_f, wdot_D_f]."""
     return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, _boolean(False))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pointing_jump_distance(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz):
     """Jump distances (d_l, d_f) of (4.17) and (6.14) via ``rotational.formation_jump_distance`` (x in D_i iff d_i <= 0)."""
     return _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, _boolean(True))[1][0:2]
@@ -189,22 +190,21 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
     v = x[3:6].copy()
     p = x[6:9].copy()
     pd = x[9:12].copy()
-    a = -mu * r / (r @ r) ** 1.5
+    a = -mu * r / _dot3(r, r) ** 1.5
     R_IL, w_I, wd_I = _orbit_frame(r, v, a)
-    R_LI = R_IL.T
-    w_L = R_LI @ w_I
-    wd_L = R_LI @ wd_I
-    rl = math.sqrt(r @ r)
+    w_L = _mtv3(R_IL, w_I)
+    wd_L = _mtv3(R_IL, wd_I)
+    rl = math.sqrt(_dot3(r, r))
     # ---- measured states (Section 7.3.2 noise; zero otherwise) -----------------
     rm = r + nz[0:3]
     vm = v + nz[3:6]
     pm = p + nz[6:9]
     pdm = pd + nz[9:12]
-    am = -mu * rm / (rm @ rm) ** 1.5
+    am = -mu * rm / _dot3(rm, rm) ** 1.5
     R_ILm, w_Im, wd_Im = _orbit_frame(rm, vm, am)
-    w_Lm = R_ILm.T @ w_Im
-    wd_Lm = R_ILm.T @ wd_Im
-    rlm = math.sqrt(rm @ rm)
+    w_Lm = _mtv3(R_ILm, w_Im)
+    wd_Lm = _mtv3(R_ILm, wd_Im)
+    rlm = math.sqrt(_dot3(rm, rm))
     # ---- translational law (6.19)-(6.21); gamma = 0 is the PD+ of Section 7.3.1 --
     e = pm - fp[12:15]
     kp, kd, gam, flim = fp[8], fp[9], fp[10], fp[11]
@@ -230,19 +230,19 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
         wl_I, wdl_I = _min_norm(rt - rm, rtd - vm, rtdd - am)
         # follower (7.29), (7.32)-(7.35)
         wp = np.cross(w_Lm, pm)
-        rel = R_ILm @ pm
-        rel_d = R_ILm @ (pdm + wp)
-        rel_dd = R_ILm @ (pddm + 2.0 * np.cross(w_Lm, pdm) + np.cross(wd_Lm, pm) + np.cross(w_Lm, wp))
+        rel = _mv3(R_ILm, pm)
+        rel_d = _mv3(R_ILm, pdm + wp)
+        rel_dd = _mv3(R_ILm, pddm + 2.0 * np.cross(w_Lm, pdm) + np.cross(wd_Lm, pm) + np.cross(w_Lm, wp))
         wf_I, wdf_I = _min_norm(rt - rm - rel, rtd - vm - rel_d, rtdd - am - rel_dd)
     else:
         # leader nadir: the desired frame turns with F^l, omega = omega_il
         wl_I = w_Im
         wdl_I = wd_Im
         # follower (7.1), (7.6), (7.8), (7.4), (7.7) in F^l
-        rv = rm @ vm
+        rv = _dot3(rm, vm)
         w_h = rlm - fp[2]
         w_hd = rv / rlm
-        w_hdd = (vm @ vm + rm @ am) / rlm - rv * rv / rlm**3
+        w_hdd = (_dot3(vm, vm) + _dot3(rm, am)) / rlm - rv * rv / rlm**3
         l = -pm.copy()
         l[0] -= w_h
         ld = -pdm.copy()
@@ -250,16 +250,16 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
         ldd = -pddm.copy()
         ldd[0] -= w_hdd
         wld, wdld = _min_norm(l, ld, ldd)
-        wf_I = R_ILm @ (w_Lm + wld)
-        wdf_I = R_ILm @ (wd_Lm + wdld + np.cross(w_Lm, wld))
+        wf_I = _mv3(R_ILm, w_Lm + wld)
+        wdf_I = _mv3(R_ILm, wd_Lm + wdld + np.cross(w_Lm, wld))
     q_dl = x[26:30].copy()
     q_df = x[30:34].copy()
-    R_DIl = _rotation_matrix(q_dl).T
-    R_DIf = _rotation_matrix(q_df).T
-    wDl = R_DIl @ wl_I
-    wdDl = R_DIl @ wdl_I
-    wDf = R_DIf @ wf_I
-    wdDf = R_DIf @ wdf_I
+    R_IDl = _rotation_matrix(q_dl)
+    R_IDf = _rotation_matrix(q_df)
+    wDl = _mtv3(R_IDl, wl_I)
+    wdDl = _mtv3(R_IDl, wdl_I)
+    wDf = _mtv3(R_IDf, wf_I)
+    wdDf = _mtv3(R_IDf, wdf_I)
     # ---- attitude laws (toolbox Chapter 3 kernels, saturation in p[9]) ----------
     ql = x[12:16].copy()
     wl = x[16:19].copy()
@@ -288,26 +288,26 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
     dx[6:9] = pd
     dx[9:12] = pdd
     dx[12:16] = _kinematics(ql, wl)
-    dx[16:19] = J_inv @ (tau_l - np.cross(wl, J @ wl))
+    dx[16:19] = _mv3(J_inv, tau_l - np.cross(wl, _mv3(J, wl)))
     dx[19:23] = _kinematics(qf, wf)
-    dx[23:26] = J_inv @ (tau_f - np.cross(wf, J @ wf))
+    dx[23:26] = _mv3(J_inv, tau_f - np.cross(wf, _mv3(J, wf)))
     dx[26:30] = _kinematics(q_dl, wDl)
     dx[30:34] = _kinematics(q_df, wDf)
     # functionals with the true errors (2.124)-(2.125)
     et = p - fp[12:15]
-    dx[34] = et @ et
-    dx[35] = pd @ pd
-    dx[36] = F @ F
+    dx[34] = _dot3(et, et)
+    dx[35] = _dot3(pd, pd)
+    dx[36] = _dot3(F, F)
     qe = _qmul(_qconj(q_dl), ql)
-    ew = wl - _rotation_matrix(qe).T @ wDl
-    dx[37] = qe[1:4] @ qe[1:4]
-    dx[38] = ew @ ew
-    dx[39] = tau_l @ tau_l
+    ew = wl - _mtv3(_rotation_matrix(qe), wDl)
+    dx[37] = qe[1] * qe[1] + qe[2] * qe[2] + qe[3] * qe[3]
+    dx[38] = _dot3(ew, ew)
+    dx[39] = _dot3(tau_l, tau_l)
     qe = _qmul(_qconj(q_df), qf)
-    ew = wf - _rotation_matrix(qe).T @ wDf
-    dx[40] = qe[1:4] @ qe[1:4]
-    dx[41] = ew @ ew
-    dx[42] = tau_f @ tau_f
+    ew = wf - _mtv3(_rotation_matrix(qe), wDf)
+    dx[40] = qe[1] * qe[1] + qe[2] * qe[2] + qe[3] * qe[3]
+    dx[41] = _dot3(ew, ew)
+    dx[42] = _dot3(tau_f, tau_f)
     dx[43] = 0.0  # h (or the fixed sign) is constant along flows (6.15a)
     dx[44] = 0.0
     aux = np.empty(NAUX)
@@ -321,7 +321,7 @@ def _rhs(t, x, fp, ip, J, J_inv, pl, cl, pf, cf, nz, distance_only):
     return dx, aux
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _held(P, k):
     """Noise sample of step k (zeros without noise)."""
     noise = P[8]
@@ -330,19 +330,19 @@ def _held(P, k):
     return noise[min(k, noise.shape[0] - 1)]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_flow(t, x, k, stage, P):
     """``flow`` of :mod:`toolbox.sim.integrate`: (dx, aux) of :func:`pointing_rhs`, noise sample k held."""
     return pointing_rhs(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], _held(P, k))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_distance(t, x, k, P):
     """``jump_distance`` = ``flow_distance``: (d_l, d_f) of :func:`pointing_jump_distance` (C = {min d >= 0})."""
     return pointing_jump_distance(t, x, P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], _held(P, k))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _model_jump(t, x, k, P, tol):
     """``jump`` (4.16)/(6.15b): h_l -> -h_l and/or h_f -> -h_f where d_i <= tol; code 1 leader, 2 follower, 3 both."""
     d = _model_distance(t, x, k, P)

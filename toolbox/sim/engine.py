@@ -85,12 +85,12 @@ def rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
     return dx, tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
     return rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w)[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _stage_torque(x, k, orbit, J, mu, r_c):
     """Orbital torque at half-step index k of the table, or zero without a table."""
     if orbit.shape[0] == 0:
@@ -99,7 +99,7 @@ def _stage_torque(x, k, orbit, J, mu, r_c):
     return _orbit_torque(x[0:4], o[0:3], o[3:6], J, mu, r_c)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _engine_flow(t, x, k, stage, P):
     """Model ``flow`` of :mod:`toolbox.sim.integrate`: (dx, tau) with noise sample k held and the
     orbital torque at half-step 2 k + (0, 1, 1, 2)[stage] of the table."""

@@ -6,6 +6,11 @@ are compiled with ``inline="always"``, so each model's one-line entry point (its
 ``@njit(cache=True)``) gets its own specialised copy with the model functions called
 directly.  No function object crosses a compiled call boundary, which keeps Numba's
 disk cache valid: a fresh process loads the entry point instead of recompiling it.
+A model's thin adapters (the ``flow``, ``jump_distance`` and ``jump`` wrappers that unpack
+``P``) are ``inline="always"`` too: Numba optimises each compiled function together with
+everything linked into it, so every wrapper compiled as a function of its own optimised the
+model's whole right-hand side once more (for the pointing model, 83 s of compilation on a
+fresh clone became 57-64 s).
 
 Model interface
 ---------------
