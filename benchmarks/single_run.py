@@ -6,6 +6,11 @@ For scale, Basilisk's C++ core takes about 50 ms for the comparable run
 (docs/findings.md).  The baseline, measured in the same process, is the same closed loop
 written as an ordinary NumPy right-hand side fed to the same solve_ivp call.
 
+A second pair of rows times one orbit (5896 s) of the noisy Table 4.3 hybrid PD+ run through the
+fixed-step hybrid loop (RK4 at 0.01 s, the jump sets checked at every step), against the same
+steps of the continuous PD+ law through the Chapter 3 engine (same noise, same gains), measured
+in the same process: the cost of the hybrid loop per step over the plain closed loop.
+
 Run: ``python -m benchmarks.single_run`` (or ``make bench`` for all benchmarks).
 """
 
@@ -67,12 +72,45 @@ def run(repeats: int = 20) -> list[dict]:
     ours = _best(lambda: simulate(loop, q0, w0, 30.0), repeats)
     rk45 = _best(lambda: simulate(loop, q0, w0, 30.0, solver="RK45"), repeats)
     base = _best(lambda: _numpy_baseline(q0, w0), max(3, repeats // 4))
+    rows = _hybrid_orbit_rows(max(2, repeats // 10))
     return [
         {"name": "adaptive 30 s PD+ run (default DOP853, 1e-9)", "value": ours * 1e3, "unit": "ms",
          "target": "<= 10 ms", "baseline": f"plain NumPy RHS + RK45: {base * 1e3:.1f} ms ({base / ours:.1f}x slower)"},
         {"name": "adaptive 30 s PD+ run (RK45, 1e-9)", "value": rk45 * 1e3, "unit": "ms", "target": "<= 10 ms",
          "baseline": f"plain NumPy RHS + RK45: {base * 1e3:.1f} ms ({base / rk45:.1f}x slower)"},
-    ]
+    ] + rows
+
+
+def _hybrid_orbit_rows(repeats: int) -> list[dict]:
+    from toolbox.attitude.dynamics import RigidBody
+    from toolbox.control.gains import PDPlusGains
+    from toolbox.control.hybrid import law_spec
+    from toolbox.control.law import Controller
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+    from toolbox.sim.noise import MeasurementNoise
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    q0 = np.array([-0.3772, -0.4329, 0.6645, 0.4783])
+    q0 = q0 / np.linalg.norm(q0)
+    w0 = np.array([0.1, -0.3, 0.2])
+    T = 5896.0
+    spec = law_spec("hybrid-pd+", {"kp": 4.0, "kd": 5.0, "sigma": 0.1})
+    loop = ClosedLoop(controller=Controller("pd+", PDPlusGains(4.0, 5.0), equilibrium="-"),
+                      noise=MeasurementNoise(seed=0))
+
+    def hybrid():
+        return simulate_hybrid_attitude(RigidBody(), spec, q0, w0, T, noise=MeasurementNoise(seed=0), record_every=100)
+
+    def plain():
+        return simulate(loop, q0, w0, T, solver="RK4", dt=0.01, record_every=100)
+
+    hybrid(), plain()  # warm-up (JIT cache load)
+    h = _best(hybrid, repeats)
+    p = _best(plain, repeats)
+    steps = round(T / 0.01)
+    return [{"name": "one orbit of noisy hybrid PD+ (Table 4.3), fixed-step RK4 at 0.01 s", "value": h, "unit": "s",
+             "target": None, "baseline": f"continuous PD+ through the Chapter 3 engine, same steps: {p:.2f} s "
+                                         f"({h / p:.2f}x; {h / steps * 1e6:.2f} against {p / steps * 1e6:.2f} us/step)"}]
 
 
 if __name__ == "__main__":

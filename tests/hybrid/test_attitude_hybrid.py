@@ -133,6 +133,30 @@ def test_noise_robustness_hysteresis_vs_sign_feedback():
     assert min(counts) >= 20, counts
 
 
+HOF_GAINS = dict(kp=38.77, kd=2.3751, lp=61.2155, ld=19.4758, sigma=0.1, delta=0.5)
+
+
+@pytest.mark.parametrize("name,gains,start,kinds", [
+    # at rest at eta~ = 0 with sigma below the noise: h switches again and again
+    ("hybrid-pd+", dict(kp=1.0, kd=3.0, sigma=0.01), dict(q0=[0, 1, 0, 0], w0=[0, 0, 0]), {"h"}),
+    ("hybrid-sliding", dict(kq=1.0, kw=2.0, gamma=1.0, sigma=0.1), dict(q0=Q_442, w0=W_442, h0=1), set()),
+    ("supervisor", {}, dict(q0=Q_442, w0=W_442), {"mode-down"}),
+    # the observer starts 112 degrees off: eta_eb < delta, a reset at t = 0
+    ("hybrid-output-feedback", HOF_GAINS, dict(q0=Q_442, w0=W_442, q_e0=[1, 0, 0, 0]), {"reset"}),
+])
+def test_batched_jump_distances_equal_the_per_sample_ones(name, gains, start, kinds):
+    # check_solution reads every sample's distances from one compiled loop; they must be the values
+    # jump_distance gives sample by sample, the step's noise sample included
+    start = dict(start)
+    tr = simulate_hybrid_attitude(BODY, law_spec(name, gains), start.pop("q0"), start.pop("w0"), 20.0,
+                                  noise=MeasurementNoise(seed=4), record_every=7, **start)
+    sys, sol = tr.system, tr.solution
+    c, d = sys.distances(sol.t, sol.x)
+    one = np.array([sys.jump_distance(t, x) for t, x in zip(sol.t, sol.x)])
+    assert np.array_equal(d, one) and np.array_equal(c, one)
+    assert kinds <= set(tr.jump_kinds)
+
+
 @pytest.mark.slow
 def test_noise_robustness_full_orbit():
     robust = _station_keeping(0.1, 3, 5896.0)

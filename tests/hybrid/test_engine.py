@@ -206,6 +206,33 @@ def test_check_solution_catches_violations():
     assert not res.ok
 
 
+def test_check_solution_sees_a_flow_outside_C_in_the_batched_distances():
+    # the ball's flow samples are in C; one sample moved below the ground must be reported, by index
+    sys = Ball(e=0.8)
+    sol = checked(sys, simulate_hybrid(sys, [1.0, 0.0], (0.0, 0.3)))
+    assert len(sol.t) >= 3 and sol.jumps == 0
+    x_bad = sol.x.copy()
+    x_bad[1, 0] = -1e-3  # an interior sample: the end of one flow step and the start of the next
+    res = check_solution(sys, type(sol)(t=sol.t, j=sol.j, x=x_bad, termination=sol.termination))
+    assert not res.ok
+    assert {v.split(" (")[0] for v in res.violations} == {"flow to sample 1", "flow from sample 1"}
+    c, d = sys.distances(sol.t, x_bad)
+    assert c.shape == d.shape == (len(sol.t), 1) and c[1, 0] == -1e-3
+
+
+def test_check_solution_asks_an_overridden_membership_test():
+    # a system whose in_flow_set does not follow its distances: the check must use the override
+    class Narrow(Ball):
+        def in_flow_set(self, t, x):
+            return bool(x[0] >= 0.5)
+
+    sys = Narrow(e=0.8)
+    sol = simulate_hybrid(Ball(e=0.8), [1.0, 0.0], (0.0, 0.4))
+    res = check_solution(sys, sol)
+    assert not res.ok and any("outside C" in v for v in res.violations)
+    assert check_solution(Ball(e=0.8), sol).ok
+
+
 def test_bad_spans():
     with pytest.raises(ToolboxInputError) as e:
         simulate_hybrid(Ball(), [1.0, 0.0], (1.0, 0.0))

@@ -235,6 +235,24 @@ def hybrid_jump_distance(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w):
 
 
 @njit(cache=True)
+def hybrid_jump_distances(T, X, K, kind, pA, pB, H, J, J_inv, ref, noise):
+    """:func:`hybrid_jump_distance` at the samples (T[i], X[i]) with noise sample K[i] (rows of ``noise``,
+    (m, 7); none when m = 0): an (n, 2) array, in one compiled loop."""
+    n = T.shape[0]
+    out = np.empty((n, 2))
+    n_q = np.zeros(4)
+    n_w = np.zeros(3)
+    for i in range(n):
+        if noise.shape[0] > 0:
+            n_q = noise[K[i], 0:4]
+            n_w = noise[K[i], 4:7]
+        d = hybrid_jump_distance(T[i], X[i], kind, pA, pB, H, J, J_inv, ref, n_q, n_w)
+        out[i, 0] = d[0]
+        out[i, 1] = d[1]
+    return out
+
+
+@njit(cache=True)
 def hybrid_jump(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w, tol):
     """Jump map G (4.11)/(4.16)/(4.25)-(4.27)/(4.37)-(4.38); returns (x+, jump kind code).
 

@@ -187,6 +187,17 @@ class HybridSystem:
         """Strictly outside D (every jump distance > 0): where a flow may start under jump priority."""
         return bool(np.all(np.asarray(self.jump_distance(t, x)) > 0.0))
 
+    def distances(self, t, x) -> tuple[np.ndarray, np.ndarray]:
+        """(flow distances, jump distances) at many samples, one row per sample.
+
+        ``t`` (n,) and ``x`` (n, nx) as in a :class:`HybridSolution`.  The rows are
+        :meth:`flow_distance` and :meth:`jump_distance` at each sample; a system with
+        compiled distances overrides this with one compiled loop (the same values).
+        """
+        c = np.array([np.asarray(self.flow_distance(ti, xi), dtype=float) for ti, xi in zip(t, x)])
+        d = np.array([np.asarray(self.jump_distance(ti, xi), dtype=float) for ti, xi in zip(t, x)])
+        return c.reshape(len(t), -1), d.reshape(len(t), -1)
+
 
 @dataclass(frozen=True)
 class HybridSolution:
@@ -230,6 +241,25 @@ class SolutionCheck:
         return self.ok
 
 
+def _flow_set_membership(system: HybridSystem, t, x, flows, ends: bool):
+    """(in_C(i), outside_D(i)) for the samples i of ``flows`` (and i + 1 with ``ends``).
+
+    One :meth:`HybridSystem.distances` call for all of them, unless the system overrides the
+    membership tests themselves (then each sample asks them, as they may not follow the distances).
+    """
+    cls = type(system)
+    if cls.in_flow_set is not HybridSystem.in_flow_set or cls.outside_jump_set is not HybridSystem.outside_jump_set:
+        return (lambda i: system.in_flow_set(t[i], x[i])), (lambda i: system.outside_jump_set(t[i], x[i]))
+    idx = np.union1d(flows, flows + 1) if ends else np.asarray(flows)
+    if len(idx) == 0:
+        return (lambda i: True), (lambda i: True)
+    c, d = system.distances(t[idx], x[idx])
+    pos = {int(i): k for k, i in enumerate(idx)}
+    inside_c = np.all(c >= -system.event_tol, axis=1)
+    outside_d = np.all(d > 0.0, axis=1)
+    return (lambda i: bool(inside_c[pos[int(i)]])), (lambda i: bool(outside_d[pos[int(i)]]))
+
+
 def check_solution(system: HybridSystem, sol: HybridSolution, *, jump_tol: float = 1e-12, raise_on_fail=False):
     """Verify a hybrid solution against its own semantics (HyEQ's checkHybridSolution).
 
@@ -264,20 +294,14 @@ def check_solution(system: HybridSystem, sol: HybridSolution, *, jump_tol: float
         v.append("j advances by more than one")
     flows = np.nonzero((dt > 0) & (dj == 0))[0]
     jumps = np.nonzero(dj == 1)[0]
-    in_C_cache = {}
-
-    def in_C(i):
-        if i not in in_C_cache:
-            in_C_cache[i] = system.in_flow_set(t[i], x[i])
-        return in_C_cache[i]
-
     sampled = sol.solver.get("solver") == "RK4"
+    in_C, outside_D = _flow_set_membership(system, t, x, flows, ends=not sampled)
     for i in flows:
         if not in_C(i):
             v.append(f"flow from sample {i} (t = {t[i]:.12g}) starts outside C")
         if not sampled and not in_C(i + 1):
             v.append(f"flow to sample {i + 1} (t = {t[i + 1]:.12g}) ends outside C")
-        if sol.priority is Priority.JUMPS and not system.outside_jump_set(t[i], x[i]):
+        if sol.priority is Priority.JUMPS and not outside_D(i):
             # a flow may start in D only if it is a zero-measure touch: jump priority forbids it
             v.append(f"flow from sample {i} (t = {t[i]:.12g}) starts in D under jump priority")
         if len(v) > 20:

@@ -19,7 +19,8 @@ from ..attitude.dynamics import RigidBody
 from ..budget import DEFAULT_MAX_STEPS, check_run
 from ..errors import ToolboxInputError
 from ..control import hybrid as _hc
-from ..control.hybrid_kernels import NXH, hybrid_jump, hybrid_jump_distance, hybrid_rhs, hybrid_rhs_tau, hybrid_rk4
+from ..control.hybrid_kernels import (NXH, hybrid_jump, hybrid_jump_distance, hybrid_jump_distances, hybrid_rhs,
+                                      hybrid_rhs_tau, hybrid_rk4)
 from ..core.laws import reference_rate as _reference_rate
 from ..core.quaternion import qconj as _qconj, qmul as _qmul, rotation_matrix as _rotation_matrix
 from .disturbance import Disturbance
@@ -91,6 +92,19 @@ class AttitudeHybridSystem(HybridSystem):
     def flow_distance(self, t, x):
         # C is the closure of the complement of D for every Chapter 4 law: C = {min d >= 0}
         return self.jump_distance(t, x)
+
+    def distances(self, t, x):
+        """(flow, jump) distances at many samples in one compiled loop; both are :meth:`jump_distance`."""
+        t = np.ascontiguousarray(t, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
+        noise = self.noise if self.noise is not None and len(self.noise) else np.zeros((0, 7))
+        if len(noise):  # the sample index of _noise_at
+            k = np.clip(np.rint((t - self.t0) / self.dt).astype(np.int64), 0, len(noise) - 1)
+        else:
+            k = np.zeros(len(t), dtype=np.int64)
+        d = hybrid_jump_distances(t, x, k, self.kind, self.pA, self.pB, self.H, self.J, self.J_inv, self.ref,
+                                  np.ascontiguousarray(noise, dtype=float))
+        return d, d
 
     def jump_map(self, t, x):
         return self._jump(t, x)[0]
