@@ -52,8 +52,8 @@ from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 out = {}
 t = time.perf_counter()
-simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-pd+", {"kp": 4.0, "kd": 5.0, "sigma": 0.1}), [1.0, 0.0, 0.0, 0.0],
-                         [0.1, -0.3, 0.2], 1.0, noise=MeasurementNoise(seed=0))
+spec = law_spec("hybrid-pd+", {"kp": 4.0, "kd": 5.0, "sigma": 0.1})
+simulate_hybrid_attitude(RigidBody(), spec, [1.0, 0.0, 0.0, 0.0], [0.1, -0.3, 0.2], 1.0, noise=MeasurementNoise(seed=0))
 out["hybrid-single"] = time.perf_counter() - t
 q0 = np.array([0.9437, 0.1277, 0.1449, -0.2685])
 q0 = (q0 / np.linalg.norm(q0)).tolist()
@@ -65,8 +65,10 @@ raw = {"kind": "pointing", "reference": {"type": "target", "lon": 0.0, "lat": 0.
                       "kp_translation": 0.5, "kd_translation": 0.5},
        "simulation": {"t_final": 1.0}}
 case, _ = case_from_dict(raw)
-t = time.perf_counter(); simulate_pointing(case, 1.0, solver="DOP853"); out["pointing-adaptive"] = time.perf_counter() - t
-t = time.perf_counter(); simulate_pointing(case, 1.0, solver="RK4"); out["pointing-rk4"] = time.perf_counter() - t
+for key, solver in (("pointing-adaptive", "DOP853"), ("pointing-rk4", "RK4")):
+    t = time.perf_counter()
+    simulate_pointing(case, 1.0, solver=solver)
+    out[key] = time.perf_counter() - t
 print(json.dumps(out))
 """
 

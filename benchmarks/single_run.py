@@ -108,9 +108,10 @@ def _hybrid_orbit_rows(repeats: int) -> list[dict]:
     h = _best(hybrid, repeats)
     p = _best(plain, repeats)
     steps = round(T / 0.01)
+    per_step = f"{h / steps * 1e6:.2f} against {p / steps * 1e6:.2f} us/step"
     return [{"name": "one orbit of noisy hybrid PD+ (Table 4.3), fixed-step RK4 at 0.01 s", "value": h, "unit": "s",
-             "target": None, "baseline": f"continuous PD+ through the Chapter 3 engine, same steps: {p:.2f} s "
-                                         f"({h / p:.2f}x; {h / steps * 1e6:.2f} against {p / steps * 1e6:.2f} us/step)"}]
+             "target": None,
+             "baseline": f"continuous PD+ through the Chapter 3 engine, same steps: {p:.2f} s ({h / p:.2f}x; {per_step})"}]
 
 
 if __name__ == "__main__":

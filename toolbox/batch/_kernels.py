@@ -53,10 +53,10 @@ The law is :func:`toolbox.core.laws._law_torque_s`, the error
 quaternion and rates :func:`~toolbox.core.laws._tracking_errors_s`, the
 reference :func:`~toolbox.core.laws._reference_rate_s` and disturbance
 :func:`~toolbox.core.laws._disturbance_s`; the hybrid jump sets (4.10)/(4.17)
-are :func:`toolbox.control.hybrid.jump_distance_s` and
-:func:`~toolbox.control.hybrid.sliding_criterion_s`.  All are ``inline="always"``
-and get specialised here.  The plant (2.82)-(2.83) and the functionals (2.124)
-are written in :func:`_closed_loop_rhs_s` with the operation order of
+are :func:`toolbox.control.hybrid_kernels.jump_distance_s` and
+:func:`~toolbox.control.hybrid_kernels.sliding_criterion_s`, which the single-run hybrid loop
+calls too.  All are ``inline="always"`` and get specialised here.  The plant (2.82)-(2.83) and
+the functionals (2.124) are written in :func:`_closed_loop_rhs_s` with the operation order of
 :func:`toolbox.sim.engine._rhs_tau` (the law sees ``(q + n_q)/|q + n_q|``, or q itself without noise, as there),
 so a batched run reproduces ``simulate(..., solver="RK4")`` and the hybrid runs
 ``simulate_hybrid_attitude(..., solver="RK4")`` to rounding (tested to 1e-12

@@ -21,6 +21,7 @@ from ..core.quaternion import (
     rotation_matrix as _rotation_matrix,
 )
 from ..core.vec3 import mtv3 as _mtv3, mv3 as _mv3
+from ..sim.engine import plant_rates_s as _plant_rates_s
 from ..sim.integrate import hybrid_rk4_run
 from ..core.laws import (
     LAW_PD,
@@ -80,7 +81,7 @@ def jump_distance_s(h, crit, sigma):
 
 
 @njit(cache=True)
-def _of_torque(x, kind, H, J, J_inv, wdD, wddD, qm):
+def _of_torque(x, H, J, J_inv, wdD, wddD, qm):
     """Output-feedback torque (3.27)/(3.30)/(4.29), saturated per axis, and the observer
     derivatives (z_dot, q_e_dot), from the measured attitude ``qm`` (the rate is not measured)."""
     tau, zdot, qedot, _ = _of_law(
@@ -132,7 +133,7 @@ def hybrid_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, tau_ext, known
     if kind == KIND_OF or kind == KIND_HOF:
         wdD = np.array([r0, r1, r2])
         wddD = np.array([a0, a1, a2])
-        tau, zdot, qedot = _of_torque(x, kind, H, J, J_inv, wdD, wddD, _measured_q(x[0:4], n_q))
+        tau, zdot, qedot = _of_torque(x, H, J, J_inv, wdD, wddD, _measured_q(x[0:4], n_q))
         tau0, tau1, tau2 = tau[0], tau[1], tau[2]
         dx[16:20] = qedot
         dx[20:23] = zdot
@@ -142,32 +143,8 @@ def hybrid_rhs_tau(t, x, kind, pA, pB, c, H, J, J_inv, ref, dist, tau_ext, known
         m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n_q[0], n_q[1], n_q[2], n_q[3])
         tau0, tau1, tau2 = _sf_torque(x, kind, pA, pB, c, H, J, m0, m1, m2, m3, w0 + n_w[0], w1 + n_w[1],
                                       w2 + n_w[2], r0, r1, r2, a0, a1, a2, td0 * known, td1 * known, td2 * known)
-    # kinematics (2.82) of the body and of the desired frame (3.1)
-    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
-    dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
-    dx[2] = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
-    dx[3] = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
-    dx[7] = -0.5 * (d1 * r0 + d2 * r1 + d3 * r2)
-    dx[8] = 0.5 * (d0 * r0 + (d2 * r2 - d3 * r1))
-    dx[9] = 0.5 * (d0 * r1 + (d3 * r0 - d1 * r2))
-    dx[10] = 0.5 * (d0 * r2 + (d1 * r1 - d2 * r0))
-    # dynamics (2.83): J w_dot = tau + tau_d - w x J w
-    jw0 = J[0, 0] * w0 + J[0, 1] * w1 + J[0, 2] * w2
-    jw1 = J[1, 0] * w0 + J[1, 1] * w1 + J[1, 2] * w2
-    jw2 = J[2, 0] * w0 + J[2, 1] * w1 + J[2, 2] * w2
-    u0 = tau0 + td0 - (w1 * jw2 - w2 * jw1)
-    u1 = tau1 + td1 - (w2 * jw0 - w0 * jw2)
-    u2 = tau2 + td2 - (w0 * jw1 - w1 * jw0)
-    dx[4] = J_inv[0, 0] * u0 + J_inv[0, 1] * u1 + J_inv[0, 2] * u2
-    dx[5] = J_inv[1, 0] * u0 + J_inv[1, 1] * u1 + J_inv[1, 2] * u2
-    dx[6] = J_inv[2, 0] * u0 + J_inv[2, 1] * u1 + J_inv[2, 2] * u2
-    # functionals (2.124) on the true errors
-    e, ex, ey, ez, _, _, _, ew0, ew1, ew2, _, _, _ = _tracking_errors_s(
-        q0, q1, q2, q3, d0, d1, d2, d3, w0, w1, w2, r0, r1, r2, a0, a1, a2
-    )
-    dx[11] = ex * ex + ey * ey + ez * ez
-    dx[12] = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
-    dx[13] = tau0 * tau0 + tau1 * tau1 + tau2 * tau2
+    _plant_rates_s(dx, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, tau0, tau1, tau2,
+                   td0, td1, td2, J, J_inv)
     tau = np.empty(3)
     tau[0] = tau0
     tau[1] = tau1

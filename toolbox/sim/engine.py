@@ -34,24 +34,16 @@ from .integrate import rk4_run
 NX = 14
 
 
-@njit(cache=True)
-def rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
-    """Closed-loop derivative and applied torque; scalar code around the law kernel."""
-    q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
-    w0, w1, w2 = x[4], x[5], x[6]
-    d0, d1, d2, d3 = x[7], x[8], x[9], x[10]
-    r0, r1, r2, a0, a1, a2 = _reference_rate_s(t, ref)  # omega_d^D(t) and its derivative
-    td0, td1, td2 = _disturbance_s(t, dist)  # parametric disturbance, plus the external one
-    td0 += tau_ext[0]
-    td1 += tau_ext[1]
-    td2 += tau_ext[2]
-    # measurement: q_m = (q + n_q)/|q + n_q| (q itself without noise), w_m = w + n_w (Section 2.8.1)
-    m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n_q[0], n_q[1], n_q[2], n_q[3])
-    tau0, tau1, tau2 = _law_torque_s(
-        law, p, c, s, J, m0, m1, m2, m3, w0 + n_w[0], w1 + n_w[1], w2 + n_w[2],
-        d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, td0 * known, td1 * known, td2 * known,
-    )
-    dx = np.empty(NX)
+@njit(cache=True, inline="always")
+def plant_rates_s(dx, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, tau0, tau1, tau2,
+                  td0, td1, td2, J, J_inv):
+    """dx[0:14] of the attitude closed loop, in place: the kinematics (2.82) of the body (q, w) and of
+    the desired frame (q_d, omega_d^D = r), the dynamics (2.83) under the applied torque tau and the
+    disturbance td, and the functionals (2.124) on the true errors (a = d/dt omega_d^D).
+
+    The one scalar form of the plant for :func:`rhs_tau` and the hybrid loop
+    (:func:`toolbox.control.hybrid_kernels.hybrid_rhs_tau`).
+    """
     # kinematics (2.82) of the body and of the desired frame (3.1)
     dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
     dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
@@ -78,6 +70,28 @@ def rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
     dx[11] = ex * ex + ey * ey + ez * ez
     dx[12] = ew0 * ew0 + ew1 * ew1 + ew2 * ew2
     dx[13] = tau0 * tau0 + tau1 * tau1 + tau2 * tau2
+
+
+@njit(cache=True)
+def rhs_tau(t, x, J, J_inv, law, p, c, s, ref, dist, tau_ext, known, n_q, n_w):
+    """Closed-loop derivative and applied torque; scalar code around the law kernel."""
+    q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
+    w0, w1, w2 = x[4], x[5], x[6]
+    d0, d1, d2, d3 = x[7], x[8], x[9], x[10]
+    r0, r1, r2, a0, a1, a2 = _reference_rate_s(t, ref)  # omega_d^D(t) and its derivative
+    td0, td1, td2 = _disturbance_s(t, dist)  # parametric disturbance, plus the external one
+    td0 += tau_ext[0]
+    td1 += tau_ext[1]
+    td2 += tau_ext[2]
+    # measurement: q_m = (q + n_q)/|q + n_q| (q itself without noise), w_m = w + n_w (Section 2.8.1)
+    m0, m1, m2, m3 = _measured_q_s(q0, q1, q2, q3, n_q[0], n_q[1], n_q[2], n_q[3])
+    tau0, tau1, tau2 = _law_torque_s(
+        law, p, c, s, J, m0, m1, m2, m3, w0 + n_w[0], w1 + n_w[1], w2 + n_w[2],
+        d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, td0 * known, td1 * known, td2 * known,
+    )
+    dx = np.empty(NX)
+    plant_rates_s(dx, q0, q1, q2, q3, w0, w1, w2, d0, d1, d2, d3, r0, r1, r2, a0, a1, a2, tau0, tau1, tau2,
+                  td0, td1, td2, J, J_inv)
     tau = np.empty(3)
     tau[0] = tau0
     tau[1] = tau1

@@ -48,7 +48,7 @@ def solve_finite(who: str, fun, t_span, y0, **kw):
                                   f"(the limit is {EVALS_PER_SECOND:g} per simulated second): the loop is stiff; reduce "
                                   f"the gains, or use solver = \"RK4\" with a small [simulation] dt")
         dx = fun(t, x, *args)
-        if not np.all(np.isfinite(dx)):
+        if not np.isfinite(dx).all():  # the method: np.all's Python wrapper cost more than the test
             raise NonFiniteDerivative(f"{who}: the state or its derivative left the finite range at t = {t:.6g} s; {HINT}", t)
         return dx
 
