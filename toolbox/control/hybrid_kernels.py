@@ -20,7 +20,7 @@ from ..core.quaternion import (
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
 )
-from ..core.vec3 import mtv3 as _mtv3, mv3 as _mv3
+from ..core.vec3 import dot3 as _dot3, mtv3 as _mtv3, mv3 as _mv3
 from ..sim.engine import plant_rates_s as _plant_rates_s
 from ..sim.integrate import hybrid_rk4_run
 from ..core.laws import (
@@ -184,8 +184,7 @@ def hybrid_jump_distance(t, x, kind, pA, pB, H, J, J_inv, ref, n_q, n_w):
                 qm, q_d, wdD, wddD, x[16:20], x[20:23], h, H[8], H[9], H[3], H[4], H[5], H[6], H[7], J, J_inv
             )
             e_w = w_hat - _mtv3(_rotation_matrix(qt), wdD)
-            Je = _mv3(J, e_w)
-            crit = qt[0] - lam / (2.0 * H[8]) * (qt[1] * Je[0] + qt[2] * Je[1] + qt[3] * Je[2])
+            crit = qt[0] - lam / (2.0 * H[8]) * _dot3(qt[1:4], _mv3(J, e_w))
         out[0] = h * crit + H[0]
         qeb = _qmul(_qconj(x[16:20]), qm)
         out[1] = qeb[0] - H[2]
