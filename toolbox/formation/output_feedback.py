@@ -81,6 +81,7 @@ from ..core.quaternion import (
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
 )
+from ..core.vec3 import dot3 as _dot3, mtv3 as _mtv3, mv3 as _mv3
 from ..core.laws import (
     LAW_PD,
     disturbance as _disturbance,
@@ -157,10 +158,10 @@ def _of_sync_terms(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rr
     if couple:  # the (6.6) coupling from the leader's measured attitude and estimated rate
         qtl = _qmul(_qconj(q_d), qlm)
         T_l = 0.5 * sl * qtl[1:4]  # T_le^T e_lq (3.6)
-        e_lw = wh_l - _rotation_matrix(qtl).T @ wd
-        R_fl = _rotation_matrix(_qmul(_qconj(qlm), qfm)).T  # R^fb_lb
-        tau_f = tau_f + gf[0] * T_l + gf[1] * (R_fl @ e_lw)
-        zf_dot = zf_dot + Jf_inv @ (gf[0] * T_l)
+        e_lw = wh_l - _mtv3(_rotation_matrix(qtl), wd)
+        R_lf = _rotation_matrix(_qmul(_qconj(qlm), qfm))  # R^lb_fb; R^fb_lb v = mtv3(R_lf, v)
+        tau_f = tau_f + gf[0] * T_l + gf[1] * _mtv3(R_lf, e_lw)
+        zf_dot = zf_dot + _mv3(Jf_inv, gf[0] * T_l)
     return tau_l, tau_f, zl_dot, qle_dot, zf_dot, qfe_dot, wh_l, wh_f
 
 
@@ -175,9 +176,9 @@ def _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
     dx = np.zeros(42)
     ql, wl, qf, wf = x[0:4], x[4:7], x[7:11], x[11:14]
     dx[0:4] = _kinematics(ql, wl)
-    dx[4:7] = Jl_inv @ (tau_l + tdl - np.cross(wl, Jl @ wl))
+    dx[4:7] = _mv3(Jl_inv, tau_l + tdl - np.cross(wl, _mv3(Jl, wl)))
     dx[7:11] = _kinematics(qf, wf)
-    dx[11:14] = Jf_inv @ (tau_f + tdf - np.cross(wf, Jf @ wf))
+    dx[11:14] = _mv3(Jf_inv, tau_f + tdf - np.cross(wf, _mv3(Jf, wf)))
     dx[14:18] = _kinematics(x[14:18], wd)
     dx[18:22] = _kinematics(x[18:22], wr)
     dx[22:26] = qle_dot
@@ -186,16 +187,16 @@ def _of_sync_rhs(t, x, gl, gf, ppd, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
     dx[33:36] = zf_dot
     q = _qmul(_qconj(ql), qf)  # (2.86)
     qe = _qmul(_qconj(x[18:22]), q)  # (6.3)
-    w_rel = wf - _rotation_matrix(q).T @ wl  # (2.88)
-    e_rw = w_rel - _rotation_matrix(qe).T @ wr
+    w_rel = wf - _mtv3(_rotation_matrix(q), wl)  # (2.88)
+    e_rw = w_rel - _mtv3(_rotation_matrix(qe), wr)
     dx[36] = qe[1] * qe[1] + qe[2] * qe[2] + qe[3] * qe[3]
-    dx[37] = tau_f @ tau_f
-    dx[38] = tau_l @ tau_l
-    dx[39] = e_rw @ e_rw
+    dx[37] = _dot3(tau_f, tau_f)
+    dx[38] = _dot3(tau_l, tau_l)
+    dx[39] = _dot3(e_rw, e_rw)
     el = wl - wh_l
     ef = wf - wh_f
-    dx[40] = el @ el if leader_of else 0.0
-    dx[41] = ef @ ef
+    dx[40] = _dot3(el, el) if leader_of else 0.0
+    dx[41] = _dot3(ef, ef)
     return dx
 
 

@@ -62,8 +62,8 @@ from ..core.quaternion import (
     qconj as _qconj,
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
-    skew as _skew,
 )
+from ..core.vec3 import dot3 as _dot3, mtv3 as _mtv3, mv3 as _mv3
 from ..core.laws import (
     LAW_SLIDING,
     P_SIZE,
@@ -107,10 +107,10 @@ class HybridSyncGains:
 
 @njit(cache=True)
 def _rel(x):
-    """(q = q_l^* (x) q_f, omega = omega_f - R^fb_lb omega_l, R^fb_lb)."""
+    """(q = q_l^* (x) q_f, omega = omega_f - R^fb_lb omega_l, R^lb_fb = R(q)); R^fb_lb v = ``mtv3(R, v)``."""
     q = _qmul(_qconj(x[0:4]), x[7:11])
-    R = _rotation_matrix(q).T
-    return q, x[11:14] - R @ x[4:7], R
+    R = _rotation_matrix(q)
+    return q, x[11:14] - _mtv3(R, x[4:7]), R
 
 
 @njit(cache=True)
@@ -138,12 +138,13 @@ def formation_torques(t, x, pl, pf, Jl, Jl_inv, Jf, ref, rref, tkl, ff):
     wr, wrd = _reference_rate(t, rref)
     b = _law_torque(LAW_SLIDING, pf, c, hf, Jf, q, w, q_fd, wr, wrd, np.zeros(3))
     qt = _qmul(_qconj(q_fd), q)
-    v = _rotation_matrix(qt).T @ wr - pf[8] * 0.5 * hf * qt[1:4]  # omega_fr (6.13b)
-    W = R @ wl
-    Cr = Jf @ _skew(W) + _skew(W) @ Jf - _skew(Jf @ (w + W))  # (2.91)
-    nr = _skew(W) @ (Jf @ W) - Jf @ (R @ (Jl_inv @ np.cross(wl, Jl @ wl)))  # (2.92)
-    ups = np.array([b[0], b[1], b[2]]) + np.cross(Jf @ w, v) + Cr @ v + nr
-    tau_f = ups + ff * (Jf @ (R @ (Jl_inv @ tau_l)))
+    v = _mtv3(_rotation_matrix(qt), wr) - pf[8] * 0.5 * hf * qt[1:4]  # omega_fr (6.13b)
+    W = _mtv3(R, wl)  # R^fb_lb omega_l
+    # C_r v of (2.91), C_r = J_f S(W) + S(W) J_f - S(J_f (omega + W)), applied to v as cross products
+    Crv = _mv3(Jf, np.cross(W, v)) + np.cross(W, _mv3(Jf, v)) - np.cross(_mv3(Jf, w + W), v)
+    nr = np.cross(W, _mv3(Jf, W)) - _mv3(Jf, _mtv3(R, _mv3(Jl_inv, np.cross(wl, _mv3(Jl, wl)))))  # (2.92)
+    ups = np.array([b[0], b[1], b[2]]) + np.cross(_mv3(Jf, w), v) + Crv + nr
+    tau_f = ups + ff * _mv3(Jf, _mtv3(R, _mv3(Jl_inv, tau_l)))
     return tau_l, tau_f
 
 
@@ -157,22 +158,22 @@ def _flow(t, x, pl, pf, Jl, Jl_inv, Jf, Jf_inv, ref, rref, dl, df, known, ff, nl
     dx = np.zeros(30)
     wl, wf = x[4:7], x[11:14]
     dx[0:4] = _kinematics(x[0:4], wl)
-    dx[4:7] = Jl_inv @ (tau_l + tdl - np.cross(wl, Jl @ wl))
+    dx[4:7] = _mv3(Jl_inv, tau_l + tdl - np.cross(wl, _mv3(Jl, wl)))
     dx[7:11] = _kinematics(x[7:11], wf)
-    dx[11:14] = Jf_inv @ (tau_f + tdf - np.cross(wf, Jf @ wf))
+    dx[11:14] = _mv3(Jf_inv, tau_f + tdf - np.cross(wf, _mv3(Jf, wf)))
     dx[14:18] = _kinematics(x[14:18], wd)
     dx[18:22] = _kinematics(x[18:22], wr)
     qtl = _qmul(_qconj(x[14:18]), x[0:4])
-    e_lw = wl - _rotation_matrix(qtl).T @ wd
+    e_lw = wl - _mtv3(_rotation_matrix(qtl), wd)
     q, w, R = _rel(x)
     qtf = _qmul(_qconj(x[18:22]), q)
-    e_fw = w - _rotation_matrix(qtf).T @ wr
-    dx[24] = qtl[1:4] @ qtl[1:4]
-    dx[25] = tau_l @ tau_l
-    dx[26] = qtf[1:4] @ qtf[1:4]
-    dx[27] = tau_f @ tau_f
-    dx[28] = e_lw @ e_lw
-    dx[29] = e_fw @ e_fw
+    e_fw = w - _mtv3(_rotation_matrix(qtf), wr)
+    dx[24] = _dot3(qtl[1:4], qtl[1:4])
+    dx[25] = _dot3(tau_l, tau_l)
+    dx[26] = _dot3(qtf[1:4], qtf[1:4])
+    dx[27] = _dot3(tau_f, tau_f)
+    dx[28] = _dot3(e_lw, e_lw)
+    dx[29] = _dot3(e_fw, e_fw)
     return dx
 
 
@@ -182,10 +183,10 @@ def _errors(t, x, ref, rref):
     wd, _ = _reference_rate(t, ref)
     wr, _ = _reference_rate(t, rref)
     qtl = _qmul(_qconj(x[14:18]), x[0:4])
-    e_lw = x[4:7] - _rotation_matrix(qtl).T @ wd
+    e_lw = x[4:7] - _mtv3(_rotation_matrix(qtl), wd)
     q, w, R = _rel(x)
     qtf = _qmul(_qconj(x[18:22]), q)
-    e_fw = w - _rotation_matrix(qtf).T @ wr
+    e_fw = w - _mtv3(_rotation_matrix(qtf), wr)
     return qtl, e_lw, qtf, e_fw
 
 
@@ -194,8 +195,8 @@ def formation_jump_distance(t, x, pl, pf, Jl, Jf, ref, rref, sl, sf, nl, nf):
     """Jump distances: (4.17) for the leader, (6.14) for the follower (x in D_i iff d_i <= 0), measured state."""
     qtl, e_lw, qtf, e_fw = _errors(t, _measured(x, nl, nf), ref, rref)
     out = np.empty(2)
-    out[0] = x[22] * (pl[0] * qtl[0] - 0.5 * pl[8] * (qtl[1:4] @ (Jl @ e_lw))) + sl
-    out[1] = x[23] * (pf[0] * qtf[0] - 0.5 * pf[8] * (qtf[1:4] @ (Jf @ e_fw))) + sf
+    out[0] = x[22] * (pl[0] * qtl[0] - 0.5 * pl[8] * _dot3(qtl[1:4], _mv3(Jl, e_lw))) + sl
+    out[1] = x[23] * (pf[0] * qtf[0] - 0.5 * pf[8] * _dot3(qtf[1:4], _mv3(Jf, e_fw))) + sf
     return out
 
 

@@ -71,6 +71,7 @@ from ..core.quaternion import (
     qmul as _qmul,
     rotation_matrix as _rotation_matrix,
 )
+from ..core.vec3 import dot3 as _dot3, mtv3 as _mtv3, mv3 as _mv3
 from ..core.laws import (
     LAW_PD,
     LAW_SLIDING,
@@ -172,9 +173,9 @@ def _follower_reference(q_d, qr, wd, wdd, wr, wrd):
     """q_fd = q_d (x) q'_d and its rate/acceleration in F^fd (module doc)."""
     q_fd = _qmul(q_d, qr)
     Rr = _rotation_matrix(qr)
-    a = Rr.T @ wd
+    a = _mtv3(Rr, wd)
     w_fd = a + wr
-    wd_fd = Rr.T @ wdd - np.cross(wr, a) + wrd
+    wd_fd = _mtv3(Rr, wdd) - np.cross(wr, a) + wrd
     return q_fd, w_fd, wd_fd
 
 
@@ -194,14 +195,11 @@ def _sync_torques(t, x, law, pl, pf, c, sl, sf, Jl, Jf, ref, rref, tkl, tkf, mod
     if mode != 1:  # synchronizing follower: coupling of (6.6)/(6.7); mode 2: without R^fb_lb
         qtl = _qmul(_qconj(q_d), ql)
         T_l = 0.5 * sl * qtl[1:4]  # T_le^T e_lq (3.6)
-        e_lw = wl - _rotation_matrix(qtl).T @ wd
-        # R^fb_lb; C order in both branches (a transpose and np.eye unify to layout 'A', slower in '@')
-        R_fl = np.ascontiguousarray(_rotation_matrix(_qmul(_qconj(ql), qf)).T) if mode == 0 else np.eye(3)
-        if law == LAW_SLIDING:
-            s_l = e_lw + pl[8] * T_l
-            tau_f = tau_f + pf[0] * T_l + pf[1] * (R_fl @ s_l)
-        else:
-            tau_f = tau_f + pf[0] * T_l + pf[1] * (R_fl @ e_lw)
+        e_lw = wl - _mtv3(_rotation_matrix(qtl), wd)
+        u = e_lw + pl[8] * T_l if law == LAW_SLIDING else e_lw  # s_l (sliding) or e_lw (PD+)
+        if mode == 0:  # R^fb_lb u; mode 2 leaves u in the leader's frame
+            u = _mtv3(_rotation_matrix(_qmul(_qconj(ql), qf)), u)
+        tau_f = tau_f + pf[0] * T_l + pf[1] * u
         lim = pf[9]
         for i in range(3):
             tau_f[i] = min(max(tau_f[i], -lim), lim)
@@ -221,19 +219,19 @@ def sync_rhs_tau(t, x, law, pl, pf, c, sl, sf, Jl, Jl_inv, Jf, Jf_inv, ref, rref
     qf = x[7:11]
     wf = x[11:14]
     dx[0:4] = _kinematics(ql, wl)
-    dx[4:7] = Jl_inv @ (tau_l + tdl - np.cross(wl, Jl @ wl))
+    dx[4:7] = _mv3(Jl_inv, tau_l + tdl - np.cross(wl, _mv3(Jl, wl)))
     dx[7:11] = _kinematics(qf, wf)
-    dx[11:14] = Jf_inv @ (tau_f + tdf - np.cross(wf, Jf @ wf))
+    dx[11:14] = _mv3(Jf_inv, tau_f + tdf - np.cross(wf, _mv3(Jf, wf)))
     dx[14:18] = _kinematics(x[14:18], wd)
     dx[18:22] = _kinematics(x[18:22], wr)
     q = _qmul(_qconj(ql), qf)  # (2.86)
     qe = _qmul(_qconj(x[18:22]), q)  # (6.3)
-    w_rel = wf - _rotation_matrix(q).T @ wl  # (2.88)
-    e_rw = w_rel - _rotation_matrix(qe).T @ wr
+    w_rel = wf - _mtv3(_rotation_matrix(q), wl)  # (2.88)
+    e_rw = w_rel - _mtv3(_rotation_matrix(qe), wr)
     dx[22] = qe[1] * qe[1] + qe[2] * qe[2] + qe[3] * qe[3]
-    dx[23] = tau_f @ tau_f
-    dx[24] = tau_l @ tau_l
-    dx[25] = e_rw @ e_rw
+    dx[23] = _dot3(tau_f, tau_f)
+    dx[24] = _dot3(tau_l, tau_l)
+    dx[25] = _dot3(e_rw, e_rw)
     return dx, tau_l, tau_f
 
 
