@@ -28,7 +28,17 @@ __all__ = [
     "orbit_frame_rates",
     "orbit_frame_rates_exact",
     "true_anomaly_rates_from_state",
+    "cross3",
 ]
+
+
+def cross3(a, b) -> np.ndarray:
+    """a x b of two 3-vectors (1-D), with the products and differences of ``np.cross`` (the same
+    values), without its axis handling: ``np.cross`` costs about 20 us a call, and the adaptive
+    relative-orbit runs call it several times per derivative evaluation."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _Rx_frame(a: float) -> np.ndarray:
@@ -93,9 +103,9 @@ def R_eci_orbit_from_state(r_I, v_I) -> np.ndarray:
     r = np.asarray(r_I, dtype=float)
     v = np.asarray(v_I, dtype=float)
     e_r = r / np.linalg.norm(r)
-    h = np.cross(r, v)
+    h = cross3(r, v)
     e_h = h / np.linalg.norm(h)
-    e_t = np.cross(e_h, e_r)
+    e_t = cross3(e_h, e_r)
     return np.column_stack((e_r, e_t, e_h))
 
 
@@ -127,7 +137,7 @@ def R_orbit_aux_from_state(r_I, v_I) -> np.ndarray:
     v_L = R_I_L.T @ np.asarray(v_I, dtype=float)
     e_v = v_L / np.linalg.norm(v_L)
     e_h = np.array([0.0, 0.0, 1.0])
-    e_1 = np.cross(e_v, e_h)
+    e_1 = cross3(e_v, e_h)
     return np.column_stack((e_1, e_v, e_h))
 
 
@@ -148,8 +158,8 @@ def orbit_frame_rates(r_I, v_I, a_I) -> tuple[np.ndarray, np.ndarray]:
     v = np.asarray(v_I, dtype=float)
     a = np.asarray(a_I, dtype=float)
     rr = r @ r
-    w = np.cross(r, v) / rr
-    w_dot = (rr * np.cross(r, a) - 2.0 * (r @ v) * np.cross(r, v)) / rr**2
+    w = cross3(r, v) / rr
+    w_dot = (rr * cross3(r, a) - 2.0 * (r @ v) * cross3(r, v)) / rr**2
     return w, w_dot
 
 
@@ -173,9 +183,9 @@ def orbit_frame_rates_exact(r_I, v_I, a_I, a_pert_I=None, a_pert_dot_I=None) -> 
     a = np.asarray(a_I, dtype=float)
     ap = np.asarray(a_pert_I, dtype=float)
     apd = np.zeros(3) if a_pert_dot_I is None else np.asarray(a_pert_dot_I, dtype=float)
-    h = np.cross(r, v)
+    h = cross3(r, v)
     hh = h @ h
-    h_dot = np.cross(r, a)
+    h_dot = cross3(r, a)
     k = (ap @ h) / hh
     k_dot = (apd @ h + ap @ h_dot) / hh - 2.0 * (ap @ h) * (h @ h_dot) / hh**2
     return w + k * r, w_dot + k_dot * r + k * v
@@ -192,8 +202,8 @@ def true_anomaly_rates_from_state(r_I, v_I, a_I) -> tuple[float, float, float]:
     v = np.asarray(v_I, dtype=float)
     a = np.asarray(a_I, dtype=float)
     rr = r @ r
-    h = np.cross(r, v)
+    h = cross3(r, v)
     hn = math.sqrt(h @ h)
     nu_dot = hn / rr
-    nu_ddot = (h @ np.cross(r, a)) / (hn * rr) - 2.0 * hn * (r @ v) / rr**2
+    nu_ddot = (h @ cross3(r, a)) / (hn * rr) - 2.0 * hn * (r @ v) / rr**2
     return math.sqrt(rr), nu_dot, nu_ddot

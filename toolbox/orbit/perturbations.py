@@ -29,6 +29,7 @@ from .constants import (
     SOLAR_FLUX_NOMINAL,
 )
 from .ephemeris import moon_position_eci, sun_position_eci
+from .frames import cross3
 
 __all__ = [
     "Perturbation",
@@ -406,7 +407,7 @@ class PerturbationModel:
             out[Perturbation.J3] = j3_acceleration(r, self.mu, self.R_e, self.J3)
         if Perturbation.DRAG in inc:
             alt = math.sqrt(r @ r) - self.R_e
-            v_rel = v - np.cross([0.0, 0.0, OMEGA_EARTH], r) if self.rotating_atmosphere else v
+            v_rel = v - cross3((0.0, 0.0, OMEGA_EARTH), r) if self.rotating_atmosphere else v
             out[Perturbation.DRAG] = drag_acceleration(v_rel, self.atmosphere.density(alt), sc)
         jd = self.epoch_jd + t / 86400.0
         r_sun = None

@@ -30,7 +30,7 @@ from ..attitude.quaternion import qmul, rotation_matrix
 from ..errors import SimulationError, ToolboxInputError
 from ..sim.guard import solve_finite
 from .constants import MU_EARTH
-from .frames import R_eci_orbit_from_state, orbit_frame_rates_exact, true_anomaly_rates_from_state
+from .frames import R_eci_orbit_from_state, cross3, orbit_frame_rates_exact, true_anomaly_rates_from_state
 from .kepler import OrbitalElements, elements_to_state
 from .perturbations import PerturbationModel, Spacecraft
 
@@ -185,10 +185,10 @@ def relative_from_inertial(r_l_I, v_l_I, r_f_I, v_f_I, omega_IL_I=None):
     r_l = np.asarray(r_l_I, dtype=float)
     v_l = np.asarray(v_l_I, dtype=float)
     R_I_L = R_eci_orbit_from_state(r_l, v_l)
-    w = np.cross(r_l, v_l) / (r_l @ r_l) if omega_IL_I is None else np.asarray(omega_IL_I)
+    w = cross3(r_l, v_l) / (r_l @ r_l) if omega_IL_I is None else np.asarray(omega_IL_I)
     dr = np.asarray(r_f_I) - r_l
     dv = np.asarray(v_f_I) - v_l
-    return R_I_L.T @ dr, R_I_L.T @ (dv - np.cross(w, dr))
+    return R_I_L.T @ dr, R_I_L.T @ (dv - cross3(w, dr))
 
 
 def inertial_from_relative(r_l_I, v_l_I, rho_L, rho_dot_L, omega_IL_I=None):
@@ -196,9 +196,9 @@ def inertial_from_relative(r_l_I, v_l_I, rho_L, rho_dot_L, omega_IL_I=None):
     r_l = np.asarray(r_l_I, dtype=float)
     v_l = np.asarray(v_l_I, dtype=float)
     R_I_L = R_eci_orbit_from_state(r_l, v_l)
-    w = np.cross(r_l, v_l) / (r_l @ r_l) if omega_IL_I is None else np.asarray(omega_IL_I)
+    w = cross3(r_l, v_l) / (r_l @ r_l) if omega_IL_I is None else np.asarray(omega_IL_I)
     dr = R_I_L @ np.asarray(rho_L, dtype=float)
-    return r_l + dr, v_l + R_I_L @ np.asarray(rho_dot_L, dtype=float) + np.cross(w, dr)
+    return r_l + dr, v_l + R_I_L @ np.asarray(rho_dot_L, dtype=float) + cross3(w, dr)
 
 
 # --------------------------------------------------------------------------
