@@ -124,3 +124,17 @@ def test_orbit_frame_rates_against_finite_differences(with_j2):
         ws.append(orbit_frame_rates_exact(rj, vj, aj, apj if with_j2 else None, apd)[0])
     wd_fd = (ws[1] - ws[0]) / (2 * h)
     np.testing.assert_allclose(wd_exact, wd_fd, rtol=0, atol=1e-6 * np.linalg.norm(wd_fd) + 1e-16)
+
+
+def test_cross3_is_np_cross_bit_for_bit():
+    # the frames and the relative conversions use cross3 for speed; it must give np.cross's values exactly
+    from toolbox.orbit.frames import cross3
+
+    rng = np.random.default_rng(7)
+    for scale in (1.0, 7e6, 1e-9):
+        for _ in range(200):
+            a, b = rng.normal(size=3) * scale, rng.normal(size=3)
+            c = cross3(a, b)
+            assert c.dtype == np.float64 and c.shape == (3,)
+            assert np.array_equal(c, np.cross(a, b))
+    assert np.array_equal(cross3((0.0, 0.0, 7.29e-5), np.array([7e6, 1.0, 2.0])), np.cross([0.0, 0.0, 7.29e-5], [7e6, 1.0, 2.0]))
