@@ -1,7 +1,7 @@
 r"""Section 6.3.1: hybrid relative-attitude control of a leader-follower formation (Theorem 6.3).
 
 The leader runs the hybrid sliding law (4.15)-(4.17) on its own tracking error (the kernel
-:func:`toolbox.core.laws._law_torque_s` with the sign s replaced by h_l, as in
+:func:`toolbox.core.laws.law_torque` with the sign s replaced by h_l, as in
 :mod:`toolbox.control.hybrid`).  The follower works in relative coordinates:
 
 * relative attitude (2.86) ``q = q_l^* (x) q_f`` and rate (2.88) ``omega = omega_f - R^fb_lb omega_l``;

@@ -15,7 +15,7 @@ The leader's reference is ``q_ld = q_d``.  The follower's reference is
           \dot\omega^{fd}_{fd} = R(q'_d)^T\dot\omega_d - S(\omega'_d)R(q'_d)^T\omega_d + \dot\omega'_d .
 
 Laws (every feed-forward and feedback term of a body's own errors is the Chapter 3 kernel
-:func:`toolbox.core.laws._law_torque_s`; only the coupling is added here):
+:func:`toolbox.core.laws.law_torque`; only the coupling is added here):
 
 * Theorem 6.1, leader PD+ (3.14) (or (3.15) when the disturbance is unknown), follower (6.6):
 
