@@ -62,11 +62,15 @@ class AttitudeHybridSystem(HybridSystem):
         self.event_tol = float(event_tol)
         self._z4, self._z3 = np.zeros(4), np.zeros(3)
 
+    def _noise_index(self, t) -> int:
+        """The noise sample of time t: the nearest grid step t0 + k dt, within the table."""
+        k = int(round((t - self.t0) / self.dt))
+        return min(max(k, 0), len(self.noise) - 1)
+
     def _noise_at(self, t):
         if self.noise is None or len(self.noise) == 0:
             return self._z4, self._z3
-        k = int(round((t - self.t0) / self.dt))
-        k = min(max(k, 0), len(self.noise) - 1)
+        k = self._noise_index(t)
         return self.noise[k, 0:4], self.noise[k, 4:7]
 
     def _tau_ext(self, t, x):
@@ -98,10 +102,7 @@ class AttitudeHybridSystem(HybridSystem):
         t = np.ascontiguousarray(t, dtype=float)
         x = np.ascontiguousarray(x, dtype=float)
         noise = self.noise if self.noise is not None and len(self.noise) else np.zeros((0, 7))
-        if len(noise):  # the sample index of _noise_at
-            k = np.clip(np.rint((t - self.t0) / self.dt).astype(np.int64), 0, len(noise) - 1)
-        else:
-            k = np.zeros(len(t), dtype=np.int64)
+        k = np.array([self._noise_index(ti) for ti in t] if len(noise) else np.zeros(len(t)), dtype=np.int64)
         d = hybrid_jump_distances(t, x, k, self.kind, self.pA, self.pB, self.H, self.J, self.J_inv, self.ref,
                                   np.ascontiguousarray(noise, dtype=float))
         return d, d
