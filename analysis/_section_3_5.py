@@ -15,6 +15,10 @@ change the 30 s functionals by less than 1e-3.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
+
 from toolbox.attitude.dynamics import RigidBody
 from toolbox.orbit.perturbations import PerturbationModel, Spacecraft
 from toolbox.orbit.scenario import attitude_disturbance, orbit_from_dict
@@ -36,6 +40,30 @@ ORBIT_PERIOD = 5896.0  # s, Tables 3.3 / 3.6
 CLEAN = "no noise, no disturbance"
 NOISY = ("Section 2.8.1 noise and orbital disturbance torques (gravity gradient, drag at r_c; J2 and drag on the "
          "orbit); the thesis's own noise realisation cannot be recreated, so agreement is statistical")
+
+
+@dataclass(frozen=True)
+class HeldNoise(MeasurementNoise):
+    """The Section 2.8.1 noise with each sample held for ``hold_steps`` RK4 steps (a noise source whose
+    sample time is ``hold_steps`` dt, as a Simulink noise block with its own sample time).
+
+    A reading for the studies only: the same per-step variance as :class:`MeasurementNoise` with its
+    power moved to frequencies below 1/(hold_steps dt).  ``hold_steps = 1`` is that class, sample for
+    sample.
+    """
+
+    hold_steps: int = 1
+
+    def __post_init__(self):
+        super().__post_init__()
+        if isinstance(self.hold_steps, bool) or not isinstance(self.hold_steps, (int, np.integer)) or self.hold_steps < 1:
+            from toolbox.errors import ToolboxInputError
+
+            raise ToolboxInputError("noise.hold_steps", f"must be a positive integer, got {self.hold_steps!r}")
+
+    def samples(self, n: int) -> np.ndarray:
+        base = MeasurementNoise(self.sigma_q, self.sigma_w, self.seed, self.distribution)
+        return np.repeat(base.samples(-(-n // self.hold_steps)), self.hold_steps, axis=0)[:n]
 
 
 def orbital_disturbance(t_final: float) -> Disturbance:

@@ -11,15 +11,20 @@ exponent on eps~^T eps~ instead, the same gains give 2.707 / 4.011 / 0.765 noise
 eps~^T eps~ = 1 - eta~^2 in the exponent.  That is a different law from (3.20): as a function
 of |e_q|^2 = r its gain is exp(k1 (r - r^2/4)), which falls again for r > 2, outside
 Table 3.1's class and the proofs.  So it is not a toolbox law; :func:`exp_eps_variant`
-integrates it here (SciPy DOP853 at 1e-10, noise-free) to explain the table, and its rows
-are labelled as that reading.
+integrates it here (SciPy DOP853 at 1e-10 noise-free; with the Section 2.8.1 noise, RK4 at
+0.01 s, for Table 3.3) to explain the tables, and its rows are labelled as that reading.
 """
 
+import math
+
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 from toolbox.control.gains import ExpGains, PDPlusGains
 from toolbox.control.law import Controller
+from toolbox.core.quaternion import measured_q_s
+from toolbox.sim.integrate import rk4_run
 
 from ._common import row
 from ._section_3_5 import Q0, W0, study
@@ -27,24 +32,66 @@ from ._section_3_5 import Q0, W0, study
 INERTIA = (4.35, 4.33, 3.664)
 
 
-def exp_eps_variant(kp=1.0, kd=1.6, k1=1.0, k2=1.0, q0=Q0, w0=W0, t_final=30.0) -> dict:
-    """(J_p, J_q, J_w) of PD+ with the exponent on eps~^T eps~ (not (3.20)), regulation, noise-free.
+@njit(cache=True)
+def _exp_eps_flow(t, x, k, stage, P):
+    """(dx, tau) of the exponent-on-eps~ reading: regulation, plant (2.82)-(2.83), functionals (2.124).
+
+    tau = -kp exp(k1 eps_m^T eps_m) s eps_m/2 - kd exp(k2 |w_m|^2) w_m on the measured state of the
+    Section 2.8.1 noise model (q_m = (q + n_q)/|q + n_q|, w_m = w + n_w), with the noise sample of
+    step k held over the step (row k of ``noise``; no rows: noise-free).
+    """
+    kp, kd, k1, k2, s, J, noise = P
+    q0, q1, q2, q3, w0, w1, w2 = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    if noise.shape[0] > 0:
+        n = noise[min(k, noise.shape[0] - 1)]
+        _, e1, e2, e3 = measured_q_s(q0, q1, q2, q3, n[0], n[1], n[2], n[3])
+        v0, v1, v2 = w0 + n[4], w1 + n[5], w2 + n[6]
+    else:
+        e1, e2, e3, v0, v1, v2 = q1, q2, q3, w0, w1, w2
+    gp = -kp * math.exp(k1 * (e1 * e1 + e2 * e2 + e3 * e3)) * s * 0.5
+    gd = -kd * math.exp(k2 * (v0 * v0 + v1 * v1 + v2 * v2))
+    tau = np.array([gp * e1 + gd * v0, gp * e2 + gd * v1, gp * e3 + gd * v2])
+    dx = np.empty(10)
+    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
+    dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
+    dx[2] = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
+    dx[3] = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
+    dx[4] = (tau[0] - (w1 * J[2] * w2 - w2 * J[1] * w1)) / J[0]
+    dx[5] = (tau[1] - (w2 * J[0] * w0 - w0 * J[2] * w2)) / J[1]
+    dx[6] = (tau[2] - (w0 * J[1] * w1 - w1 * J[0] * w0)) / J[2]
+    dx[7] = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]
+    dx[8] = q1 * q1 + q2 * q2 + q3 * q3
+    dx[9] = w0 * w0 + w1 * w1 + w2 * w2
+    return dx, tau
+
+
+@njit(cache=True)
+def _exp_eps_rk4(x0, dt, n, P):
+    """The final state of n RK4 steps of :func:`_exp_eps_flow` (the thesis's ODE4)."""
+    return rk4_run(_exp_eps_flow, x0, 0.0, dt, n, n, P, 3)[1][-1]
+
+
+def exp_eps_variant(kp=1.0, kd=1.6, k1=1.0, k2=1.0, q0=Q0, w0=W0, t_final=30.0, noise=None, dt=0.01) -> dict:
+    """(J_p, J_q, J_w) of PD+ with the exponent on eps~^T eps~ (not (3.20)), regulation.
 
     tau = -kp exp(k1 eps^T eps) s eps/2 - kd exp(k2 |w|^2) w, with the shortest equilibrium
     s = sign(eta(0)); plant (2.82)-(2.83) with J = diag(4.35, 4.33, 3.664); functionals (2.124).
+    Noise-free: SciPy DOP853 at 1e-10.  With ``noise`` (a :class:`~toolbox.sim.noise.MeasurementNoise`),
+    RK4 at ``dt`` with one noise sample per step, as the toolbox's noisy runs.
     """
-    J = np.array(INERTIA)
     s = 1.0 if q0[0] >= 0 else -1.0
+    x0 = np.concatenate((q0, w0, np.zeros(3)))
+    if noise is None:
+        P = (float(kp), float(kd), float(k1), float(k2), s, np.array(INERTIA), np.zeros((0, 7)))
+        sol = solve_ivp(lambda t, x: _exp_eps_flow(t, x, 0, 0, P)[0], (0.0, t_final), x0, method="DOP853",
+                        rtol=1e-10, atol=1e-10)
+        x = sol.y[:, -1]
+    else:
+        n = int(round(t_final / dt))
+        P = (float(kp), float(kd), float(k1), float(k2), s, np.array(INERTIA), noise.samples(n))
+        x = _exp_eps_rk4(x0, dt, n, P)
+    return dict(zip(("J_p", "J_q", "J_w"), (float(v) for v in x[7:10])))
 
-    def f(t, x):
-        eta, eps, w = x[0], x[1:4], x[4:7]
-        tau = -kp * np.exp(k1 * (eps @ eps)) * s * eps / 2 - kd * np.exp(k2 * (w @ w)) * w
-        return np.concatenate(([-0.5 * eps @ w], 0.5 * (eta * w + np.cross(eps, w)),
-                               (tau - np.cross(w, J * w)) / J, [tau @ tau, eps @ eps, w @ w]))
-
-    sol = solve_ivp(f, (0.0, t_final), np.concatenate((q0, w0, np.zeros(3))), method="DOP853",
-                    rtol=1e-10, atol=1e-10)
-    return dict(zip(("J_p", "J_q", "J_w"), (float(v) for v in sol.y[7:10, -1])))
 
 CONTROLLERS = {
     "Static PD+": Controller("pd+", PDPlusGains(2.0, 2.0)),
