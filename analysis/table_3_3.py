@@ -93,12 +93,11 @@ def white_noise_increments(kp: float, kd: float, duration: float, noise: Measure
                            dt: float = 0.01, inertia=INERTIA) -> dict:
     """What the noise adds to J_q and J_w over ``duration`` once the loop has settled, by the linearisation of
     :func:`noise_gain`: each component held over one step dt is, well below 1/dt, white with the two-sided
-    density var dt / (2 pi), var = sigma^2/12 for the default box (sigma^2/(n + 2) per component in the ball
-    sigma B^n), so E[y_i^2] = sum over the paths of var dt/(2 pi) int |H|^2 dw."""
+    density var dt / (2 pi) (var: :meth:`~toolbox.sim.noise.MeasurementNoise.variances`), so
+    E[y_i^2] = sum over the paths of var dt/(2 pi) int |H|^2 dw."""
     from scipy.integrate import quad
 
-    box = noise.distribution == "box"
-    var = (noise.sigma_q ** 2 / (12.0 if box else 6.0), noise.sigma_w ** 2 / (12.0 if box else 5.0))
+    var = noise.variances()
     out = {"J_q": 0.0, "J_w": 0.0}
     for J in inertia:
         for path in (0, 1):

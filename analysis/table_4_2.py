@@ -12,6 +12,12 @@ sigma B^n (``distribution="ball"``), which puts it 87 % above.  The thesis used 
 of its own noise generator, so exact agreement is impossible; only the noise-driven part of J_p
 depends on it.
 
+What the noise adds to J_p once a loop has settled is the noise its law passes straight into the
+torque (:func:`feedthrough_jp_rate`).  On the stated gains that predicts the thesis's PD+ increment
+(Table 4.3 minus 4.2) to 0.5 %, and Table 3.3's static and exponential PD+ increments to 5 %, but
+1.66x the sliding law's and 0.77x the supervisor's: the thesis's sliding law, settled, passed a
+different share of the same noise into the torque.
+
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
 law (``disturbances=True``, the default outside quick mode): they move the one-orbit functionals by
@@ -65,6 +71,37 @@ def sliding_energy_balance(J_q: float, J_w: float, q0=Q0, w0=W0, kq: float = 1.0
     return float(lhs), float(V0)
 
 
+INERTIA = (4.35, 4.33, 3.664)
+
+
+def feedthrough_jp_rate(law: str, gains, noise: MeasurementNoise = MeasurementNoise(), inertia=INERTIA) -> float:
+    """d(J_p)/dt that measurement noise keeps up once a loop has settled: the variance of the noise the law
+    passes straight into the torque, summed over the axes.
+
+    At the equilibrium eta~ = h, with the measured eps~ = n_eps and omega = n_w, the noise part of the
+    torque per axis is ``-a h n_eps - b_i n_w``: PD+ ((3.15), (4.9)): a = kp/2, b = kd; sliding ((4.19);
+    ``law`` "sliding", ``gains`` with kq, kw, gamma): a = (kq + kw gamma)/2 from kq T^T e and kw s_h, and
+    b_i = kw + gamma J_i/4, because J d/dt(omega_r) of the feed-forward holds -gamma J_i n_w/4.  So the rate
+    is sum_i (a^2 var_eps + b_i^2 var_w).  It leaves out the torque of the noise-driven state, smaller by
+    about the ratio of the step to the loop's time constants (the one-orbit runs agree to 1 %).
+    """
+    var_e, var_w = noise.variances()
+    if law == "sliding":
+        a = (gains.kq + gains.kw * gains.gamma) / 2.0
+        b = [gains.kw + gains.gamma * J / 4.0 for J in inertia]
+    else:
+        a, b = gains.kp / 2.0, [gains.kd] * len(inertia)
+    return float(sum(a * a * var_e + bi * bi * var_w for bi in b))
+
+
+def _settled_gains(name: str, spec):
+    """(law, gains) acting once the ``name`` run of :data:`LAWS` has settled: the supervisor's sliding
+    region at eta~ = -1 (p = 0, Figure 4.1), which ours ends in."""
+    if name == "Supervisor":
+        return "sliding", spec.gains.sliding
+    return ("sliding" if name == "Sliding surface" else "pd+"), spec.gains
+
+
 def _sliding_note() -> str:
     lhs, V0 = sliding_energy_balance(*THESIS_42["Sliding surface"][:2])
     return (f"; the printed J_q, J_w give {lhs:.3f} in the energy balance of a jump-free run of (4.15) against "
@@ -83,8 +120,8 @@ _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 dig
 
 def _reason(label: str) -> str:
     """Why a Table 4.2/4.3 row other than the sliding Table 4.2 rows differs by more than 5 %."""
-    if label.startswith("Table 4.2 Sliding"):
-        return ""  # the energy-balance note is already there
+    if label.startswith("Table 4.2 Sliding") or "noise-driven" in label:
+        return ""  # the energy-balance note, or the feed-through prediction, is already there
     if "Supervisor" in label:
         why = _SUPERVISOR
     elif "Sliding" in label:
@@ -94,8 +131,26 @@ def _reason(label: str) -> str:
     if label.startswith("Table 4.3") and "J_p" in label:
         why += ("; the ball-uniform noise has twice the quaternion-noise variance of the default box noise, with "
                 "which PD+ comes within 0.2 %" if "ball" in label
-                else "; box noise, the thesis's own realisation cannot be recreated")
+                else "; box noise, the thesis's own realisation cannot be recreated; the noise-driven part: row "
+                "'noise-driven J_p increment'")
     return why
+
+
+def _feedthrough_row(name: str, spec, increment: float, noisy_t_final: float) -> dict:
+    """What the noise adds to J_p (Table 4.3 minus 4.2), ours against the thesis's, with the
+    :func:`feedthrough_jp_rate` prediction in the note."""
+    law, gains = _settled_gains(name, spec)
+    pred = feedthrough_jp_rate(law, gains) * noisy_t_final
+    th = round(THESIS_43[name][2] - THESIS_42[name][2], 3) if noisy_t_final == 5896.0 else None
+    note = (f"our noisy mean minus our noise-free run; the noise the settled law ({law}) passes straight into the "
+            f"torque predicts {pred:.3f}")
+    if th is not None:
+        note += f"; the thesis's increment is {th / pred:.2f}x that prediction"
+        if law != "pd+":
+            note += ("; the same prediction puts this table's PD+ and Table 3.3's static and exponential PD+ within "
+                     "0-5 % of the thesis's increments, so the noise is not what differs: the thesis's settled "
+                     "sliding law passed a different share of it into the torque")
+    return row(f"Table 4.3 {name} noise-driven J_p increment (minus Table 4.2)", th, increment, note)
 
 
 def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
@@ -159,6 +214,7 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             rows.append(row(f"Table 4.3 {name} {key}", th, m,
                             f"box noise, mean of {len(seeds)} seeds, sd {sd:.3g}; jumps per run {jumps}; "
                             f"t_f = {noisy_t_final} s"))
+        rows.append(_feedthrough_row(name, spec, mean_sd(vals["J_p"])[0] - tr.J_p, noisy_t_final))
         # the same with the noise uniform in the ball sigma B^n (MeasurementNoise "ball"; the other reading)
         trb = simulate_hybrid_attitude(body, spec, Q0, W0, noisy_t_final,
                                        noise=MeasurementNoise(seed=seeds[0], distribution="ball"),

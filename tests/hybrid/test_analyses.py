@@ -99,3 +99,45 @@ def test_table_4_3_pd_plus_with_the_default_noise_over_the_orbit():
                                   noise=MeasurementNoise(seed=0), record_every=1000)
     for key, th in zip(("J_q", "J_w", "J_p"), table_4_2.THESIS_43["PD+"]):
         assert getattr(tr, key) == pytest.approx(th, rel=0.01), key
+
+
+@pytest.mark.parametrize("law, gains", [("pd+", dict(kp=4, kd=5)), ("sliding", dict(kq=1, kw=2, gamma=1)),
+                                        ("sliding", dict(kq=0.5, kw=1, gamma=1))])
+def test_feedthrough_prediction_is_what_noise_adds_to_a_settled_loop(law, gains):
+    # station keeping from the equilibrium under the default noise: J_p / t is the variance the law passes
+    # straight into the torque, sum_i (a^2 var_eps + b_i^2 var_w), to 1 % (the noise-driven state's own
+    # torque is the rest). For sliding b_i = kw + gamma J_i/4: without the feed-forward's share (b = kw)
+    # the prediction would be 8 % low
+    from toolbox.attitude.dynamics import RigidBody
+    from toolbox.control.gains import PDPlusGains, SlidingGains
+    from toolbox.control.hybrid import law_spec
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+    from toolbox.sim.noise import MeasurementNoise
+
+    spec = law_spec("hybrid-pd+" if law == "pd+" else "hybrid-sliding", {**gains, "sigma": 0.1})
+    tr = simulate_hybrid_attitude(RigidBody(), spec, [1, 0, 0, 0], [0, 0, 0], 600.0, noise=MeasurementNoise(seed=4),
+                                  h0=1, record_every=1000)
+    g = PDPlusGains(**gains) if law == "pd+" else SlidingGains(**gains)
+    rate = table_4_2.feedthrough_jp_rate(law, g)
+    assert tr.jumps == 0
+    assert tr.J_p / 600.0 == pytest.approx(rate, rel=0.01)
+    var_e, var_w = MeasurementNoise().variances()
+    if law == "pd+":
+        assert rate == pytest.approx(3 * ((gains["kp"] / 2) ** 2 * var_e + gains["kd"] ** 2 * var_w), rel=1e-12)
+    else:
+        plain = 3 * (((gains["kq"] + gains["kw"]) / 2) ** 2 * var_e + gains["kw"] ** 2 * var_w)
+        assert tr.J_p / 600.0 > 1.03 * plain
+
+
+def test_table_4_3_noise_driven_increments_against_the_feedthrough_prediction():
+    # the thesis's J_p increments over Table 4.2 against the prediction on the stated gains: PD+ 1.00x;
+    # Table 3.3's static and exponential PD+ (kp = kd = 2; kp = 1, kd = 1.6 at the equilibrium) 0.95x and
+    # 0.96x; hybrid sliding 0.60x; the supervisor's settled sliding mode 1.30x
+    from toolbox.control.gains import PDPlusGains, SlidingGains
+
+    orbit = 5896.0
+    cases = [("pd+", PDPlusGains(4, 5), 22.78 - 4.439, 1.00), ("pd+", PDPlusGains(2, 2), 6.476 - 2.409, 0.95),
+             ("pd+", PDPlusGains(1, 1.6), 3.961 - 2.719, 0.96), ("sliding", SlidingGains(1, 2, 1), 10.84 - 5.021, 0.60),
+             ("sliding", SlidingGains(0.5, 1, 1), 7.921 - 4.438, 1.30)]
+    for law, g, thesis, ratio in cases:
+        assert thesis / (table_4_2.feedthrough_jp_rate(law, g) * orbit) == pytest.approx(ratio, abs=0.006), (law, g)

@@ -58,6 +58,19 @@ def test_ball_still_selectable_and_noisier_than_the_box():
     assert 1.3 < ball.J_p / box.J_p < 3.0
 
 
+@pytest.mark.parametrize("distribution", ["box", "ball"])
+def test_variances_are_the_samples_per_component_variance(distribution):
+    # sigma^2/12 in the box, sigma^2/(n + 2) in the ball sigma B^n; components uncorrelated
+    noise = MeasurementNoise(sigma_q=0.04, sigma_w=0.02, seed=11, distribution=distribution)
+    vq, vw = noise.variances()
+    assert (vq, vw) == ((0.04**2 / 12, 0.02**2 / 12) if distribution == "box" else (0.04**2 / 6, 0.02**2 / 5))
+    z = noise.samples(200_000)
+    np.testing.assert_allclose(z[:, 0:4].var(axis=0), vq, rtol=0.02)
+    np.testing.assert_allclose(z[:, 4:7].var(axis=0), vw, rtol=0.02)
+    c = np.corrcoef(z.T)
+    assert np.abs(c - np.eye(7)).max() < 0.01
+
+
 def test_samples_repeat_exactly_and_depend_on_seed():
     a = MeasurementNoise(seed=7).samples(1000)
     b = MeasurementNoise(seed=7).samples(1000)

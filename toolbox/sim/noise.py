@@ -65,6 +65,13 @@ class MeasurementNoise:
             raise ToolboxInputError("noise.distribution",
                                     f"unknown distribution {self.distribution!r}; expected one of {list(NOISE_DISTRIBUTIONS)}")
 
+    def variances(self) -> tuple[float, float]:
+        """(var n_q, var n_w) of one component of each sample: sigma^2/12 for the box, sigma^2/(n + 2) in
+        the ball sigma B^n (E|n|^2 = n sigma^2/(n + 2)); the components are uncorrelated in both."""
+        if self.distribution == "box":
+            return self.sigma_q ** 2 / 12.0, self.sigma_w ** 2 / 12.0
+        return self.sigma_q ** 2 / 6.0, self.sigma_w ** 2 / 5.0
+
     def samples(self, n: int) -> np.ndarray:
         """(n, 7): columns 0-3 the quaternion noise, 4-6 the rate noise."""
         rng = np.random.default_rng(self.seed)
