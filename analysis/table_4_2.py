@@ -115,7 +115,46 @@ def _sliding_note() -> str:
 
 _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 digits (0.556, 4.438 against 4.439), so "
                "its switch to the sliding mode came where nothing more accrued; ours (partition (4.22), hysteresis (4.23) "
-               "as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86); cause not found")
+               "as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86). No single switch "
+               "between its two laws, at any time in 0-30 s and in either order, gives the printed row: the closest, "
+               "sliding for 0.08 s then PD+, is 1.9 % off (3.928 / 0.567 / 4.357; closest_single_switch); cause not found")
+
+
+def single_switch(first: str, t_s: float, settle: float = 100.0) -> dict:
+    """(J_q, J_w, J_p) of the Section 4.4.2 manoeuvre under one of the supervisor's two laws until ``t_s`` and the
+    other for ``settle`` s after: ``first`` "pd+" (kp = 4, kd = 5) or "sliding" (kq = 0.5, kw = 1, gamma = 1), both
+    toward the supervisor's eta~ = -1 (h = -1 in regions 0 and 1, Figure 4.1), noise-free (the engine's default
+    adaptive solver).
+
+    Without jumps the hybrid laws are the Chapter 3 laws with s = h, so the Chapter 3 engine runs them.
+    """
+    from toolbox.control.law import Controller
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    g = law_spec("supervisor").gains
+    loops = {"pd+": ClosedLoop(controller=Controller("pd+", g.pd)),
+             "sliding": ClosedLoop(controller=Controller("sliding", g.sliding))}
+    second = loops["sliding" if first == "pd+" else "pd+"]
+    if t_s <= 0.0:
+        return dict(zip(KEYS, (float(v) for v in simulate(second, Q0, W0, settle, sign=-1).x[-1, 11:14])))
+    a = simulate(loops[first], Q0, W0, t_s, sign=-1).x[-1]
+    b = simulate(second, a[0:4], a[4:7], settle, sign=-1).x[-1]
+    return dict(zip(KEYS, (float(a[11 + i] + b[11 + i]) for i in range(3))))
+
+
+def closest_single_switch(times=None) -> dict:
+    """The single switch (:func:`single_switch`, both orders, ``times`` in s) whose (J_q, J_w, J_p) comes closest to
+    the thesis's Table 4.2 supervisor row, by the largest relative difference of the three."""
+    times = np.concatenate((np.arange(0.0, 2.0, 0.01), np.arange(2.0, 30.5, 0.5))) if times is None else times
+    th = np.array(THESIS_42["Supervisor"])
+    best = None
+    for first in ("pd+", "sliding"):
+        for t_s in times:
+            J = single_switch(first, float(t_s))
+            dev = float(np.max(np.abs(np.array([J[k] for k in KEYS]) / th - 1.0)))
+            if best is None or dev < best["max_rel"]:
+                best = {"first": first, "t_s": float(t_s), **J, "max_rel": dev}
+    return best
 
 
 def _reason(label: str) -> str:

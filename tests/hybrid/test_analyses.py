@@ -141,3 +141,18 @@ def test_table_4_3_noise_driven_increments_against_the_feedthrough_prediction():
              ("sliding", SlidingGains(0.5, 1, 1), 7.921 - 4.438, 1.30)]
     for law, g, thesis, ratio in cases:
         assert thesis / (table_4_2.feedthrough_jp_rate(law, g) * orbit) == pytest.approx(ratio, abs=0.006), (law, g)
+
+
+@pytest.mark.slow
+def test_no_single_switch_between_the_supervisor_laws_gives_the_printed_row():
+    # either law until t_s, the other after (0-30 s): the closest to Table 4.2's supervisor row
+    # (4.002 / 0.556 / 4.438) is sliding for 0.08 s then PD+, 1.9 % off; switching at 100 s is PD+ alone,
+    # the Table 4.2 PD+ row of the hybrid engine
+    pd_alone = table_4_2.single_switch("pd+", 100.0)
+    assert table_4_2.single_switch("sliding", 0.0) == pd_alone
+    for key, v in zip(("J_q", "J_w", "J_p"), (3.8596811851169046, 0.5562180191655278, 4.432074218606124)):
+        assert pd_alone[key] == pytest.approx(v, rel=1e-6), key
+    best = table_4_2.closest_single_switch()
+    assert (best["first"], best["t_s"]) == ("sliding", pytest.approx(0.08))
+    assert best["max_rel"] == pytest.approx(0.0195, abs=5e-4)
+    assert "1.9 % off" in table_4_2._SUPERVISOR
