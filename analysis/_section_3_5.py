@@ -56,7 +56,8 @@ class HeldNoise(MeasurementNoise):
 
     def __post_init__(self):
         super().__post_init__()
-        if isinstance(self.hold_steps, bool) or not isinstance(self.hold_steps, (int, np.integer)) or self.hold_steps < 1:
+        h = self.hold_steps
+        if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
             from toolbox.errors import ToolboxInputError
 
             raise ToolboxInputError("noise.hold_steps", f"must be a positive integer, got {self.hold_steps!r}")

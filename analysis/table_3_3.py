@@ -183,8 +183,8 @@ def noise_spectrum_rows(t_final: float = ORBIT_PERIOD, holds: bool = True) -> tu
                         f"{SETTLED:g}-{t_final:g} s, seed 0", thesis_ratio, inc["Static PD+"] / inc["Hybrid PD+"],
                         f"what the noise adds after the loops settle: ours {inc['Static PD+']:.3g} / "
                         f"{inc['Hybrid PD+']:.3g} over {t_final - SETTLED:g} s (linearised, white: "
-                        f"{pred['Static PD+'][key]:.3g} / {pred['Hybrid PD+'][key]:.3g}); the thesis's one-orbit increments "
-                        f"{th['Static PD+'][i]:.3f} / {th['Hybrid PD+'][i]:.3f} (3-digit tables); any noise with "
+                        f"{pred['Static PD+'][key]:.3g} / {pred['Hybrid PD+'][key]:.3g}); the thesis's one-orbit "
+                        f"increments {th['Static PD+'][i]:.3f} / {th['Hybrid PD+'][i]:.3f} (3-digit tables); any noise with "
                         f"uncorrelated components gives at most {bound:.2f} (linearised loops, every spectrum), so "
                         "no one noise model gives both tables' increments"))
     rows.append(row("largest increment ratio static / hybrid PD+ of any uncorrelated measurement noise (J_q or J_w)",
@@ -197,18 +197,18 @@ def noise_spectrum_rows(t_final: float = ORBIT_PERIOD, holds: bool = True) -> tu
         for law, th_value in (("Static PD+", THESIS["Static PD+"][2]), ("Hybrid PD+", THESIS_43["PD+"][1])):
             rows.append(row(f"{law} J_w, the noise held {HOLD_STEPS} steps ({HOLD_STEPS * 0.01:g} s), seed 0",
                             th_value, res[law]["final"]["J_w"],
-                            f"{res[law]['settled']['J_w']:.3g} of it accrues after {SETTLED:g} s; low-frequency noise that puts "
-                            "static PD+ on Table 3.3 moves hybrid PD+ off Table 4.3; no orbital torques"))
+                            f"{res[law]['settled']['J_w']:.3g} of it accrues after {SETTLED:g} s; low-frequency noise "
+                            "that puts static PD+ on Table 3.3 moves hybrid PD+ off Table 4.3; no orbital torques"))
     return rows, raw
 
 
 def _reason(label: str) -> str:
     """Why a Table 3.3 row differs by more than 5 % (module docstring)."""
     if label.startswith("Exponential"):
+        within = "" if "ball" in label else ("; with that exponent and the default noise, Table 3.3's row is within "
+                                             "5 %: rows 'exponent on eps~^T eps~ (noise'")
         why = ("carries the (3.20) exponent offset of Table 3.2 (the thesis's run matches the exponent on "
-               "eps~^T eps~, analysis.table_3_2" + ("" if "ball" in label else "; with that exponent and the default "
-                                                   "noise, Table 3.3's row is within 5 %: rows 'exponent on eps~^T eps~ "
-                                                   "(noise'") + ")")
+               f"eps~^T eps~, analysis.table_3_2{within})")
         return why + (", plus the noise-driven J_p" if "J_p" in label and "noise-free" not in label else "")
     if "J_p" in label:
         if "noise-free" in label:

@@ -114,10 +114,11 @@ def _sliding_note() -> str:
 
 
 _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 digits (0.556, 4.438 against 4.439), so "
-               "its switch to the sliding mode came where nothing more accrued; ours (partition (4.22), hysteresis (4.23) "
-               "as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86). No single switch "
-               "between its two laws, at any time in 0-30 s and in either order, gives the printed row: the closest, "
-               "sliding for 0.08 s then PD+, is 1.9 % off (3.928 / 0.567 / 4.357; closest_single_switch); cause not found")
+               "its switch to the sliding mode came where nothing more accrued; ours (partition (4.22), hysteresis "
+               "(4.23) as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86). No "
+               "single switch between its two laws, at any time in 0-30 s and in either order, gives the printed row: "
+               "the closest, sliding for 0.08 s then PD+, is 1.9 % off (3.928 / 0.567 / 4.357; "
+               "closest_single_switch); cause not found")
 
 
 def single_switch(first: str, t_s: float, settle: float = 100.0) -> dict:

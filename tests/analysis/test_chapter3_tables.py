@@ -253,7 +253,8 @@ def test_linearised_noise_increments_match_the_runs_and_the_thesis_ratios_pass_t
     rows, raw = noise_spectrum_rows(1000.0, holds=False)
     for law in ("Static PD+", "Hybrid PD+"):
         for key in ("J_q", "J_w"):
-            assert raw["hold_1"][law]["settled"][key] == pytest.approx(raw["prediction"][law][key], rel=0.15), (law, key)
+            settled, predicted = raw["hold_1"][law]["settled"][key], raw["prediction"][law][key]
+            assert settled == pytest.approx(predicted, rel=0.15), (law, key)
     ratios = _rows({"rows": rows})
     for key, thesis in (("J_q", 22.08), ("J_w", 16.6)):
         r = ratios[f"noise-driven {key} increment, static PD+ (Table 3.3) / hybrid PD+ (Table 4.3), 60-1000 s, seed 0"]
