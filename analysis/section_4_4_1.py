@@ -49,7 +49,9 @@ fits the two Fig. 4.2 rows (they need w0^T J w0 / a^2 = 3.02 and 5.76 against v^
 Readings tried (independent re-implementation, RK45 at 1e-9, all 18 values): horizon 20, 30, 60 or
 100 s (no change: every run has settled by 20 s); kq x2 (best, rms 23 %, max 43 %), kw x2, gamma x2
 or x0.5, J x1.5 or x2; T_e^T e_q read as eps~ (no 1/2); without the J w_r_dot - S(Jw) w_r terms;
-+S(Jw) w_r; S(w) J w_r; functionals int e_q^T e_q = 2(1 - h eta~), int s^T s, int |tau|.  None puts
++S(Jw) w_r; S(w) J w_r; functionals int e_q^T e_q = 2(1 - h eta~), int s^T s, int |tau|; the gain
+factors that fit Table 4.2's sliding row exactly (kq x0.632, kw x0.562, gamma x1.423,
+analysis.table_4_2.fit_sliding_gains): rms 163 % (29 % with the stated gains).  None puts
 all rows within 5 %.  Section 2.8.1 noise cannot explain the J_p excess: it grows with a^2 (about
 +4 at a = 1.5, +22 to +32 at a = 3.5), that is with the initial kinetic energy, while white
 measurement noise adds about 1e-3 per second with these gains.  Table 4.2's hybrid sliding row has

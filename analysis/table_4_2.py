@@ -109,8 +109,33 @@ def _sliding_note() -> str:
             "loop has them (ours meets the balance to 1e-6). Tried: horizon 100 s or 5896 s (settled), T_e^T e_q "
             "read as eps~, without the feed-forward terms, S(w) J w_r, +S(Jw) w_r (J_q 2.2-3.5, J_p 3.6-11.8); "
             "h(0) = +1 instead of sign eta~(0) (no jump: 4.725 / 1.864 / 3.239); gains on the balance's line, "
-            "kq = 0.8, kw = 1.43 (J_q, J_w within 0.5 %, but J_p 3.795 against 5.021). "
-            "Same defect as Table 4.1 (analysis.section_4_4_1.FINDINGS); cause not found")
+            "kq = 0.8, kw = 1.43 (J_q, J_w within 0.5 %, but J_p 3.795 against 5.021); all three gains fitted to "
+            "the row, kq = 0.632, kw = 1.124, gamma = 1.423 (fit_sliding_gains: the row exactly, and the Table 4.3 "
+            "noise increment predicted 4 % low, 5.58 against 5.82), but the same factors on Table 4.1's gains put "
+            "it 163 % rms off (29 % with the stated ones), so no one misprint of the gains explains the sliding "
+            "runs. Same defect as Table 4.1 (analysis.section_4_4_1.FINDINGS); cause not found")
+
+
+def fit_sliding_gains(x0=(1.0, 2.0, 1.0)) -> dict:
+    """(kq, kw, gamma) for which the jump-free sliding run of Section 4.4.2 (toward eta~ = h = -1, noise-free,
+    100 s) gives Table 4.2's printed sliding row, by least squares on the relative differences, and the
+    one-orbit J_p increment that :func:`feedthrough_jp_rate` then predicts for Table 4.3."""
+    from scipy.optimize import least_squares
+
+    from toolbox.control.gains import SlidingGains
+    from toolbox.control.law import Controller
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    th = np.array(THESIS_42["Sliding surface"])
+
+    def residual(p):
+        tr = simulate(ClosedLoop(controller=Controller("sliding", SlidingGains(*p))), Q0, W0, 100.0, sign=-1)
+        return np.array([tr.J_q, tr.J_w, tr.J_p]) / th - 1.0
+
+    fit = least_squares(residual, x0, bounds=([0.05] * 3, [20.0] * 3))
+    kq, kw, gamma = (float(v) for v in fit.x)
+    return {"kq": kq, "kw": kw, "gamma": gamma, "max_rel": float(np.max(np.abs(fit.fun))),
+            "increment_43": feedthrough_jp_rate("sliding", SlidingGains(kq, kw, gamma)) * 5896.0}
 
 
 _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 digits (0.556, 4.438 against 4.439), so "

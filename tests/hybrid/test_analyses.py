@@ -156,3 +156,34 @@ def test_no_single_switch_between_the_supervisor_laws_gives_the_printed_row():
     assert (best["first"], best["t_s"]) == ("sliding", pytest.approx(0.08))
     assert best["max_rel"] == pytest.approx(0.0195, abs=5e-4)
     assert "1.9 % off" in table_4_2._SUPERVISOR
+
+
+@pytest.mark.slow
+def test_gains_fitted_to_the_sliding_row_do_not_carry_over_to_table_4_1():
+    # three gains fitted to Table 4.2's three sliding values: exact, and they predict Table 4.3's noise
+    # increment within 5 % (5.58 against 5.82; the stated gains: 9.64); the same factors on Table 4.1's
+    # gains put its 18 values 163 % rms off, against 29 % with the stated gains
+    from toolbox.control.hybrid import law_spec
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+    from toolbox.attitude.dynamics import RigidBody
+
+    fit = table_4_2.fit_sliding_gains()
+    assert fit["max_rel"] < 1e-6
+    assert (fit["kq"], fit["kw"], fit["gamma"]) == pytest.approx((0.632, 1.124, 1.423), abs=2e-3)
+    assert fit["increment_43"] == pytest.approx(5.819, rel=0.05)
+
+    def rms(fq, fw, fg):
+        errs = []
+        for fig, (a, kw, s_text) in section_4_4_1.CASES.items():
+            g = dict(kq=fq, kw=kw * fw, gamma=fg)
+            w0 = a * section_4_4_1.V_DIR
+            runs = {"hybrid": simulate_hybrid_attitude(RigidBody(), law_spec("hybrid-sliding", {**g, "sigma": 0.1}),
+                                                       [1, 0, 0, 0], w0, 60.0),
+                    "continuous": simulate_hybrid_attitude(RigidBody(), law_spec("continuous", g), [1, 0, 0, 0], w0,
+                                                           60.0, h0=s_text)}
+            for name, tr in runs.items():
+                errs += [getattr(tr, k) / t - 1 for k, t in zip(("J_q", "J_w", "J_p"), section_4_4_1.THESIS[(name, fig)])]
+        return math.sqrt(sum(e * e for e in errs) / len(errs))
+
+    assert rms(1.0, 1.0, 1.0) == pytest.approx(0.29, abs=0.01)
+    assert rms(fit["kq"], fit["kw"] / 2.0, fit["gamma"]) == pytest.approx(1.63, abs=0.02)
