@@ -17,64 +17,77 @@ from ..sim.integrate import rk4_combine
 __all__ = ["reconfiguration_kernel"]
 
 
-@numba.njit(cache=True)
-def _model_terms(rho, omega_z, omega_dot_z, r_l, m, mu, out_D_rho_n):
-    """D_t rho + n_t of (2.64)-(2.65) for omega = [0, 0, w] (Keplerian leader), into out."""
-    x, y, z = rho[0], rho[1], rho[2]
+@numba.njit(cache=True, inline="always")
+def _norm3(x, y, z):
+    """|(x, y, z)|, summed in index order as NumPy sums a 3-vector."""
+    return math.sqrt(x ** 2 + y ** 2 + z ** 2)
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(f, fmax):
+    """f limited to [-fmax, fmax], and whether it was limited (a NaN passes unchanged)."""
+    if f > fmax:
+        return fmax, True
+    if f < -fmax:
+        return -fmax, True
+    return f, False
+
+
+@numba.njit(cache=True, inline="always")
+def _model_terms(x, y, z, omega_z, omega_dot_z, r_l, m, mu):
+    """D_t rho + n_t of (2.64)-(2.65) at rho = (x, y, z) for omega = [0, 0, w] (Keplerian leader)."""
     rfx = r_l + x
     rf3 = (rfx * rfx + y * y + z * z) ** 1.5
     g = mu / rf3
     w2 = omega_z * omega_z
     # S(w)^2 = [[-w2,0,0],[0,-w2,0],[0,0,0]], S(wd) = [[0,-wd,0],[wd,0,0],[0,0,0]]
-    out_D_rho_n[0] = m * ((-w2 + g) * x - omega_dot_z * y) + mu * m * (1.0 / rf3 - 1.0 / r_l**3) * r_l
-    out_D_rho_n[1] = m * (omega_dot_z * x + (-w2 + g) * y)
-    out_D_rho_n[2] = m * g * z
+    return (m * ((-w2 + g) * x - omega_dot_z * y) + mu * m * (1.0 / rf3 - 1.0 / r_l**3) * r_l,
+            m * (omega_dot_z * x + (-w2 + g) * y),
+            m * g * z)
 
 
-@numba.njit(cache=True)
-def _relative_accel(rho, rho_dot, f, omega_z, omega_dot_z, r_l, m, mu, out):
-    """(2.62) solved for rho_ddot with C_t = 2 m S(w) and total force f."""
-    tmp = np.empty(3)
-    _model_terms(rho, omega_z, omega_dot_z, r_l, m, mu, tmp)
+@numba.njit(cache=True, inline="always")
+def _relative_accel(x, y, z, vx, vy, vz, f0, f1, f2, omega_z, omega_dot_z, r_l, m, mu):
+    """(2.62) solved for rho_ddot with C_t = 2 m S(w) and total force f, at rho = (x, y, z), rho_dot = (vx, vy, vz)."""
+    t0, t1, t2 = _model_terms(x, y, z, omega_z, omega_dot_z, r_l, m, mu)
     # C rho_dot = 2 m [-w ydot, w xdot, 0]
-    out[0] = (f[0] - 2.0 * m * (-omega_z * rho_dot[1]) - tmp[0]) / m
-    out[1] = (f[1] - 2.0 * m * (omega_z * rho_dot[0]) - tmp[1]) / m
-    out[2] = (f[2] - tmp[2]) / m
+    return ((f0 - 2.0 * m * (-omega_z * vy) - t0) / m,
+            (f1 - 2.0 * m * (omega_z * vx) - t1) / m,
+            (f2 - t2) / m)
 
 
-@numba.njit(cache=True)
-def _control(rho_m, rhod_m, pd, pdd, m, omega_z, omega_dot_z, r_l, mu, fd, Kp, Kd, gam, sat_mode, fmax, known, out):
-    """Sliding law (8.7) with pddot_d = 0; saturation; into out."""
-    tmp = np.empty(3)
-    _model_terms(rho_m, omega_z, omega_dot_z, r_l, m, mu, tmp)
-    et = rho_m - pd
-    rr = pdd - gam * et  # rho_dot_r (6.20)
-    s = rhod_m - rr  # (8.6)
-    rdd_r = -gam * (rhod_m - pdd)  # rho_ddot_r with pddot_d = 0
-    Cr0 = 2.0 * m * (-omega_z * rr[1])
-    Cr1 = 2.0 * m * (omega_z * rr[0])
-    out[0] = m * rdd_r[0] + Cr0 + tmp[0] - Kp * et[0] - Kd * s[0]
-    out[1] = m * rdd_r[1] + Cr1 + tmp[1] - Kp * et[1] - Kd * s[1]
-    out[2] = m * rdd_r[2] + tmp[2] - Kp * et[2] - Kd * s[2]
+@numba.njit(cache=True, inline="always")
+def _control(x, y, z, vx, vy, vz, p0, p1, p2, d0, d1, d2, m, omega_z, omega_dot_z, r_l, mu, fd0, fd1, fd2, Kp, Kd,
+             gam, sat_mode, fmax, known):
+    """Sliding law (8.7) with pddot_d = 0, then the saturation, at the measured rho_m = (x, y, z), rho_dot_m =
+    (vx, vy, vz), p_d = (p0, p1, p2) and pdot_d = (d0, d1, d2): (f0, f1, f2, saturated)."""
+    t0, t1, t2 = _model_terms(x, y, z, omega_z, omega_dot_z, r_l, m, mu)
+    e0, e1, e2 = x - p0, y - p1, z - p2
+    r0, r1, r2 = d0 - gam * e0, d1 - gam * e1, d2 - gam * e2  # rho_dot_r (6.20)
+    s0, s1, s2 = vx - r0, vy - r1, vz - r2  # (8.6)
+    a0, a1, a2 = -gam * (vx - d0), -gam * (vy - d1), -gam * (vz - d2)  # rho_ddot_r with pddot_d = 0
+    Cr0 = 2.0 * m * (-omega_z * r1)
+    Cr1 = 2.0 * m * (omega_z * r0)
+    f0 = m * a0 + Cr0 + t0 - Kp * e0 - Kd * s0
+    f1 = m * a1 + Cr1 + t1 - Kp * e1 - Kd * s1
+    f2 = m * a2 + t2 - Kp * e2 - Kd * s2
     if known:
-        out[0] -= fd[0]
-        out[1] -= fd[1]
-        out[2] -= fd[2]
+        f0 -= fd0
+        f1 -= fd1
+        f2 -= fd2
     hit = False
     if sat_mode == 1:
-        nf = math.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
+        nf = math.sqrt(f0 ** 2 + f1 ** 2 + f2 ** 2)
         if nf > fmax:
-            out *= fmax / nf
+            c = fmax / nf
+            f0, f1, f2 = f0 * c, f1 * c, f2 * c
             hit = True
     elif sat_mode == 2:
-        for k in range(3):
-            if out[k] > fmax:
-                out[k] = fmax
-                hit = True
-            elif out[k] < -fmax:
-                out[k] = -fmax
-                hit = True
-    return hit
+        f0, h0 = _clip(f0, fmax)
+        f1, h1 = _clip(f1, fmax)
+        f2, h2 = _clip(f2, fmax)
+        hit = h0 or h1 or h2
+    return f0, f1, f2, hit
 
 
 @numba.njit(cache=True)
@@ -109,8 +122,6 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
     bodies = np.zeros((nb, 3))
     for k in range(nobs):
         bodies[1 + n + k] = obs[k]
-    f = np.empty(3)
-    acc = np.empty(3)
     kP = np.empty((4, n, 3))
     kV = np.empty((4, n, 3))
     kJ = np.empty((4, n))
@@ -130,31 +141,34 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
                 order = sw_order[q]
         # ---- rigid formation task (8.28)-(8.30)
         ncl = 0
-        mean_st = np.zeros(3)
         for i in range(n):
             if ctrl[i]:
                 ncl += 1
         if rigid == 1 and ncl > 0:
-            mdes = np.zeros(3)
-            mpos = np.zeros(3)
-            for i in range(n):
-                if ctrl[i]:
-                    mdes += rho_des[i]
-                    mpos += Pm[i]
-            mdes /= ncl
-            mpos /= ncl
-            for i in range(n):
-                if ctrl[i]:
-                    vf[i] = (rho_des[i] - mdes) - (Pm[i] - mpos)
-                    mean_st += vf[i]
-            mean_st /= ncl
+            for c in range(3):
+                mdes = 0.0
+                mpos = 0.0
+                for i in range(n):
+                    if ctrl[i]:
+                        mdes += rho_des[i, c]
+                        mpos += Pm[i, c]
+                mdes /= ncl
+                mpos /= ncl
+                mean_st = 0.0
+                for i in range(n):
+                    if ctrl[i]:
+                        vf[i, c] = (rho_des[i, c] - mdes) - (Pm[i, c] - mpos)
+                        mean_st += vf[i, c]
+                mean_st /= ncl
+                for i in range(n):
+                    if ctrl[i]:
+                        vf[i, c] = Lr * (vf[i, c] - mean_st)  # J_b^+ Lambda sigma_tilde, J_b^+ = J_b
         for i in range(n):
             if not ctrl[i]:
                 vf[i] = 0.0
-            elif rigid == 1:
-                vf[i] = Lr * (vf[i] - mean_st)  # J_b^+ Lambda sigma_tilde, J_b^+ = J_b
-            else:
-                vf[i] = Lr * (rho_des[i] - Pm[i])
+            elif rigid != 1:
+                for c in range(3):
+                    vf[i, c] = Lr * (rho_des[i, c] - Pm[i, c])
         # ---- collision avoidance (8.16)-(8.27)
         for i in range(n):
             act[i] = False
@@ -162,8 +176,8 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
             OB[step, i] = -1
             LAM[step, i] = 0.0
             SIG[step, i] = 0.0
-            ep = math.sqrt(((Pm[i] - pd[i]) ** 2).sum())
-            ev = math.sqrt(((Vm[i] - pdd[i]) ** 2).sum())
+            ep = _norm3(Pm[i, 0] - pd[i, 0], Pm[i, 1] - pd[i, 1], Pm[i, 2] - pd[i, 2])
+            ev = _norm3(Vm[i, 0] - pdd[i, 0], Vm[i, 1] - pdd[i, 1], Vm[i, 2] - pdd[i, 2])
             EP[step, i] = ep
             EV[step, i] = ev
             if not ctrl[i]:
@@ -237,17 +251,16 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
                 else:
                     pdd[i] = vf[i]
         else:  # formation first
-            mvo = np.zeros(3)
-            if rigid == 1 and ncl > 0:  # N_b = (1/n) 1 1^T (x) I: the common mode of v_o
+            for c in range(3):
+                mvo = 0.0
+                if rigid == 1 and ncl > 0:  # N_b = (1/n) 1 1^T (x) I: the common mode of v_o
+                    for i in range(n):
+                        if ctrl[i]:
+                            mvo += vo[i, c]
+                    mvo /= ncl
                 for i in range(n):
-                    if ctrl[i]:
-                        mvo += vo[i]
-                mvo /= ncl
-            for i in range(n):
-                if ctrl[i]:
-                    pdd[i] = vf[i] + mvo  # leader task: N_r = 0 removes v_o entirely
-                else:
-                    pdd[i] = 0.0
+                    # leader task: N_r = 0 removes v_o entirely
+                    pdd[i, c] = vf[i, c] + mvo if ctrl[i] else 0.0
         for i in range(n):
             if not ctrl[i]:
                 pdd[i] = 0.0
@@ -257,7 +270,8 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
                     for c in range(3):
                         pd[i, c] += dt * Vm[i, c]
                 else:
-                    pd[i] += dt * pdd[i]  # (8.12)
+                    for c in range(3):
+                        pd[i, c] += dt * pdd[i, c]  # (8.12)
         # ---- log
         for i in range(n):
             R[step, i] = P[i]
@@ -269,16 +283,18 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
         dmin = 1e300
         for a_ in range(nb):
             for b_ in range(a_ + 1, nb):
-                dd = math.sqrt(((bodies[a_] - bodies[b_]) ** 2).sum())
+                dd = _norm3(bodies[a_, 0] - bodies[b_, 0], bodies[a_, 1] - bodies[b_, 1], bodies[a_, 2] - bodies[b_, 2])
                 if dd < dmin:
                     dmin = dd
         DMIN[step] = dmin
         # force at t_k (for the log)
+        g0 = 2 * step
         for i in range(n):
             if ctrl[i]:
-                satf[i] = _control(Pm[i], Vm[i], pd[i], pdd[i], mass[i], nud[2 * step], nudd[2 * step], rl[2 * step], mu,
-                                   mass[i] * adist[2 * step], Kp, Kd, gam, sat_mode, fmax, known, f)
-                F[step, i] = f
+                F[step, i, 0], F[step, i, 1], F[step, i, 2], satf[i] = _control(
+                    Pm[i, 0], Pm[i, 1], Pm[i, 2], Vm[i, 0], Vm[i, 1], Vm[i, 2], pd[i, 0], pd[i, 1], pd[i, 2],
+                    pdd[i, 0], pdd[i, 1], pdd[i, 2], mass[i], nud[g0], nudd[g0], rl[g0], mu, mass[i] * adist[g0, 0],
+                    mass[i] * adist[g0, 1], mass[i] * adist[g0, 2], Kp, Kd, gam, sat_mode, fmax, known)
             else:
                 F[step, i] = 0.0
         if step == N:
@@ -304,17 +320,22 @@ def reconfiguration_kernel(rho0, rhod0, rho_des, mass, t_fail, obs, rl, nud, nud
                         Ps[i, c] = P[i, c] + h * kP[st - 1, i, c]
                         Vs[i, c] = V[i, c] + h * kV[st - 1, i, c]
             for i in range(n):
-                fd = mass[i] * adist[gi]
+                fd0, fd1, fd2 = mass[i] * adist[gi, 0], mass[i] * adist[gi, 1], mass[i] * adist[gi, 2]
                 if ctrl[i]:
-                    _control(Ps[i] + noise[step, i, 0:3], Vs[i] + noise[step, i, 3:6], pd[i] + tau * pdd[i], pdd[i],
-                             mass[i], nud[gi], nudd[gi], rl[gi], mu, fd, Kp, Kd, gam, sat_mode, fmax, known, f)
+                    nz = noise[step, i]
+                    f0, f1, f2, _ = _control(
+                        Ps[i, 0] + nz[0], Ps[i, 1] + nz[1], Ps[i, 2] + nz[2], Vs[i, 0] + nz[3], Vs[i, 1] + nz[4],
+                        Vs[i, 2] + nz[5], pd[i, 0] + tau * pdd[i, 0], pd[i, 1] + tau * pdd[i, 1],
+                        pd[i, 2] + tau * pdd[i, 2], pdd[i, 0], pdd[i, 1], pdd[i, 2], mass[i], nud[gi], nudd[gi],
+                        rl[gi], mu, fd0, fd1, fd2, Kp, Kd, gam, sat_mode, fmax, known)
                 else:
-                    f[:] = 0.0
-                kJ[st, i] = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
-                _relative_accel(Ps[i], Vs[i], f + fd, nud[gi], nudd[gi], rl[gi], mass[i], mu, acc)
+                    f0, f1, f2 = 0.0, 0.0, 0.0
+                kJ[st, i] = f0 * f0 + f1 * f1 + f2 * f2
+                kV[st, i, 0], kV[st, i, 1], kV[st, i, 2] = _relative_accel(
+                    Ps[i, 0], Ps[i, 1], Ps[i, 2], Vs[i, 0], Vs[i, 1], Vs[i, 2], f0 + fd0, f1 + fd1, f2 + fd2,
+                    nud[gi], nudd[gi], rl[gi], mass[i], mu)
                 for c in range(3):
                     kP[st, i, c] = Vs[i, c]
-                    kV[st, i, c] = acc[c]
         for i in range(n):
             for c in range(3):
                 P[i, c] = rk4_combine(P[i, c], kP[0, i, c], kP[1, i, c], kP[2, i, c], kP[3, i, c], dt)
