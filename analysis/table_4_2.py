@@ -13,10 +13,10 @@ of its own noise generator, so exact agreement is impossible; only the noise-dri
 depends on it.
 
 What the noise adds to J_p once a loop has settled is the noise its law passes straight into the
-torque (:func:`feedthrough_jp_rate`).  On the stated gains that predicts the thesis's PD+ increment
-(Table 4.3 minus 4.2) to 0.5 %, and Table 3.3's static and exponential PD+ increments to 5 %, but
-1.66x the sliding law's and 0.77x the supervisor's: the thesis's sliding law, settled, passed a
-different share of the same noise into the torque.
+torque (:func:`feedthrough_jp_rate`).  On the stated gains it predicts the thesis's PD+ increment
+(Table 4.3 minus 4.2) to 0.5 %, and Table 3.3's static and exponential PD+ increments to 5 %; for
+the sliding law it predicts 1.66x the thesis's increment and for the supervisor 0.77x: the thesis's
+sliding law, settled, passed a different share of the same noise into the torque.
 
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
@@ -39,6 +39,7 @@ from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
 from toolbox.sim.noise import MeasurementNoise
 
 from ._common import mean_sd, provenance, row, thesis_q
+from .table_3_2 import INERTIA
 
 Q0 = thesis_q([-0.3772, -0.4329, 0.6645, 0.4783])
 W0 = np.array([0.1, -0.3, 0.2])
@@ -71,9 +72,6 @@ def sliding_energy_balance(J_q: float, J_w: float, q0=Q0, w0=W0, kq: float = 1.0
     return float(lhs), float(V0)
 
 
-INERTIA = (4.35, 4.33, 3.664)
-
-
 def feedthrough_jp_rate(law: str, gains, noise: MeasurementNoise = MeasurementNoise(), inertia=INERTIA) -> float:
     """d(J_p)/dt that measurement noise keeps up once a loop has settled: the variance of the noise the law
     passes straight into the torque, summed over the axes.
@@ -85,6 +83,10 @@ def feedthrough_jp_rate(law: str, gains, noise: MeasurementNoise = MeasurementNo
     is sum_i (a^2 var_eps + b_i^2 var_w).  It leaves out the torque of the noise-driven state, smaller by
     about the ratio of the step to the loop's time constants (the one-orbit runs agree to 1 %).
     """
+    if law not in ("pd+", "sliding"):
+        from toolbox.errors import ToolboxInputError
+
+        raise ToolboxInputError("law", f"unknown law {law!r}; expected 'pd+' or 'sliding'")
     var_e, var_w = noise.variances()
     if law == "sliding":
         a = (gains.kq + gains.kw * gains.gamma) / 2.0

@@ -141,6 +141,10 @@ def test_table_4_3_noise_driven_increments_against_the_feedthrough_prediction():
              ("sliding", SlidingGains(0.5, 1, 1), 7.921 - 4.438, 1.30)]
     for law, g, thesis, ratio in cases:
         assert thesis / (table_4_2.feedthrough_jp_rate(law, g) * orbit) == pytest.approx(ratio, abs=0.006), (law, g)
+    from toolbox.errors import ToolboxInputError
+
+    with pytest.raises(ToolboxInputError, match="law"):
+        table_4_2.feedthrough_jp_rate("hybrid-pd+", PDPlusGains(4, 5))
 
 
 @pytest.mark.slow
