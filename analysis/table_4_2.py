@@ -16,7 +16,11 @@ What the noise adds to J_p once a loop has settled is the noise its law passes s
 torque (:func:`feedthrough_jp_rate`).  On the stated gains it predicts the thesis's PD+ increment
 (Table 4.3 minus 4.2) to 0.5 %, and Table 3.3's static and exponential PD+ increments to 5 %; for
 the sliding law it predicts 1.66x the thesis's increment and for the supervisor 0.77x: the thesis's
-sliding law, settled, passed a different share of the same noise into the torque.
+sliding law, settled, passed a different share of the same noise into the torque.  The two printed
+sliding increments also contradict each other: the supervisor settles in the hybrid-sliding law with kq
+and kw halved, and for any law whose noise torque is affine in kq and kw the thesis's hybrid-sliding
+increment (5.819) caps the supervisor's at 1.972 given (4.19)'s gain-free share, 0.157
+(:func:`supervisor_increment_bound`); the printed 3.483 would need that share to be 1.743.
 
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
@@ -96,6 +100,77 @@ def feedthrough_jp_rate(law: str, gains, noise: MeasurementNoise = MeasurementNo
     return float(sum(a * a * var_e + bi * bi * var_w for bi in b))
 
 
+def gain_free_jp_rate(gamma: float, noise: MeasurementNoise = MeasurementNoise(), inertia=INERTIA) -> float:
+    """The part of the sliding law's :func:`feedthrough_jp_rate` that no kq or kw scales: the feed-forward
+    J d/dt(omega_r) of (4.19), whose noise part at eta~ = h is -gamma J_i n_w/4 per axis, so
+    ``sum_i (gamma J_i/4)^2 var_w``."""
+    _, var_w = noise.variances()
+    return float(sum((gamma * J / 4.0) ** 2 * var_w for J in inertia))
+
+
+def scaled_gains_increment_bound(full: float, gain_free: float, t: float = 0.5) -> float:
+    """Largest noise-driven J_p increment of a law at t kq, t kw (gamma unchanged, 0 <= t <= 1), given its
+    increment ``full`` at kq, kw and ``gain_free`` at kq = kw = 0.
+
+    For any law whose noise torque is affine in the gains, kq X + kw Y + Z with X, Y, Z independent of
+    kq and kw (the feed-through of (4.19) is of this form), the increment is T E|tau_n|^2, and
+    t -> ||t (kq X + kw Y) + Z|| (the L2 norm) is convex, so
+    ``sqrt(R(t)) <= t sqrt(R(1)) + (1 - t) sqrt(R(0))``; equality when Z is a non-negative multiple of
+    kq X + kw Y + Z.
+    """
+    if not 0.0 <= t <= 1.0:
+        from toolbox.errors import ToolboxInputError
+
+        raise ToolboxInputError("t", f"must lie in [0, 1], got {t!r}")
+    return float((t * np.sqrt(full) + (1.0 - t) * np.sqrt(gain_free)) ** 2)
+
+
+def gain_free_share_needed(full: float, scaled: float, t: float = 0.5) -> float:
+    """Smallest gain-free increment R(0) for which :func:`scaled_gains_increment_bound` admits ``scaled`` at
+    t kq, t kw given ``full`` at kq, kw: ``(max(0, sqrt(scaled) - t sqrt(full)) / (1 - t))^2``."""
+    if not 0.0 <= t < 1.0:
+        from toolbox.errors import ToolboxInputError
+
+        raise ToolboxInputError("t", f"must lie in [0, 1), got {t!r}")
+    return float((max(0.0, np.sqrt(scaled) - t * np.sqrt(full)) / (1.0 - t)) ** 2)
+
+
+def supervisor_increment_bound(orbit: float = 5896.0) -> dict:
+    """The thesis's Table 4.3 supervisor increment against what its own hybrid-sliding increment allows.
+
+    The supervisor settles in its sliding law (0.5, 1, 1): the hybrid-sliding gains (1, 2, 1) with kq and
+    kw scaled by t = 1/2.  With (4.19)'s gain-free share, :func:`scaled_gains_increment_bound` caps the
+    supervisor's increment; :func:`gain_free_share_needed` is the share the printed increment would need.
+    """
+    sl = law_spec(*LAWS["Sliding surface"]).gains
+    sup = law_spec(*LAWS["Supervisor"]).gains.sliding
+    t = sup.kq / sl.kq
+    if not (np.isclose(sup.kw / sl.kw, t) and np.isclose(sup.gamma, sl.gamma) and 0.0 < t < 1.0):
+        raise ValueError("the supervisor's sliding gains are not the hybrid-sliding gains scaled in kq, kw")
+    full = THESIS_43["Sliding surface"][2] - THESIS_42["Sliding surface"][2]
+    scaled = THESIS_43["Supervisor"][2] - THESIS_42["Supervisor"][2]
+    free = gain_free_jp_rate(sl.gamma) * orbit
+    return {"t": float(t), "sliding": full, "supervisor": scaled, "gain_free": free,
+            "bound": scaled_gains_increment_bound(full, free, t), "needed": gain_free_share_needed(full, scaled, t)}
+
+
+def noise_driven_changes(name: str, seeds=range(8), t_final: float = 5896.0) -> dict:
+    """What the default noise changes in each functional of the ``name`` run of :data:`LAWS`: the mean and
+    sample sd over ``seeds`` of (noisy run) - (noise-free run), and the thesis's Table 4.3 minus 4.2."""
+    if name not in LAWS:
+        from toolbox.errors import ToolboxInputError
+
+        raise ToolboxInputError("name", f"unknown law {name!r}; expected one of {list(LAWS)}")
+    body = RigidBody()
+    spec = law_spec(*LAWS[name])
+    ref = simulate_hybrid_attitude(body, spec, Q0, W0, t_final, max_step=0.25)
+    d = np.array([[getattr(tr, k) - getattr(ref, k) for k in KEYS]
+                  for tr in (simulate_hybrid_attitude(body, spec, Q0, W0, t_final, noise=MeasurementNoise(seed=s),
+                                                      record_every=1000) for s in seeds)])
+    return {k: {"mean": float(d[:, i].mean()), "sd": float(d[:, i].std(ddof=1)) if len(d) > 1 else float("nan"),
+                "thesis": THESIS_43[name][i] - THESIS_42[name][i]} for i, k in enumerate(KEYS)}
+
+
 def _settled_gains(name: str, spec):
     """(law, gains) acting once the ``name`` run of :data:`LAWS` has settled: the supervisor's sliding
     region at eta~ = -1 (p = 0, Figure 4.1), which ours ends in."""
@@ -145,7 +220,67 @@ _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 dig
                "(4.23) as we read them) switches while the errors still accrue (J_q 3.77 against PD+'s 3.86). No "
                "single switch between its two laws, at any time in 0-30 s and in either order, gives the printed row: "
                "the closest, sliding for 0.08 s then PD+, is 1.9 % off (3.928 / 0.567 / 4.357; "
-               "closest_single_switch); cause not found")
+               "closest_single_switch)")
+
+
+def _supervisor_note(ours_totals) -> str:
+    """:data:`_SUPERVISOR` and the energy balance of the sliding tail that the printed row leaves, beside
+    that of ``ours_totals``, our noise-free (J_q, J_w)."""
+    b, b80 = supervisor_tail_balance(), supervisor_tail_balance(eta_switch=law_spec("supervisor").gains.partition[0])
+    ours = supervisor_tail_balance(totals=ours_totals)
+    return (_SUPERVISOR + "; and the printed row breaks the energy balance of the supervisor's sliding tail: PD+ "
+            f"until eta~ = chi(Lambda_1) = {b['eta_switch']:g} (t = {b['t_s']:.2f} s; this engine reproduces the thesis's "
+            f"PD+ row to 0.2 %) leaves the tail J_q {b['J_q_tail']:.3f}, J_w {b['J_w_tail']:.3f}, which must "
+            f"dissipate {b['lhs']:.3f} against V(t_s) = {b['V']:.3f} ({100 * b['rel']:+.0f} %; "
+            f"{100 * b80['rel']:+.0f} % at Lambda_1 = {b80['eta_switch']:g}); our row meets it to "
+            f"{abs(ours['rel']):.0e}, and the printed row meets it only for a switch at eta~ = -0.395 (t = 0.93 s), "
+            "inside region 1 where (4.22) has no boundary (supervisor_tail_balance): the same defect as the "
+            "sliding row")
+
+
+
+_SUPERVISOR_43 = ("; under the default noise the thesis's supervisor J_w falls 0.023 below its Table 4.2 value, while "
+                  "the noise moves ours by +0.0035 (sd 0.0011 over 8 seeds, noise_driven_changes), 25 sd away, and "
+                  "its J_q rises 0.022 against our -0.0014 (sd 0.0040): the thesis's noisy supervisor run took another "
+                  "transient than its noise-free one, beyond what the stated noise does; otherwise J_q and J_w carry "
+                  "the Table 4.2 supervisor offset")
+
+
+def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> dict:
+    """The sliding-law energy balance (:func:`sliding_energy_balance`) of the supervisor's sliding tail, when the
+    supervisor's (J_q, J_w) are ``totals`` (default: the thesis's Table 4.2 row).
+
+    The supervisor starts in region 1 (PD+, kp = 4, kd = 5, h = -1) and leaves it for region 0 (sliding,
+    kq = 0.5, kw = 1, gamma = 1) when eta~ reaches ``eta_switch`` (default chi(Lambda_1) = -0.85 of (4.23)).
+    The PD+ phase is the Chapter 3 engine's run up to that crossing (located by root finding); it is the
+    start of the thesis's Table 4.2 PD+ run, which this engine reproduces to 0.2 %.  What ``totals`` leave
+    for the tail must satisfy the balance from the switch state: ``rel`` is left side / V(t_s) - 1, zero
+    (to the solver's tolerance) for our own supervisor run.
+    """
+    from scipy.optimize import brentq
+
+    from toolbox.control.law import Controller
+    from toolbox.errors import ToolboxInputError
+    from toolbox.sim.simulate import ClosedLoop, simulate
+
+    g = law_spec("supervisor").gains
+    eta_switch = g.hysteresis[0] if eta_switch is None else float(eta_switch)
+    totals = THESIS_42["Supervisor"][:2] if totals is None else totals
+    loop = ClosedLoop(controller=Controller("pd+", g.pd))
+    grid = np.linspace(0.0, 60.0, 6001)
+    eta = simulate(loop, Q0, W0, grid[-1], sign=-1, t_eval=grid).x[:, 0]
+    below = np.flatnonzero(eta <= eta_switch)
+    if not below.size or below[0] == 0:
+        raise ToolboxInputError("eta_switch", f"the PD+ phase from eta~(0) = {eta[0]:.4f} does not cross {eta_switch} "
+                                "from above within 60 s")
+    end = lambda t: simulate(loop, Q0, W0, t, sign=-1).x[-1]  # noqa: E731
+    t_s = brentq(lambda t: end(t)[0] - eta_switch, max(grid[below[0] - 1], 1e-9), grid[below[0]], xtol=1e-12)
+    x = end(t_s)
+    J_q2, J_w2 = float(totals[0] - x[11]), float(totals[1] - x[12])
+    sl = g.sliding
+    lhs, V = sliding_energy_balance(J_q2, J_w2, q0=x[0:4], w0=x[4:7], kq=sl.kq, kw=sl.kw, gamma=sl.gamma)
+    return {"t_s": float(t_s), "eta_switch": eta_switch, "J_q_tail": J_q2, "J_w_tail": J_w2, "lhs": lhs, "V": V,
+            "rel": lhs / V - 1.0}
 
 
 def single_switch(first: str, t_s: float, settle: float = 100.0) -> dict:
@@ -185,12 +320,15 @@ def closest_single_switch(times=None) -> dict:
     return best
 
 
-def _reason(label: str) -> str:
-    """Why a Table 4.2/4.3 row other than the sliding Table 4.2 rows differs by more than 5 %."""
+def _reason(label: str, supervisor_note: str = "") -> str:
+    """Why a Table 4.2/4.3 row other than the sliding Table 4.2 rows differs by more than 5 %
+    (``supervisor_note``: :func:`_supervisor_note` of the run, for the supervisor's rows)."""
     if label.startswith("Table 4.2 Sliding") or "noise-driven" in label:
         return ""  # the energy-balance note, or the feed-through prediction, is already there
     if "Supervisor" in label:
-        why = _SUPERVISOR
+        why = supervisor_note
+        if label.startswith("Table 4.3") and "ball" not in label and "J_p" not in label:
+            why += _SUPERVISOR_43
     elif "Sliding" in label:
         why = "; carries the Table 4.2 sliding-surface offset (energy balance, see the Table 4.2 rows)"
     else:
@@ -199,7 +337,8 @@ def _reason(label: str) -> str:
         why += ("; the ball-uniform noise has twice the quaternion-noise variance of the default box noise, with "
                 "which PD+ comes within 0.2 %" if "ball" in label
                 else "; box noise, the thesis's own realisation cannot be recreated; the noise-driven part: row "
-                "'noise-driven J_p increment'")
+                "'noise-driven J_p increment'" + ("" if "PD+" in label else ", where the printed sliding and "
+                                                  "supervisor increments are shown to contradict each other"))
     return why
 
 
@@ -217,6 +356,14 @@ def _feedthrough_row(name: str, spec, increment: float, noisy_t_final: float) ->
             note += ("; the same prediction puts this table's PD+ and Table 3.3's static and exponential PD+ within "
                      "0-5 % of the thesis's increments, so the noise is not what differs: the thesis's settled "
                      "sliding law passed a different share of it into the torque")
+            b = supervisor_increment_bound(noisy_t_final)
+            note += (f"; the thesis's sliding increment ({b['sliding']:.3f} at kq = 1, kw = 2) and its supervisor's "
+                     f"({b['supervisor']:.3f}, at t = {b['t']:g} times those kq, kw, the same gamma) contradict "
+                     "each other: for any law whose noise torque is affine in kq and kw, sqrt of the increment is "
+                     "convex in t, so with (4.19)'s gain-free share (the feed-forward J d/dt(omega_r), "
+                     f"{b['gain_free']:.3f}) the supervisor's is at most {b['bound']:.3f} "
+                     f"(scaled_gains_increment_bound); the printed pair needs a gain-free share of {b['needed']:.3f}, "
+                     f"{b['needed'] / b['gain_free']:.0f}x (4.19)'s")
     return row(f"Table 4.3 {name} noise-driven J_p increment (minus Table 4.2)", th, increment, note)
 
 
@@ -292,9 +439,11 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
             rows.append(row(f"Table 4.3 {name} {key}, ball noise", th, getattr(trb, key),
                             f"noise uniform in the ball sigma B^n, seed {seeds[0]}; {trb.jumps} jumps"))
+    sup = runs.get(("Supervisor", "noise-free"))
+    sup_note = _supervisor_note((sup.J_q, sup.J_w)) if sup is not None and t_final >= 100.0 else _SUPERVISOR
     for r in rows:
         if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
-            r["note"] += _reason(r["label"])
+            r["note"] += _reason(r["label"], sup_note)
     note = ("Noise-free PD+ reproduces Table 4.2 to 0.2 % and, with noise, Table 4.3's J_q/J_w to 1 %. The hybrid "
             "sliding run differs (J_q 3.51 vs 4.04); no simple reading of the gains recovers 4.040/0.774/5.021. The "
             "supervisor follows (4.22)-(4.23) and ends in the sliding region near eta = -1. With the default noise "

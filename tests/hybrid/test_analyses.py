@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from analysis import section_4_4_1, section_4_4_3, table_3_8, table_4_2
 
@@ -191,3 +193,115 @@ def test_gains_fitted_to_the_sliding_row_do_not_carry_over_to_table_4_1():
 
     assert rms(1.0, 1.0, 1.0) == pytest.approx(0.29, abs=0.01)
     assert rms(fit["kq"], fit["kw"] / 2.0, fit["gamma"]) == pytest.approx(1.63, abs=0.02)
+
+
+@given(seed=st.integers(0, 2**32 - 1), kq=st.floats(0.1, 10.0), kw=st.floats(0.1, 10.0), t=st.floats(0.0, 1.0))
+@settings(max_examples=60, deadline=None)
+def test_scaled_gains_bound_holds_for_any_noise_torque_affine_in_the_gains(seed, kq, kw, t):
+    # tau_n = kq X + kw Y + Z with X, Y, Z linear in the same noise samples: the sample mean of |tau_n|^2 at
+    # t kq, t kw never exceeds the bound, and equals it when Z is a non-negative multiple of kq X + kw Y
+    rng = np.random.default_rng(seed)
+    n = rng.uniform(-0.5, 0.5, (400, 6))
+    A, B, C = (rng.normal(size=(6, 3)) for _ in range(3))
+
+    def R(s, Cm):
+        tau = n @ (s * (kq * A + kw * B) + Cm)
+        return float(np.mean(np.sum(tau * tau, axis=1)))
+
+    bound = table_4_2.scaled_gains_increment_bound(R(1.0, C), R(0.0, C), t)
+    assert R(t, C) <= bound * (1 + 1e-12) + 1e-15
+    c = float(rng.uniform(0.0, 3.0))
+    aligned = c * (kq * A + kw * B)
+    assert R(t, aligned) == pytest.approx(table_4_2.scaled_gains_increment_bound(R(1.0, aligned), R(0.0, aligned), t),
+                                          rel=1e-9)
+    if t < 0.9:  # the inverse divides by 1 - t
+        assert table_4_2.gain_free_share_needed(R(1.0, C), bound, t) == pytest.approx(R(0.0, C), rel=1e-9, abs=1e-15)
+
+
+def test_the_sliding_feedthrough_is_affine_in_the_gains_with_the_feed_forward_as_its_gain_free_share():
+    # feedthrough_jp_rate at (s kq, s kw, gamma) is a quadratic in s; through s = 1, 2, 3 it meets s = 0 at
+    # gain_free_jp_rate, sum_i (gamma J_i/4)^2 sigma_w^2/12
+    from toolbox.control.gains import SlidingGains
+    from toolbox.errors import ToolboxInputError
+
+    for kq, kw, gamma in ((1.0, 2.0, 1.0), (0.3, 1.7, 2.5)):
+        s = np.array([1.0, 2.0, 3.0])
+        r = [table_4_2.feedthrough_jp_rate("sliding", SlidingGains(si * kq, si * kw, gamma)) for si in s]
+        free = table_4_2.gain_free_jp_rate(gamma)
+        assert np.polyfit(s, r, 2)[-1] == pytest.approx(free, rel=1e-9)
+        assert free == pytest.approx(sum((gamma * J / 4) ** 2 for J in (4.35, 4.33, 3.664)) * 0.01**2 / 12, rel=1e-12)
+        half = table_4_2.feedthrough_jp_rate("sliding", SlidingGains(kq / 2, kw / 2, gamma))
+        assert half <= table_4_2.scaled_gains_increment_bound(r[0], free, 0.5)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ToolboxInputError, match="^t: "):
+            table_4_2.scaled_gains_increment_bound(1.0, 0.1, bad)
+    with pytest.raises(ToolboxInputError, match="^t: "):
+        table_4_2.gain_free_share_needed(1.0, 0.5, 1.0)
+
+
+def test_the_printed_sliding_and_supervisor_noise_increments_contradict_each_other():
+    # the supervisor settles in sliding (0.5, 1, 1), the hybrid-sliding gains with kq and kw halved: the
+    # thesis's hybrid-sliding increment 10.840 - 5.021 = 5.819 and (4.19)'s gain-free share 0.157 allow at
+    # most 1.972 there; the printed 7.921 - 4.438 = 3.483 needs a gain-free share of 1.743 (11x). Our own
+    # predictions (9.64 and 2.68) are within the same bound
+    from toolbox.control.gains import SlidingGains
+
+    b = table_4_2.supervisor_increment_bound()
+    assert b["t"] == 0.5
+    assert (b["sliding"], b["supervisor"]) == pytest.approx((5.819, 3.483), abs=1e-12)
+    assert b["gain_free"] == pytest.approx(0.15691, rel=1e-4)
+    assert b["bound"] == pytest.approx(((math.sqrt(5.819) + math.sqrt(b["gain_free"])) / 2) ** 2, rel=1e-12)
+    assert b["bound"] == pytest.approx(1.9717, abs=1e-4)
+    assert b["needed"] == pytest.approx((2 * math.sqrt(3.483) - math.sqrt(5.819)) ** 2, rel=1e-12)
+    assert b["needed"] == pytest.approx(1.7432, abs=1e-4)
+    assert b["supervisor"] > 1.7 * b["bound"]
+    ours = [table_4_2.feedthrough_jp_rate("sliding", SlidingGains(*g)) * 5896.0 for g in ((1, 2, 1), (0.5, 1, 1))]
+    assert ours[1] <= table_4_2.scaled_gains_increment_bound(ours[0], b["gain_free"], 0.5)
+    for text in ("5.819", "1.972", "1.743", "0.157"):
+        assert text in table_4_2.__doc__
+
+
+def test_the_printed_supervisor_row_breaks_the_energy_balance_of_its_sliding_tail():
+    # PD+ until eta~ = -0.85 (t = 5.21 s), then the sliding law: the printed (J_q, J_w) leave a tail that must
+    # dissipate 73 % more than V(t_s) (56 % for a switch at -0.8); our hybrid engine's supervisor meets the
+    # balance to 1e-6; the printed row meets it only for a switch near eta~ = -0.395, inside region 1
+    from toolbox.attitude.dynamics import RigidBody
+    from toolbox.control.hybrid import law_spec
+    from toolbox.errors import ToolboxInputError
+    from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+
+    b = table_4_2.supervisor_tail_balance()
+    assert b["eta_switch"] == -0.85 and b["t_s"] == pytest.approx(5.2085, abs=1e-3)
+    assert (b["J_q_tail"], b["J_w_tail"]) == pytest.approx((0.7638, 0.1447), abs=2e-4)
+    assert b["rel"] == pytest.approx(0.731, abs=0.002)
+    assert table_4_2.supervisor_tail_balance(eta_switch=-0.8)["rel"] == pytest.approx(0.562, abs=0.002)
+    tr = simulate_hybrid_attitude(RigidBody(), law_spec("supervisor"), table_4_2.Q0, table_4_2.W0, 100.0, max_step=0.25)
+    assert tr.jumps == 1
+    assert abs(table_4_2.supervisor_tail_balance(totals=(tr.J_q, tr.J_w))["rel"]) < 1e-6
+    rel = [table_4_2.supervisor_tail_balance(eta_switch=e)["rel"] for e in (-0.39, -0.40, -0.6, -0.8, -0.95)]
+    assert rel[0] < 0 < rel[1] and all(a < b for a, b in zip(rel[1:], rel[2:]))
+    with pytest.raises(ToolboxInputError, match="^eta_switch: "):
+        table_4_2.supervisor_tail_balance(eta_switch=-0.2)
+    note = table_4_2._supervisor_note((tr.J_q, tr.J_w))
+    for text in ("+73 %", "+56 %", "-0.395", "t = 0.93 s", "J_q 0.764, J_w 0.145"):
+        assert text in note
+
+
+@pytest.mark.slow
+def test_the_stated_noise_cannot_lower_the_supervisor_j_w_as_the_printed_rows_do():
+    # Table 4.3 minus 4.2 for the supervisor: J_w -0.023, J_q +0.022; the default noise moves ours by
+    # +0.0035 (sd 0.0011) and -0.0014 (sd 0.0040) over 8 seeds, 25 and 6 sd away
+    from toolbox.errors import ToolboxInputError
+
+    d = table_4_2.noise_driven_changes("Supervisor", seeds=range(8))
+    assert d["J_w"]["thesis"] == pytest.approx(-0.023, abs=1e-12)
+    assert d["J_w"]["mean"] == pytest.approx(0.0035, abs=2e-4) and d["J_w"]["sd"] == pytest.approx(0.0011, abs=2e-4)
+    assert d["J_q"]["mean"] == pytest.approx(-0.0014, abs=2e-4) and d["J_q"]["sd"] == pytest.approx(0.0040, abs=3e-4)
+    assert (d["J_w"]["thesis"] - d["J_w"]["mean"]) / d["J_w"]["sd"] < -24
+    assert (d["J_q"]["thesis"] - d["J_q"]["mean"]) / d["J_q"]["sd"] > 5
+    assert d["J_p"]["mean"] == pytest.approx(table_4_2.feedthrough_jp_rate(
+        "sliding", table_4_2.law_spec("supervisor").gains.sliding) * 5896.0, rel=0.01)
+    for text in ("+0.0035", "sd 0.0011", "25 sd", "-0.0014 (sd 0.0040)"):
+        assert text in table_4_2._SUPERVISOR_43
+    with pytest.raises(ToolboxInputError, match="^name: "):
+        table_4_2.noise_driven_changes("PD")
