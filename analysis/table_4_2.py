@@ -20,7 +20,9 @@ sliding law, settled, passed a different share of the same noise into the torque
 sliding increments also contradict each other: the supervisor settles in the hybrid-sliding law with kq
 and kw halved, and for any law whose noise torque is affine in kq and kw the thesis's hybrid-sliding
 increment (5.819) caps the supervisor's at 1.972 given (4.19)'s gain-free share, 0.157
-(:func:`supervisor_increment_bound`); the printed 3.483 would need that share to be 1.743.
+(:func:`supervisor_increment_bound`); the printed 3.483 would need that share to be 1.743.  The
+printed noise-free supervisor row breaks the sliding law's energy balance over its tail after the PD+
+phase (:func:`supervisor_tail_balance`), as the printed sliding row breaks it over the whole run.
 
 The orbital perturbation torques of Section 2.8.1 (gravity gradient, drag at the centre-of-mass
 offset; orbit perturbed by J2 and drag, ~1e-6 N m) are applied in a second noise-free run of each
