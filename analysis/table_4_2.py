@@ -118,7 +118,7 @@ def scaled_gains_increment_bound(full: float, gain_free: float, t: float = 0.5) 
     kq and kw (the feed-through of (4.19) is of this form), the increment is T E|tau_n|^2, and
     t -> ||t (kq X + kw Y) + Z|| (the L2 norm) is convex, so
     ``sqrt(R(t)) <= t sqrt(R(1)) + (1 - t) sqrt(R(0))``; equality when Z is a non-negative multiple of
-    kq X + kw Y + Z.
+    kq X + kw Y.
     """
     if not 0.0 <= t <= 1.0:
         from toolbox.errors import ToolboxInputError
@@ -238,7 +238,6 @@ def _supervisor_note(ours_totals) -> str:
             f"{abs(ours['rel']):.0e}, and the printed row meets it only for a switch at eta~ = -0.395 (t = 0.93 s), "
             "inside region 1 where (4.22) has no boundary (supervisor_tail_balance): the same defect as the "
             "sliding row")
-
 
 
 _SUPERVISOR_43 = ("; under the default noise the thesis's supervisor J_w falls 0.023 below its Table 4.2 value, while "
