@@ -247,6 +247,17 @@ _SUPERVISOR_43 = ("; under the default noise the thesis's supervisor J_w falls 0
                   "the Table 4.2 supervisor offset")
 
 
+def _supervisor_loops() -> dict:
+    """The supervisor's two laws as Chapter 3 closed loops, by name: "pd+" (kp = 4, kd = 5) and "sliding"
+    (kq = 0.5, kw = 1, gamma = 1).  Without jumps the hybrid laws are the Chapter 3 laws with s = h."""
+    from toolbox.control.law import Controller
+    from toolbox.sim.simulate import ClosedLoop
+
+    g = law_spec("supervisor").gains
+    return {"pd+": ClosedLoop(controller=Controller("pd+", g.pd)),
+            "sliding": ClosedLoop(controller=Controller("sliding", g.sliding))}
+
+
 def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> dict:
     """The sliding-law energy balance (:func:`sliding_energy_balance`) of the supervisor's sliding tail, when the
     supervisor's (J_q, J_w) are ``totals`` (default: the thesis's Table 4.2 row).
@@ -260,14 +271,13 @@ def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> 
     """
     from scipy.optimize import brentq
 
-    from toolbox.control.law import Controller
     from toolbox.errors import ToolboxInputError
-    from toolbox.sim.simulate import ClosedLoop, simulate
+    from toolbox.sim.simulate import simulate
 
     g = law_spec("supervisor").gains
     eta_switch = g.hysteresis[0] if eta_switch is None else float(eta_switch)
     totals = THESIS_42["Supervisor"][:2] if totals is None else totals
-    loop = ClosedLoop(controller=Controller("pd+", g.pd))
+    loop = _supervisor_loops()["pd+"]
     grid = np.linspace(0.0, 60.0, 6001)
     eta = simulate(loop, Q0, W0, grid[-1], sign=-1, t_eval=grid).x[:, 0]
     below = np.flatnonzero(eta <= eta_switch)
@@ -292,12 +302,9 @@ def single_switch(first: str, t_s: float, settle: float = 100.0) -> dict:
 
     Without jumps the hybrid laws are the Chapter 3 laws with s = h, so the Chapter 3 engine runs them.
     """
-    from toolbox.control.law import Controller
-    from toolbox.sim.simulate import ClosedLoop, simulate
+    from toolbox.sim.simulate import simulate
 
-    g = law_spec("supervisor").gains
-    loops = {"pd+": ClosedLoop(controller=Controller("pd+", g.pd)),
-             "sliding": ClosedLoop(controller=Controller("sliding", g.sliding))}
+    loops = _supervisor_loops()
     second = loops["sliding" if first == "pd+" else "pd+"]
     if t_s <= 0.0:
         return dict(zip(KEYS, (float(v) for v in simulate(second, Q0, W0, settle, sign=-1).x[-1, 11:14])))
