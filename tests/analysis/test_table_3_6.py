@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from analysis import table_3_6
 from toolbox.reproduce import STUDIES
@@ -45,3 +47,46 @@ def test_table_3_6_noise_free_rows_and_noise_increments(quick_study):
     for r in res["rows"]:
         if r["rel_diff"] is not None and abs(r["rel_diff"]) > 0.05:
             assert "thesis" in r["note"] and "increment" in r["note"], r["label"]
+
+
+def test_the_variable_law_at_the_equilibrium_is_pd_plus_with_kp_0_7_kd_2_3():
+    # (3.21) with alpha = cosh, nu = 1 - tanh: alpha(0) = nu(0) = 1, so near the equilibrium its torque is
+    # PD+'s with kp = 0.7, kd = 2.3, to first order in the (measurement) error
+    from toolbox.control.gains import PDPlusGains
+    from toolbox.control.law import Controller
+    from toolbox.core.laws import law_torque
+
+    from analysis.table_3_5 import CONTROLLERS
+
+    J = np.diag([4.35, 4.33, 3.664])
+    d = 1e-7
+    q = np.array([1.0, 2 * d, -d, 3 * d])
+    q /= np.linalg.norm(q)
+    w = np.array([d, 2 * d, -d])
+    zero = np.zeros(3)
+    qd = np.array([1.0, 0.0, 0.0, 0.0])
+
+    def tau(ctrl):
+        law, p, c = ctrl.packed()
+        return law_torque(law, p, c, 1.0, J, q, w, qd, zero, zero, zero)
+
+    assert tau(CONTROLLERS["Variable PD+"]) == pytest.approx(tau(Controller("pd+", PDPlusGains(0.7, 2.3))), rel=1e-6)
+
+
+@given(sigma_q=st.floats(1e-4, 1.0), sigma_w=st.floats(0.0, 1.0))
+@settings(max_examples=50, deadline=None)
+def test_no_white_measurement_noise_gives_the_printed_increment_ratio(sigma_q, sigma_w):
+    # what noise adds to J_p once settled is sum_i (a^2 var_eps + b^2 var_w) (a = kp/2, b = kd): static
+    # (1.8, 3) over variable (0.7, 2.3 at the equilibrium) is at most max((1.8/0.7)^2, (3/2.3)^2) = 6.61 for any
+    # noise levels; the printed increments (+0.166, +0.017) have the ratio 9.8
+    from toolbox.control.gains import PDPlusGains
+    from toolbox.sim.noise import MeasurementNoise
+
+    from analysis.table_4_2 import feedthrough_jp_rate
+
+    noise = MeasurementNoise(sigma_q=sigma_q, sigma_w=sigma_w)
+    ratio = feedthrough_jp_rate("pd+", PDPlusGains(1.8, 3.0), noise) / feedthrough_jp_rate("pd+", PDPlusGains(0.7, 2.3),
+                                                                                             noise)
+    assert (3.0 / 2.3) ** 2 * (1 - 1e-12) <= ratio <= (1.8 / 0.7) ** 2 * (1 + 1e-12)
+    printed = table_3_6.INCREMENT["Static PD+"] / table_3_6.INCREMENT["Variable PD+"]
+    assert printed == pytest.approx(9.76, abs=0.01) and printed > 1.4 * (1.8 / 0.7) ** 2
