@@ -162,6 +162,14 @@ def law_setup(theorem_or_law, gains):
     return law, theorem, ctrl
 
 
+def _over_lambda(fun, lams, z, p, s, J):
+    """``fun(z, p, s, J, lam)`` (a 6x6 Hessian of the proof's function) at every lam of ``lams``, in one
+    mapped CasADi call (the other arguments broadcast) -> (len(lams), 6, 6)."""
+    n = len(lams)
+    out = np.array(fun.map(n)(z, p, s, J, np.asarray(lams, float).reshape(1, n)))
+    return out.reshape(out.shape[0], n, -1).transpose(1, 0, 2)
+
+
 def _gen_rate(Hdot, H):
     """0.5 lambda_min(-Hdot, H): the rate of |z| a quadratic form 1/2 z^T H z certifies (nan if H is not > 0)."""
     if np.linalg.eigvalsh(H)[0] <= 0:
@@ -244,11 +252,8 @@ def linearized_certificate(theorem_or_law, gains, bounds: Optional[Bounds] = Non
         # the proofs admit lambda in (0, min{2 sqrt(kp/j_M), 1}) (Y > 0, chapter3._pd_practical)
         lam_top = min(2.0 * math.sqrt(float(p[0]) / float(np.linalg.eigvalsh(J)[-1])), 1.0)
         grid = lam_top * np.linspace(1e-3, 0.999, 200)
-        rates = []
-        for lv in grid:
-            Hl = np.array(m["H_V"](z0, p, s, J, lv))
-            rates.append(_gen_rate(np.array(m["H_Vdot"](z0, p, s, J, lv)), Hl))
-        rates = np.nan_to_num(np.array(rates), nan=-math.inf)
+        Hl, Hdl = (_over_lambda(m[key], grid, z0, p, s, J) for key in ("H_V", "H_Vdot"))
+        rates = np.nan_to_num(np.array([_gen_rate(Hd_k, H_k) for H_k, Hd_k in zip(Hl, Hdl)]), nan=-math.inf)
         k = int(np.argmax(rates))
         info["proof_decay_rate_best_lambda"] = float(rates[k])
         info["best_lambda"] = float(grid[k])
