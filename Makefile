@@ -5,12 +5,10 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install demo test test-fast bench notebooks docs clean
 
-# --no-compile: pip does not byte-compile every installed module (about 30 s of a fresh set-up here);
-# Python compiles the ones that are imported, once, when they are first imported
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install --no-compile -e '.[test]'
+	$(BIN)/python -m pip install -e '.[test]'
 	touch $(STAMP)
 
 install: $(STAMP)
