@@ -124,13 +124,18 @@ def _status(stats) -> str:
     return "solver_error"
 
 
+def mapped(fun, N, *args):
+    """A CasADi function with one (n, m) output evaluated N times in one mapped call -> (N, n, m).
+
+    Each argument either has the function's input size (the same for all N evaluations) or N such
+    blocks side by side (one per evaluation)."""
+    out = np.array(fun.map(N)(*args))
+    return out.reshape(fun.size1_out(0), N, fun.size2_out(0)).transpose(1, 0, 2)
+
+
 def _batch(fun, X):
     """Evaluate a CasADi function of one parameter vector on the rows of X -> (N, n, m)."""
-    N = X.shape[0]
-    out = np.array(fun.map(N)(X.T))
-    n = fun.size1_out(0)
-    m = fun.size2_out(0)
-    return out.reshape(n, N, m).transpose(1, 0, 2)
+    return mapped(fun, X.shape[0], X.T)
 
 
 def _unpack(region, x):

@@ -54,6 +54,7 @@ from ..control.gains import ExpGains, NonlinearGains, PDPlusGains, SlidingGains
 from ..control.law import Controller
 from ..errors import ToolboxInputError
 from ..symbolic import closed_loop_model, rigid_body_linearization
+from .certificate import mapped
 from .params import Bounds, HybridPDGains, HybridSlidingGains
 from .verdict import _f
 
@@ -162,14 +163,6 @@ def law_setup(theorem_or_law, gains):
     return law, theorem, ctrl
 
 
-def _over_lambda(fun, lams, z, p, s, J):
-    """``fun(z, p, s, J, lam)`` (a 6x6 Hessian of the proof's function) at every lam of ``lams``, in one
-    mapped CasADi call (the other arguments broadcast) -> (len(lams), 6, 6)."""
-    n = len(lams)
-    out = np.array(fun.map(n)(z, p, s, J, np.asarray(lams, float).reshape(1, n)))
-    return out.reshape(out.shape[0], n, -1).transpose(1, 0, 2)
-
-
 def _gen_rate(Hdot, H):
     """0.5 lambda_min(-Hdot, H): the rate of |z| a quadratic form 1/2 z^T H z certifies (nan if H is not > 0)."""
     if np.linalg.eigvalsh(H)[0] <= 0:
@@ -252,7 +245,8 @@ def linearized_certificate(theorem_or_law, gains, bounds: Optional[Bounds] = Non
         # the proofs admit lambda in (0, min{2 sqrt(kp/j_M), 1}) (Y > 0, chapter3._pd_practical)
         lam_top = min(2.0 * math.sqrt(float(p[0]) / float(np.linalg.eigvalsh(J)[-1])), 1.0)
         grid = lam_top * np.linspace(1e-3, 0.999, 200)
-        Hl, Hdl = (_over_lambda(m[key], grid, z0, p, s, J) for key in ("H_V", "H_Vdot"))
+        # the proof's Hessians at every lambda of the grid, in one mapped call each
+        Hl, Hdl = (mapped(m[key], len(grid), z0, p, s, J, grid.reshape(1, -1)) for key in ("H_V", "H_Vdot"))
         rates = np.nan_to_num(np.array([_gen_rate(Hd_k, H_k) for H_k, Hd_k in zip(Hl, Hdl)]), nan=-math.inf)
         k = int(np.argmax(rates))
         info["proof_decay_rate_best_lambda"] = float(rates[k])
