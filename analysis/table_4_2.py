@@ -42,7 +42,9 @@ from toolbox.attitude.dynamics import RigidBody
 from toolbox.control.hybrid import law_spec
 from toolbox.sim.hybrid import check_solution
 from toolbox.sim.hybrid_attitude import simulate_hybrid_attitude
+from toolbox.errors import ToolboxInputError
 from toolbox.sim.noise import MeasurementNoise
+from toolbox.validate import nonnegative
 
 from ._common import mean_sd, provenance, row, thesis_q
 from .table_3_2 import INERTIA
@@ -58,6 +60,7 @@ THESIS_42 = {"Sliding surface": (4.040, 0.774, 5.021), "PD+": (3.861, 0.556, 4.4
 THESIS_43 = {"Sliding surface": (4.058, 0.7776, 10.840), "PD+": (3.874, 0.561, 22.780),
              "Supervisor": (4.024, 0.533, 7.921)}
 KEYS = ("J_q", "J_w", "J_p")
+ORBIT = 5896.0  # s, the one-orbit horizon of Table 4.3
 
 
 def sliding_energy_balance(J_q: float, J_w: float, q0=Q0, w0=W0, kq: float = 1.0, kw: float = 2.0,
@@ -90,8 +93,6 @@ def feedthrough_jp_rate(law: str, gains, noise: MeasurementNoise = MeasurementNo
     about the ratio of the step to the loop's time constants (the one-orbit runs agree to 1 %).
     """
     if law not in ("pd+", "sliding"):
-        from toolbox.errors import ToolboxInputError
-
         raise ToolboxInputError("law", f"unknown law {law!r}; expected 'pd+' or 'sliding'")
     var_e, var_w = noise.variances()
     if law == "sliding":
@@ -120,9 +121,8 @@ def scaled_gains_increment_bound(full: float, gain_free: float, t: float = 0.5) 
     ``sqrt(R(t)) <= t sqrt(R(1)) + (1 - t) sqrt(R(0))``; equality when Z is a non-negative multiple of
     kq X + kw Y.
     """
-    if not 0.0 <= t <= 1.0:
-        from toolbox.errors import ToolboxInputError
-
+    full, gain_free, t = nonnegative(full, "full"), nonnegative(gain_free, "gain_free"), nonnegative(t, "t")
+    if t > 1.0:
         raise ToolboxInputError("t", f"must lie in [0, 1], got {t!r}")
     return float((t * np.sqrt(full) + (1.0 - t) * np.sqrt(gain_free)) ** 2)
 
@@ -130,14 +130,13 @@ def scaled_gains_increment_bound(full: float, gain_free: float, t: float = 0.5) 
 def gain_free_share_needed(full: float, scaled: float, t: float = 0.5) -> float:
     """Smallest gain-free increment R(0) for which :func:`scaled_gains_increment_bound` admits ``scaled`` at
     t kq, t kw given ``full`` at kq, kw: ``(max(0, sqrt(scaled) - t sqrt(full)) / (1 - t))^2``."""
-    if not 0.0 <= t < 1.0:
-        from toolbox.errors import ToolboxInputError
-
+    full, scaled, t = nonnegative(full, "full"), nonnegative(scaled, "scaled"), nonnegative(t, "t")
+    if t >= 1.0:
         raise ToolboxInputError("t", f"must lie in [0, 1), got {t!r}")
     return float((max(0.0, np.sqrt(scaled) - t * np.sqrt(full)) / (1.0 - t)) ** 2)
 
 
-def supervisor_increment_bound(orbit: float = 5896.0) -> dict:
+def supervisor_increment_bound() -> dict:
     """The thesis's Table 4.3 supervisor increment against what its own hybrid-sliding increment allows.
 
     The supervisor settles in its sliding law (0.5, 1, 1): the hybrid-sliding gains (1, 2, 1) with kq and
@@ -151,17 +150,16 @@ def supervisor_increment_bound(orbit: float = 5896.0) -> dict:
         raise ValueError("the supervisor's sliding gains are not the hybrid-sliding gains scaled in kq, kw")
     full = THESIS_43["Sliding surface"][2] - THESIS_42["Sliding surface"][2]
     scaled = THESIS_43["Supervisor"][2] - THESIS_42["Supervisor"][2]
-    free = gain_free_jp_rate(sl.gamma) * orbit
+    free = gain_free_jp_rate(sl.gamma) * ORBIT  # Table 4.3 covers one orbit
     return {"t": float(t), "sliding": full, "supervisor": scaled, "gain_free": free,
             "bound": scaled_gains_increment_bound(full, free, t), "needed": gain_free_share_needed(full, scaled, t)}
 
 
-def noise_driven_changes(name: str, seeds=range(8), t_final: float = 5896.0) -> dict:
+def noise_driven_changes(name: str, seeds=range(8), t_final: float = ORBIT) -> dict:
     """What the default noise changes in each functional of the ``name`` run of :data:`LAWS`: the mean and
-    sample sd over ``seeds`` of (noisy run) - (noise-free run), and the thesis's Table 4.3 minus 4.2."""
+    sample sd over ``seeds`` of (noisy run) - (noise-free run), and the thesis's Table 4.3 minus 4.2
+    (None unless ``t_final`` is the orbit of Table 4.3, 5896 s)."""
     if name not in LAWS:
-        from toolbox.errors import ToolboxInputError
-
         raise ToolboxInputError("name", f"unknown law {name!r}; expected one of {list(LAWS)}")
     body = RigidBody()
     spec = law_spec(*LAWS[name])
@@ -170,7 +168,8 @@ def noise_driven_changes(name: str, seeds=range(8), t_final: float = 5896.0) -> 
                   for tr in (simulate_hybrid_attitude(body, spec, Q0, W0, t_final, noise=MeasurementNoise(seed=s),
                                                       record_every=1000) for s in seeds)])
     return {k: {"mean": float(d[:, i].mean()), "sd": float(d[:, i].std(ddof=1)) if len(d) > 1 else float("nan"),
-                "thesis": THESIS_43[name][i] - THESIS_42[name][i]} for i, k in enumerate(KEYS)}
+                "thesis": THESIS_43[name][i] - THESIS_42[name][i] if t_final == ORBIT else None}
+            for i, k in enumerate(KEYS)}
 
 
 def _settled_gains(name: str, spec):
@@ -214,7 +213,7 @@ def fit_sliding_gains(x0=(1.0, 2.0, 1.0)) -> dict:
     fit = least_squares(residual, x0, bounds=([0.05] * 3, [20.0] * 3))
     kq, kw, gamma = (float(v) for v in fit.x)
     return {"kq": kq, "kw": kw, "gamma": gamma, "max_rel": float(np.max(np.abs(fit.fun))),
-            "increment_43": feedthrough_jp_rate("sliding", SlidingGains(kq, kw, gamma)) * 5896.0}
+            "increment_43": feedthrough_jp_rate("sliding", SlidingGains(kq, kw, gamma)) * ORBIT}
 
 
 _SUPERVISOR = ("; the thesis's supervisor J_w and J_p equal its PD+ row to 3 digits (0.556, 4.438 against 4.439), so "
@@ -271,7 +270,6 @@ def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> 
     """
     from scipy.optimize import brentq
 
-    from toolbox.errors import ToolboxInputError
     from toolbox.sim.simulate import simulate
 
     g = law_spec("supervisor").gains
@@ -355,7 +353,7 @@ def _feedthrough_row(name: str, spec, increment: float, noisy_t_final: float) ->
     :func:`feedthrough_jp_rate` prediction in the note."""
     law, gains = _settled_gains(name, spec)
     pred = feedthrough_jp_rate(law, gains) * noisy_t_final
-    th = round(THESIS_43[name][2] - THESIS_42[name][2], 3) if noisy_t_final == 5896.0 else None
+    th = round(THESIS_43[name][2] - THESIS_42[name][2], 3) if noisy_t_final == ORBIT else None
     note = (f"our noisy mean minus our noise-free run; the noise the settled law ({law}) passes straight into the "
             f"torque predicts {pred:.3f}")
     if th is not None:
@@ -364,7 +362,7 @@ def _feedthrough_row(name: str, spec, increment: float, noisy_t_final: float) ->
             note += ("; the same prediction puts this table's PD+ and Table 3.3's static and exponential PD+ within "
                      "0-5 % of the thesis's increments, so the noise is not what differs: the thesis's settled "
                      "sliding law passed a different share of it into the torque")
-            b = supervisor_increment_bound(noisy_t_final)
+            b = supervisor_increment_bound()
             note += (f"; the thesis's sliding increment ({b['sliding']:.3f} at kq = 1, kw = 2) and its supervisor's "
                      f"({b['supervisor']:.3f}, at t = {b['t']:g} times those kq, kw, the same gamma) contradict "
                      "each other: for any law whose noise torque is affine in kq and kw, sqrt of the increment is "
@@ -375,7 +373,7 @@ def _feedthrough_row(name: str, spec, increment: float, noisy_t_final: float) ->
     return row(f"Table 4.3 {name} noise-driven J_p increment (minus Table 4.2)", th, increment, note)
 
 
-def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2), noise: bool = True,
+def run(t_final: float = ORBIT, noisy_t_final: float = ORBIT, seeds=(0, 1, 2), noise: bool = True,
         record_every: int = 100, quick: bool = False, disturbances: Optional[bool] = None, laws=None) -> dict:
     """Tables 4.2 (noise-free) and 4.3 (noise, one orbit); ``quick``: one seed, no orbital-torque rows.
 
@@ -391,8 +389,6 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
     names = list(LAWS) if laws is None else list(laws)
     unknown = [n for n in names if n not in LAWS]
     if unknown:
-        from toolbox.errors import ToolboxInputError
-
         raise ToolboxInputError("laws", f"unknown law {unknown[0]!r}; expected some of {list(LAWS)}")
     body = RigidBody()
     rows, runs = [], {}
@@ -432,7 +428,7 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
             jumps.append(trn.jumps)
         for k, key in enumerate(KEYS):
             m, sd = mean_sd(vals[key])
-            th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
+            th = THESIS_43[name][k] if noisy_t_final == ORBIT else None
             rows.append(row(f"Table 4.3 {name} {key}", th, m,
                             f"box noise, mean of {len(seeds)} seeds, sd {sd:.3g}; jumps per run {jumps}; "
                             f"t_f = {noisy_t_final} s"))
@@ -444,7 +440,7 @@ def run(t_final: float = 5896.0, noisy_t_final: float = 5896.0, seeds=(0, 1, 2),
         assert check_solution(trb.system, trb.solution).ok
         runs[(name, "ball noise")] = trb
         for k, key in enumerate(KEYS):
-            th = THESIS_43[name][k] if noisy_t_final == 5896.0 else None
+            th = THESIS_43[name][k] if noisy_t_final == ORBIT else None
             rows.append(row(f"Table 4.3 {name} {key}, ball noise", th, getattr(trb, key),
                             f"noise uniform in the ball sigma B^n, seed {seeds[0]}; {trb.jumps} jumps"))
     sup = runs.get(("Supervisor", "noise-free"))

@@ -237,6 +237,21 @@ def test_the_sliding_feedthrough_is_affine_in_the_gains_with_the_feed_forward_as
             table_4_2.scaled_gains_increment_bound(1.0, 0.1, bad)
     with pytest.raises(ToolboxInputError, match="^t: "):
         table_4_2.gain_free_share_needed(1.0, 0.5, 1.0)
+    with pytest.raises(ToolboxInputError, match="^full: "):
+        table_4_2.scaled_gains_increment_bound(-1.0, 0.1)
+    with pytest.raises(ToolboxInputError, match="^gain_free: "):
+        table_4_2.scaled_gains_increment_bound(1.0, float("nan"))
+    with pytest.raises(ToolboxInputError, match="^scaled: "):
+        table_4_2.gain_free_share_needed(1.0, -0.5)
+
+
+def test_noise_driven_changes_compare_with_the_thesis_only_over_its_orbit():
+    # a 50 s horizon is not Table 4.3's orbit: no thesis value to compare with; two seeds give a finite sd
+    d = table_4_2.noise_driven_changes("PD+", seeds=range(2), t_final=50.0)
+    assert set(d) == {"J_q", "J_w", "J_p"}
+    for v in d.values():
+        assert v["thesis"] is None and math.isfinite(v["mean"]) and v["sd"] > 0
+    assert d["J_p"]["mean"] > 0
 
 
 def test_the_printed_sliding_and_supervisor_noise_increments_contradict_each_other():
