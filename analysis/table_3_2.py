@@ -24,6 +24,7 @@ from scipy.integrate import solve_ivp
 from toolbox.control.gains import ExpGains, PDPlusGains
 from toolbox.control.law import Controller
 from toolbox.core.quaternion import measured_q_s
+from toolbox.sim.engine import plant_rates_s
 from toolbox.sim.integrate import rk4_run
 
 from ._common import row
@@ -34,13 +35,15 @@ INERTIA = (4.35, 4.33, 3.664)
 
 @njit(cache=True)
 def _exp_eps_flow(t, x, k, stage, P):
-    """(dx, tau) of the exponent-on-eps~ reading: regulation, plant (2.82)-(2.83), functionals (2.124).
+    """(dx, tau) of the exponent-on-eps~ reading: regulation (q_d = [1, 0, 0, 0] in x[7:11], omega_d = 0)
+    on the toolbox's one scalar plant (2.82)-(2.83) with the functionals (2.124) in x[11:14]
+    (:func:`toolbox.sim.engine.plant_rates_s`).
 
     tau = -kp exp(k1 eps_m^T eps_m) s eps_m/2 - kd exp(k2 |w_m|^2) w_m on the measured state of the
     Section 2.8.1 noise model (q_m = (q + n_q)/|q + n_q|, w_m = w + n_w), with the noise sample of
     step k held over the step (row k of ``noise``; no rows: noise-free).
     """
-    kp, kd, k1, k2, s, J, noise = P
+    kp, kd, k1, k2, s, J, J_inv, noise = P
     q0, q1, q2, q3, w0, w1, w2 = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
     if noise.shape[0] > 0:
         n = noise[min(k, noise.shape[0] - 1)]
@@ -51,17 +54,9 @@ def _exp_eps_flow(t, x, k, stage, P):
     gp = -kp * math.exp(k1 * (e1 * e1 + e2 * e2 + e3 * e3)) * s * 0.5
     gd = -kd * math.exp(k2 * (v0 * v0 + v1 * v1 + v2 * v2))
     tau = np.array([gp * e1 + gd * v0, gp * e2 + gd * v1, gp * e3 + gd * v2])
-    dx = np.empty(10)
-    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
-    dx[1] = 0.5 * (q0 * w0 + (q2 * w2 - q3 * w1))
-    dx[2] = 0.5 * (q0 * w1 + (q3 * w0 - q1 * w2))
-    dx[3] = 0.5 * (q0 * w2 + (q1 * w1 - q2 * w0))
-    dx[4] = (tau[0] - (w1 * J[2] * w2 - w2 * J[1] * w1)) / J[0]
-    dx[5] = (tau[1] - (w2 * J[0] * w0 - w0 * J[2] * w2)) / J[1]
-    dx[6] = (tau[2] - (w0 * J[1] * w1 - w1 * J[0] * w0)) / J[2]
-    dx[7] = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]
-    dx[8] = q1 * q1 + q2 * q2 + q3 * q3
-    dx[9] = w0 * w0 + w1 * w1 + w2 * w2
+    dx = np.empty(14)
+    plant_rates_s(dx, q0, q1, q2, q3, w0, w1, w2, x[7], x[8], x[9], x[10], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                  tau[0], tau[1], tau[2], 0.0, 0.0, 0.0, J, J_inv)
     return dx, tau
 
 
@@ -80,17 +75,18 @@ def exp_eps_variant(kp=1.0, kd=1.6, k1=1.0, k2=1.0, q0=Q0, w0=W0, t_final=30.0, 
     RK4 at ``dt`` with one noise sample per step, as the toolbox's noisy runs.
     """
     s = 1.0 if q0[0] >= 0 else -1.0
-    x0 = np.concatenate((q0, w0, np.zeros(3)))
+    x0 = np.concatenate((q0, w0, [1.0, 0.0, 0.0, 0.0], np.zeros(3)))
+    J = np.diag(INERTIA)
     if noise is None:
-        P = (float(kp), float(kd), float(k1), float(k2), s, np.array(INERTIA), np.zeros((0, 7)))
+        P = (float(kp), float(kd), float(k1), float(k2), s, J, np.linalg.inv(J), np.zeros((0, 7)))
         sol = solve_ivp(lambda t, x: _exp_eps_flow(t, x, 0, 0, P)[0], (0.0, t_final), x0, method="DOP853",
                         rtol=1e-10, atol=1e-10)
         x = sol.y[:, -1]
     else:
         n = int(round(t_final / dt))
-        P = (float(kp), float(kd), float(k1), float(k2), s, np.array(INERTIA), noise.samples(n))
+        P = (float(kp), float(kd), float(k1), float(k2), s, J, np.linalg.inv(J), noise.samples(n))
         x = _exp_eps_rk4(x0, dt, n, P)
-    return dict(zip(("J_p", "J_q", "J_w"), (float(v) for v in x[7:10])))
+    return {"J_p": float(x[13]), "J_q": float(x[11]), "J_w": float(x[12])}
 
 
 CONTROLLERS = {
