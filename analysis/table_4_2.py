@@ -34,6 +34,7 @@ carry them; at that size they are far below the noise.
 
 from __future__ import annotations
 
+import functools
 from typing import Optional
 
 import numpy as np
@@ -257,6 +258,19 @@ def _supervisor_loops() -> dict:
             "sliding": ClosedLoop(controller=Controller("sliding", g.sliding))}
 
 
+@functools.lru_cache(maxsize=1)
+def _pd_phase_eta() -> tuple:
+    """(t, eta~) of the supervisor's PD+ law from the Section 4.4.2 state on a 0.01 s grid over 60 s
+    (read-only arrays, computed once: every :func:`supervisor_tail_balance` starts from this run)."""
+    from toolbox.sim.simulate import simulate
+
+    grid = np.linspace(0.0, 60.0, 6001)
+    eta = simulate(_supervisor_loops()["pd+"], Q0, W0, grid[-1], sign=-1, t_eval=grid).x[:, 0].copy()
+    grid.setflags(write=False)
+    eta.setflags(write=False)
+    return grid, eta
+
+
 def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> dict:
     """The sliding-law energy balance (:func:`sliding_energy_balance`) of the supervisor's sliding tail, when the
     supervisor's (J_q, J_w) are ``totals`` (default: the thesis's Table 4.2 row).
@@ -276,8 +290,7 @@ def supervisor_tail_balance(totals=None, eta_switch: Optional[float] = None) -> 
     eta_switch = g.hysteresis[0] if eta_switch is None else float(eta_switch)
     totals = THESIS_42["Supervisor"][:2] if totals is None else totals
     loop = _supervisor_loops()["pd+"]
-    grid = np.linspace(0.0, 60.0, 6001)
-    eta = simulate(loop, Q0, W0, grid[-1], sign=-1, t_eval=grid).x[:, 0]
+    grid, eta = _pd_phase_eta()
     below = np.flatnonzero(eta <= eta_switch)
     if not below.size or below[0] == 0:
         raise ToolboxInputError("eta_switch", f"the PD+ phase from eta~(0) = {eta[0]:.4f} does not cross {eta_switch} "
